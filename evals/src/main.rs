@@ -1,0 +1,2 @@
+//! The `xmmm` command-line program.
+fn main() {}

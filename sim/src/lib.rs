@@ -1,0 +1,1 @@
+//! # xmmm-sim — rapier2d worlds for XMMM agents
