@@ -223,60 +223,92 @@ fn sample_point(layout: &Layout, rng: &mut ChaCha8Rng, bound: f32) -> Option<(f3
     }
 }
 
-const ATTEMPTS: usize = 2_000;
-const RESTARTS: usize = 50;
+const ATTEMPTS: usize = 500;
+const RESTARTS: usize = 20;
 
+/// Axis-aligned footprint [x0, y0, x1, y1] of object `i` placed at (x, y) with angle `a`.
+fn footprint(layout: &Layout, i: usize, x: f32, y: f32, a: f32) -> [f32; 4] {
+    let o = &layout.objects[i];
+    match (o.radius, o.size) {
+        (Some(r), _) => [x - r, y - r, x + r, y + r],
+        (None, Some([w, h])) => {
+            let (s, c) = a.sin_cos();
+            let ex = 0.5 * (w * c.abs() + h * s.abs());
+            let ey = 0.5 * (w * s.abs() + h * c.abs());
+            [x - ex, y - ey, x + ex, y + ey]
+        }
+        (None, None) => [x, y, x, y],
+    }
+}
+
+fn overlaps(a: &[f32; 4], b: &[f32; 4], gap: f32) -> bool {
+    a[0] < b[2] + gap && b[0] < a[2] + gap && a[1] < b[3] + gap && b[1] < a[3] + gap
+}
+
+/// Placed member positions (x, y, angle) of a group at (x, y) with frame angle `frame`.
+fn members_at(g: &Group, x: f32, y: f32, frame: f32) -> Vec<(usize, f32, f32, f32)> {
+    g.members
+        .iter()
+        .zip(&g.offsets)
+        .map(|(&i, &(dx, dy, da))| {
+            let (ox, oy) = rotate((dx, dy), frame);
+            (i, x + ox, y + oy, da + frame)
+        })
+        .collect()
+}
+
+/// Place every group without overlap (footprints at least `clearance` apart). When the arena
+/// is too crowded for that, the clearance is relaxed step by step (never below zero: objects
+/// never overlap).
 fn place_groups(layout: &mut Layout, rng: &mut ChaCha8Rng, clearance: f32) -> Result<(), SimError> {
     let mut groups = groups(layout);
     // Largest first packs best.
     groups.sort_by(|a, b| b.bound.total_cmp(&a.bound));
     let circular = layout.arena.radius.is_some();
-    let robot_gap = 2.0 * layout.robot.radius + clearance;
     let mut failed = String::new();
-    for _ in 0..RESTARTS {
-        let mut placed: Vec<(f32, f32, f32)> = Vec::new();
+    for restart in 0..RESTARTS {
+        let gap = clearance * (1.0 - restart as f32 / (RESTARTS - 1) as f32);
+        let mut placed: Vec<[f32; 4]> = Vec::new();
+        let mut result = Vec::new();
         let mut ok = true;
-        let mut positions = Vec::new();
         for g in &groups {
             let mut spot = None;
             for _ in 0..ATTEMPTS {
                 let Some((x, y)) = sample_point(layout, rng, g.bound) else {
                     break;
                 };
-                let clear = placed.iter().all(|&(px, py, pb)| {
-                    ((px - x).powi(2) + (py - y).powi(2)).sqrt() >= pb + g.bound + clearance
-                });
-                if clear {
-                    spot = Some((x, y));
+                let frame = if circular && g.members.len() > 1 {
+                    y.atan2(x) - PI / 2.0
+                } else {
+                    0.0
+                };
+                let members = members_at(g, x, y, frame);
+                let prints: Vec<[f32; 4]> = members
+                    .iter()
+                    .map(|&(i, mx, my, ma)| footprint(layout, i, mx, my, ma))
+                    .collect();
+                if prints.iter().all(|p| placed.iter().all(|q| !overlaps(p, q, gap))) {
+                    spot = Some((members, prints));
                     break;
                 }
             }
-            let Some((x, y)) = spot else {
+            let Some((members, prints)) = spot else {
                 failed = layout.objects[g.members[0]].name.clone();
                 ok = false;
                 break;
             };
-            placed.push((x, y, g.bound));
-            let frame = if circular && g.members.len() > 1 {
-                y.atan2(x) - PI / 2.0
-            } else {
-                0.0
-            };
-            positions.push((x, y, frame));
+            placed.extend(prints);
+            result.extend(members);
         }
         if !ok {
             continue;
         }
-        for (g, &(x, y, frame)) in groups.iter().zip(&positions) {
-            for (&i, &(dx, dy, da)) in g.members.iter().zip(&g.offsets) {
-                let (ox, oy) = rotate((dx, dy), frame);
-                let o = &mut layout.objects[i];
-                o.x = x + ox;
-                o.y = y + oy;
-                o.angle_deg = (da + frame).to_degrees();
-            }
+        for (i, x, y, a) in result {
+            let o = &mut layout.objects[i];
+            o.x = x;
+            o.y = y;
+            o.angle_deg = a.to_degrees();
         }
-        let _ = robot_gap;
         return Ok(());
     }
     Err(SimError::Generation {
@@ -291,8 +323,10 @@ fn place_robot(layout: &mut Layout, rng: &mut ChaCha8Rng, clearance: f32) -> Res
         let Some((x, y)) = sample_point(layout, rng, r + clearance / 2.0) else {
             break;
         };
-        let free = layout.objects.iter().all(|o| {
-            ((o.x - x).powi(2) + (o.y - y).powi(2)).sqrt() >= o.extent() + r + clearance / 2.0
+        let me = [x - r, y - r, x + r, y + r];
+        let free = (0..layout.objects.len()).all(|i| {
+            let o = &layout.objects[i];
+            !overlaps(&me, &footprint(layout, i, o.x, o.y, o.angle_deg.to_radians()), clearance / 2.0)
         });
         if free {
             layout.robot.x = x;
