@@ -72,7 +72,11 @@ fn range(rng: &mut ChaCha8Rng, [lo, hi]: [f32; 2], name: &'static str) -> Result
             allowed: "0 < min <= max",
         });
     }
-    Ok(if lo == hi { lo } else { rng.random_range(lo..=hi) })
+    Ok(if lo == hi {
+        lo
+    } else {
+        rng.random_range(lo..=hi)
+    })
 }
 
 /// A group of objects placed together: member indices and their offsets in the group frame.
@@ -95,10 +99,13 @@ pub fn generate(kind: WorldKind, seed: u64, config: &GeneratorConfig) -> Result<
         WorldKind::Troopy => Layout::troopy_default(),
         WorldKind::Simmy => Layout::simmy_default(),
     };
-    layout.name = format!("{}_gen_{seed}", match kind {
-        WorldKind::Troopy => "troopy",
-        WorldKind::Simmy => "simmy",
-    });
+    layout.name = format!(
+        "{}_gen_{seed}",
+        match kind {
+            WorldKind::Troopy => "troopy",
+            WorldKind::Simmy => "simmy",
+        }
+    );
     match kind {
         WorldKind::Troopy => {
             layout.arena.radius = Some(range(&mut rng, config.arena_radius, "arena_radius")?);
@@ -287,7 +294,10 @@ fn place_groups(layout: &mut Layout, rng: &mut ChaCha8Rng, clearance: f32) -> Re
                     .iter()
                     .map(|&(i, mx, my, ma)| footprint(layout, i, mx, my, ma))
                     .collect();
-                if prints.iter().all(|p| placed.iter().all(|q| !overlaps(p, q, gap))) {
+                if prints
+                    .iter()
+                    .all(|p| placed.iter().all(|q| !overlaps(p, q, gap)))
+                {
                     spot = Some((members, prints));
                     break;
                 }
@@ -326,7 +336,11 @@ fn place_robot(layout: &mut Layout, rng: &mut ChaCha8Rng, clearance: f32) -> Res
         let me = [x - r, y - r, x + r, y + r];
         let free = (0..layout.objects.len()).all(|i| {
             let o = &layout.objects[i];
-            !overlaps(&me, &footprint(layout, i, o.x, o.y, o.angle_deg.to_radians()), clearance / 2.0)
+            !overlaps(
+                &me,
+                &footprint(layout, i, o.x, o.y, o.angle_deg.to_radians()),
+                clearance / 2.0,
+            )
         });
         if free {
             layout.robot.x = x;

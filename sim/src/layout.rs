@@ -107,13 +107,19 @@ impl ObjectKind {
     pub fn is_food(self) -> bool {
         matches!(
             self,
-            ObjectKind::FoodSource | ObjectKind::FoodBowl | ObjectKind::Fruit | ObjectKind::SpoiledFood
+            ObjectKind::FoodSource
+                | ObjectKind::FoodBowl
+                | ObjectKind::Fruit
+                | ObjectKind::SpoiledFood
         )
     }
 
     /// Whether touching an object of this kind is water intake.
     pub fn is_water(self) -> bool {
-        matches!(self, ObjectKind::WaterSource | ObjectKind::Sink | ObjectKind::Glass)
+        matches!(
+            self,
+            ObjectKind::WaterSource | ObjectKind::Sink | ObjectKind::Glass
+        )
     }
 }
 
@@ -276,7 +282,12 @@ impl ObjectSpec {
             let (lx, ly) = (sx * w / 2.0, sy * h / 2.0);
             (self.x + c * lx - s * ly, self.y + s * lx + c * ly)
         };
-        [corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)]
+        [
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+            corner(1.0, 1.0),
+            corner(-1.0, 1.0),
+        ]
     }
 
     /// Whether the point (px, py) lies inside the object's shape.
@@ -454,7 +465,12 @@ impl Layout {
             ));
         }
         let c = &self.camera;
-        range("camera.rays", c.rays as f32, c.rays >= 1 && c.rays <= 64, "1 to 64")?;
+        range(
+            "camera.rays",
+            c.rays as f32,
+            c.rays >= 1 && c.rays <= 64,
+            "1 to 64",
+        )?;
         range(
             "camera.fov_deg",
             c.fov_deg,

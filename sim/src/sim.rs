@@ -476,7 +476,13 @@ impl SimWorld {
     /// Move the object called `name` to (x, y) with rotation `angle_deg` (the tutor
     /// repositioning the Mobile Feeder, an experimenter moving food). The new position must lie
     /// inside the arena.
-    pub fn move_object(&mut self, name: &str, x: f32, y: f32, angle_deg: f32) -> Result<(), SimError> {
+    pub fn move_object(
+        &mut self,
+        name: &str,
+        x: f32,
+        y: f32,
+        angle_deg: f32,
+    ) -> Result<(), SimError> {
         let i = self
             .layout
             .object_index(name)
@@ -566,7 +572,10 @@ impl SimWorld {
                 Some((angle, _)) => {
                     let half = (self.layout.camera.fov_deg.to_radians() / 2.0).max(1e-3);
                     let steer = (angle / half).clamp(-1.0, 1.0);
-                    ((m * (1.0 - steer)).clamp(-1.0, 1.0), (m * (1.0 + steer)).clamp(-1.0, 1.0))
+                    (
+                        (m * (1.0 - steer)).clamp(-1.0, 1.0),
+                        (m * (1.0 + steer)).clamp(-1.0, 1.0),
+                    )
                 }
                 None => (m, m),
             },
@@ -626,7 +635,11 @@ impl SimWorld {
         }
         // Floor zones at the centre, front and rear of the body.
         let zones_only = QueryFilter::default().exclude_solids();
-        let points = [centre, centre + heading * (0.5 * r), centre - heading * (0.5 * r)];
+        let points = [
+            centre,
+            centre + heading * (0.5 * r),
+            centre - heading * (0.5 * r),
+        ];
         for (slot, p) in self.zones.iter_mut().zip(points) {
             slot.clear();
             for (_, co) in pw.intersect_point(p, zones_only) {
@@ -703,7 +716,9 @@ impl SimWorld {
             }
         }
         // Food.
-        let mut food_source = self.touching(ObjectKind::is_food).map(|i| l.objects[i].name.clone());
+        let mut food_source = self
+            .touching(ObjectKind::is_food)
+            .map(|i| l.objects[i].name.clone());
         if food_source.is_none() && l.feeder.also_food {
             let on_feeder = self.touching(|k| k == ObjectKind::FeederPanel).is_some()
                 || self.zone_at(0, ObjectKind::ContactZone);
@@ -786,7 +801,8 @@ impl SimWorld {
             }
         }
         self.prev_contacts.clear();
-        self.prev_contacts.extend(self.contacts.iter().map(|c| c.object));
+        self.prev_contacts
+            .extend(self.contacts.iter().map(|c| c.object));
         let b = |on: bool| f32::from(u8::from(on));
         self.percept.body = match l.world {
             WorldKind::Troopy => vec![

@@ -210,8 +210,7 @@ impl TutorCore {
     }
 
     fn guide(&mut self, drive: &str, urgency: f32) -> Option<MotorAction> {
-        if !self.config.enabled || !urgency.is_finite() || urgency < self.config.urgency_threshold
-        {
+        if !self.config.enabled || !urgency.is_finite() || urgency < self.config.urgency_threshold {
             return None;
         }
         let s = self.probe.get();

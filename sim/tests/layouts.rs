@@ -20,11 +20,23 @@ fn default_layouts_round_trip_through_toml() {
 
 #[test]
 fn unknown_key_names_the_file_and_line() {
-    let text = xmmm_sim::layout::TROOPY_DEFAULT_TOML.replace("radius = 0.56", "radius = 0.56\ncolour = \"red\"");
-    let line = text.lines().position(|l| l.starts_with("colour = \"red\"")).unwrap() + 1;
+    let text = xmmm_sim::layout::TROOPY_DEFAULT_TOML
+        .replace("radius = 0.56", "radius = 0.56\ncolour = \"red\"");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("colour = \"red\""))
+        .unwrap()
+        + 1;
     match Layout::from_toml_str(&text, "bad.toml") {
         Err(e @ SimError::Parse { .. }) => {
-            let SimError::Parse { ref file, line: got, ref message } = e else { unreachable!() };
+            let SimError::Parse {
+                ref file,
+                line: got,
+                ref message,
+            } = e
+            else {
+                unreachable!()
+            };
             assert_eq!(file, "bad.toml");
             assert_eq!(got, line, "{message}");
             assert!(message.contains("colour"), "{message}");
@@ -36,11 +48,16 @@ fn unknown_key_names_the_file_and_line() {
 
 #[test]
 fn object_outside_the_arena_names_the_object_position_and_bounds() {
-    let text = xmmm_sim::layout::TROOPY_DEFAULT_TOML.replace("x = 0.35\ny = 0.2", "x = 0.6\ny = 0.2");
+    let text =
+        xmmm_sim::layout::TROOPY_DEFAULT_TOML.replace("x = 0.35\ny = 0.2", "x = 0.6\ny = 0.2");
     let err = Layout::from_toml_str(&text, "out.toml").unwrap_err();
     let msg = err.to_string();
     match &err {
-        SimError::Invalid { line, problem: LayoutProblem::OutsideArena { name, x, .. }, .. } => {
+        SimError::Invalid {
+            line,
+            problem: LayoutProblem::OutsideArena { name, x, .. },
+            ..
+        } => {
             assert_eq!(name, "water");
             assert_eq!(*x, 0.6);
             let expected = text.lines().position(|l| l.contains("\"water\"")).unwrap() + 1;
@@ -48,28 +65,68 @@ fn object_outside_the_arena_names_the_object_position_and_bounds() {
         }
         other => panic!("expected OutsideArena, got {other:?}"),
     }
-    assert!(msg.contains("water") && msg.contains("0.600") && msg.contains("radius 0.560"), "{msg}");
+    assert!(
+        msg.contains("water") && msg.contains("0.600") && msg.contains("radius 0.560"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn other_validation_errors() {
     let mut l = Layout::troopy_default();
     l.buttons.rewarding = Some(Colour::Brown);
-    assert!(matches!(l.validate(), Err(SimError::Invalid { problem: LayoutProblem::NoRewardingButton(Colour::Brown), .. })));
+    assert!(matches!(
+        l.validate(),
+        Err(SimError::Invalid {
+            problem: LayoutProblem::NoRewardingButton(Colour::Brown),
+            ..
+        })
+    ));
     let mut l = Layout::troopy_default();
     l.objects[1].name = l.objects[0].name.clone();
-    assert!(matches!(l.validate(), Err(SimError::Invalid { problem: LayoutProblem::DuplicateName(_), .. })));
+    assert!(matches!(
+        l.validate(),
+        Err(SimError::Invalid {
+            problem: LayoutProblem::DuplicateName(_),
+            ..
+        })
+    ));
     let mut l = Layout::troopy_default();
     l.objects[0].size = Some([0.1, 0.1]);
-    assert!(matches!(l.validate(), Err(SimError::Invalid { problem: LayoutProblem::BadShape(_), .. })));
+    assert!(matches!(
+        l.validate(),
+        Err(SimError::Invalid {
+            problem: LayoutProblem::BadShape(_),
+            ..
+        })
+    ));
     let mut l = Layout::troopy_default();
-    let zone = l.objects.iter().position(|o| o.kind == ObjectKind::WarmZone).unwrap();
+    let zone = l
+        .objects
+        .iter()
+        .position(|o| o.kind == ObjectKind::WarmZone)
+        .unwrap();
     l.objects[zone].colour = Colour::Red;
-    assert!(matches!(l.validate(), Err(SimError::Invalid { problem: LayoutProblem::BadColour { .. }, .. })));
+    assert!(matches!(
+        l.validate(),
+        Err(SimError::Invalid {
+            problem: LayoutProblem::BadColour { .. },
+            ..
+        })
+    ));
     let mut l = Layout::troopy_default();
     l.robot.x = 0.55;
-    assert!(matches!(l.validate(), Err(SimError::Invalid { problem: LayoutProblem::RobotOutside { .. }, .. })));
-    assert!(matches!(Layout::from_file("/nonexistent/layout.toml"), Err(SimError::Io { .. })));
+    assert!(matches!(
+        l.validate(),
+        Err(SimError::Invalid {
+            problem: LayoutProblem::RobotOutside { .. },
+            ..
+        })
+    ));
+    assert!(matches!(
+        Layout::from_file("/nonexistent/layout.toml"),
+        Err(SimError::Io { .. })
+    ));
 }
 
 fn aabb(o: &xmmm_sim::ObjectSpec) -> [f32; 4] {
@@ -94,13 +151,24 @@ fn no_overlap(l: &Layout) {
     let r = l.robot.radius;
     let robot = [l.robot.x - r, l.robot.y - r, l.robot.x + r, l.robot.y + r];
     for (i, a) in l.objects.iter().enumerate() {
-        assert!(disjoint(aabb(a), robot), "{}: robot starts on {}", l.name, a.name);
+        assert!(
+            disjoint(aabb(a), robot),
+            "{}: robot starts on {}",
+            l.name,
+            a.name
+        );
         for b in &l.objects[i + 1..] {
             let same_group = (a.kind == ObjectKind::Button && b.kind == ObjectKind::Button)
                 || (matches!(a.kind, ObjectKind::FeederPanel | ObjectKind::ContactZone)
                     && matches!(b.kind, ObjectKind::FeederPanel | ObjectKind::ContactZone));
             if !same_group {
-                assert!(disjoint(aabb(a), aabb(b)), "{}: {} overlaps {}", l.name, a.name, b.name);
+                assert!(
+                    disjoint(aabb(a), aabb(b)),
+                    "{}: {} overlaps {}",
+                    l.name,
+                    a.name,
+                    b.name
+                );
             }
         }
     }
@@ -112,7 +180,11 @@ fn generator_varies_the_configured_factors_only() {
     let a = generate_troopy(1, &cfg).unwrap();
     let b = generate_troopy(2, &cfg).unwrap();
     assert_ne!(a.content_hash(), b.content_hash());
-    assert_eq!(generate_troopy(1, &cfg).unwrap(), a, "same seed, same layout");
+    assert_eq!(
+        generate_troopy(1, &cfg).unwrap(),
+        a,
+        "same seed, same layout"
+    );
     let mut rewarding = std::collections::HashSet::new();
     let mut orders = std::collections::HashSet::new();
     for seed in 0..40 {
@@ -120,11 +192,24 @@ fn generator_varies_the_configured_factors_only() {
         l.validate().unwrap();
         no_overlap(&l);
         rewarding.insert(l.buttons.rewarding);
-        let order: Vec<Colour> = l.objects.iter().filter(|o| o.kind == ObjectKind::Button).map(|o| o.colour).collect();
+        let order: Vec<Colour> = l
+            .objects
+            .iter()
+            .filter(|o| o.kind == ObjectKind::Button)
+            .map(|o| o.colour)
+            .collect();
         orders.insert(order);
         // The feeder's contact floor stays in front of its panel (nearer the centre).
-        let panel = l.objects.iter().find(|o| o.kind == ObjectKind::FeederPanel).unwrap();
-        let zone = l.objects.iter().find(|o| o.kind == ObjectKind::ContactZone).unwrap();
+        let panel = l
+            .objects
+            .iter()
+            .find(|o| o.kind == ObjectKind::FeederPanel)
+            .unwrap();
+        let zone = l
+            .objects
+            .iter()
+            .find(|o| o.kind == ObjectKind::ContactZone)
+            .unwrap();
         assert!(zone.x.hypot(zone.y) < panel.x.hypot(panel.y), "seed {seed}");
     }
     assert_eq!(rewarding.len(), 4);
@@ -146,18 +231,35 @@ fn generator_varies_the_configured_factors_only() {
     t.name = g.name.clone();
     assert_eq!(g, t);
     // A range of arena radii.
-    let ranged = GeneratorConfig { arena_radius: [0.5, 0.7], ..cfg };
-    let radii: Vec<f32> = (0..10).map(|s| generate_troopy(s, &ranged).unwrap().arena.radius.unwrap()).collect();
+    let ranged = GeneratorConfig {
+        arena_radius: [0.5, 0.7],
+        ..cfg
+    };
+    let radii: Vec<f32> = (0..10)
+        .map(|s| generate_troopy(s, &ranged).unwrap().arena.radius.unwrap())
+        .collect();
     assert!(radii.iter().all(|r| (0.5..=0.7).contains(r)));
     assert!(radii.iter().any(|&r| (r - radii[0]).abs() > 1e-3));
 }
 
 #[test]
 fn generator_reports_an_impossible_arena() {
-    let cfg = GeneratorConfig { arena_radius: [0.2, 0.2], ..GeneratorConfig::default() };
-    assert!(matches!(generate_troopy(0, &cfg), Err(SimError::Generation { .. })));
-    let bad = GeneratorConfig { arena_radius: [0.7, 0.5], ..GeneratorConfig::default() };
-    assert!(matches!(generate_troopy(0, &bad), Err(SimError::Parameter { .. })));
+    let cfg = GeneratorConfig {
+        arena_radius: [0.2, 0.2],
+        ..GeneratorConfig::default()
+    };
+    assert!(matches!(
+        generate_troopy(0, &cfg),
+        Err(SimError::Generation { .. })
+    ));
+    let bad = GeneratorConfig {
+        arena_radius: [0.7, 0.5],
+        ..GeneratorConfig::default()
+    };
+    assert!(matches!(
+        generate_troopy(0, &bad),
+        Err(SimError::Parameter { .. })
+    ));
 }
 
 #[test]

@@ -7,7 +7,13 @@ use xmmm_sim::{
 };
 
 /// Follow the tutor for at most `cycles`; the cycle at which `channel` first reads 1.
-fn follow(world: &mut SimWorld, tutor: &mut dyn Tutor, drive: &str, channel: &str, cycles: usize) -> Option<usize> {
+fn follow(
+    world: &mut SimWorld,
+    tutor: &mut dyn Tutor,
+    drive: &str,
+    channel: &str,
+    cycles: usize,
+) -> Option<usize> {
     for i in 0..cycles {
         let action = tutor.guide(drive, 1.0).unwrap_or(MotorAction::Stop);
         world.step(&action.command());
@@ -25,7 +31,11 @@ fn troopy_tutor_brings_the_robot_to_the_food_source() {
     let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
     assert_eq!(w.body_value("body.intake.food"), Some(0.0));
     let reached = follow(&mut w, &mut t, "hunger", "body.intake.food", 300);
-    assert!(reached.is_some(), "tutor did not reach food; pose {:?}", w.pose());
+    assert!(
+        reached.is_some(),
+        "tutor did not reach food; pose {:?}",
+        w.pose()
+    );
     // Touching food, the tutor presses.
     assert_eq!(t.guide("hunger", 1.0), Some(MotorAction::Press));
 }
@@ -39,7 +49,11 @@ fn troopy_tutor_reaches_water_feeder_and_warmth() {
         let mut w = SimWorld::troopy();
         w.reset(0);
         let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
-        assert!(follow(&mut w, &mut t, drive, channel, 400).is_some(), "{drive}: pose {:?}", w.pose());
+        assert!(
+            follow(&mut w, &mut t, drive, channel, 400).is_some(),
+            "{drive}: pose {:?}",
+            w.pose()
+        );
     }
     let mut w = SimWorld::troopy();
     w.reset(0);
@@ -54,7 +68,11 @@ fn troopy_tutor_reaches_water_feeder_and_warmth() {
         }
     }
     assert!(warm);
-    assert_eq!(t.guide("cold", 1.0), Some(MotorAction::Stop), "stops once on the warm zone");
+    assert_eq!(
+        t.guide("cold", 1.0),
+        Some(MotorAction::Stop),
+        "stops once on the warm zone"
+    );
 }
 
 #[test]
@@ -64,7 +82,11 @@ fn tutor_uses_the_rewarding_button_when_there_is_no_food_source() {
     let mut w = SimWorld::new(layout, WorldConfig::default()).unwrap();
     w.reset(0);
     let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
-    assert!(follow(&mut w, &mut t, "hunger", "body.intake.food", 400).is_some(), "pose {:?}", w.pose());
+    assert!(
+        follow(&mut w, &mut t, "hunger", "body.intake.food", 400).is_some(),
+        "pose {:?}",
+        w.pose()
+    );
 }
 
 #[test]
@@ -79,7 +101,9 @@ fn tutor_leads_the_robot_off_the_pain_band() {
     for _ in 0..50 {
         let a = t.guide("pain_front", 1.0).unwrap_or(MotorAction::Stop);
         w.step(&a.command());
-        if w.body_value("body.nociception.front") == Some(0.0) && w.body_value("body.nociception.rear") == Some(0.0) {
+        if w.body_value("body.nociception.front") == Some(0.0)
+            && w.body_value("body.nociception.rear") == Some(0.0)
+        {
             left = true;
             break;
         }
@@ -106,23 +130,42 @@ fn tutor_is_silent_below_threshold_when_disabled_or_without_target() {
 
 #[test]
 fn simmy_tutor_brings_the_robot_to_food_and_water() {
-    for (drive, channel) in [("hunger", "body.intake.food"), ("thirst", "body.intake.water")] {
+    for (drive, channel) in [
+        ("hunger", "body.intake.food"),
+        ("thirst", "body.intake.water"),
+    ] {
         let mut w = SimWorld::simmy();
         w.reset(0);
         let mut t = SimmyTutor::new(&w, TutorConfig::default()).unwrap();
-        assert!(follow(&mut w, &mut t, drive, channel, 600).is_some(), "{drive}: pose {:?}", w.pose());
-        assert_eq!(w.body_value("body.toxin"), Some(0.0), "{drive}: not the spoiled food");
+        assert!(
+            follow(&mut w, &mut t, drive, channel, 600).is_some(),
+            "{drive}: pose {:?}",
+            w.pose()
+        );
+        assert_eq!(
+            w.body_value("body.toxin"),
+            Some(0.0),
+            "{drive}: not the spoiled food"
+        );
     }
 }
 
 #[test]
 fn troopy_tutor_reaches_food_in_most_generated_arenas() {
-    let mut w = SimWorld::generated(WorldKind::Troopy, GeneratorConfig::default(), WorldConfig::default()).unwrap();
+    let mut w = SimWorld::generated(
+        WorldKind::Troopy,
+        GeneratorConfig::default(),
+        WorldConfig::default(),
+    )
+    .unwrap();
     let mut reached = 0;
     for seed in 0..20 {
         w.reset(seed);
         let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
         reached += usize::from(follow(&mut w, &mut t, "hunger", "body.intake.food", 600).is_some());
     }
-    assert!(reached >= 16, "reached food in {reached}/20 generated arenas");
+    assert!(
+        reached >= 16,
+        "reached food in {reached}/20 generated arenas"
+    );
 }

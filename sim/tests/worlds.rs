@@ -51,7 +51,10 @@ fn centre_ray_sees_the_red_button_at_the_expected_distance() {
     assert_eq!(sensory(&w, &format!("camera.{centre}.red")), 0.0);
     let grey = sensory(&w, &format!("camera.{centre}.grey"));
     let expected = 1.0 - (layout.arena.radius.unwrap() - r) / range;
-    assert!((grey - expected).abs() < 0.01, "wall grey = {grey}, expected {expected}");
+    assert!(
+        (grey - expected).abs() < 0.01,
+        "wall grey = {grey}, expected {expected}"
+    );
 }
 
 #[test]
@@ -99,7 +102,11 @@ fn only_the_front_half_over_the_pain_band_hurts_the_front() {
     let n = (band.angle_deg + 90.0).to_radians();
     let half = band.size.unwrap()[1] / 2.0;
     let off = half + 0.5 * l.robot.radius - 0.01;
-    w.place_robot(band.x + off * n.cos(), band.y + off * n.sin(), n + std::f32::consts::PI);
+    w.place_robot(
+        band.x + off * n.cos(),
+        band.y + off * n.sin(),
+        n + std::f32::consts::PI,
+    );
     assert_eq!(body(&w, "body.nociception.front"), 1.0);
     assert_eq!(body(&w, "body.nociception.rear"), 0.0);
 }
@@ -138,7 +145,8 @@ fn wheels_move_and_turn_the_body_as_commanded() {
     let before = w.pose();
     step(&mut w, MotorAction::Reverse);
     let after = w.pose();
-    let along = (after.x - before.x) * before.heading.cos() + (after.y - before.y) * before.heading.sin();
+    let along =
+        (after.x - before.x) * before.heading.cos() + (after.y - before.y) * before.heading.sin();
     assert!(along < -0.005, "reverse moved {along}");
 }
 
@@ -149,7 +157,10 @@ fn the_wall_stops_the_robot() {
     let mut bumped = false;
     for _ in 0..100 {
         let s = step(&mut w, MotorAction::Forward);
-        bumped |= s.info.events.iter().any(|e| matches!(e, WorldEvent::Bumped { object, front: true } if object == "wall"));
+        bumped |=
+            s.info.events.iter().any(
+                |e| matches!(e, WorldEvent::Bumped { object, front: true } if object == "wall"),
+            );
     }
     let p = w.pose();
     let r = (p.x * p.x + p.y * p.y).sqrt();
@@ -181,7 +192,10 @@ fn the_rewarding_button_dispenses_food_and_can_be_changed_mid_run() {
     assert_eq!(w.layout().buttons.rewarding, Some(Colour::Red));
     let (food, events) = press_button(&mut w, "red", 3);
     assert!(food, "red is rewarding");
-    assert!(events.contains(&WorldEvent::PressedButton { colour: Colour::Red, rewarding: true }));
+    assert!(events.contains(&WorldEvent::PressedButton {
+        colour: Colour::Red,
+        rewarding: true
+    }));
     // Dispensing lasts a few cycles, then stops.
     for _ in 0..10 {
         step(&mut w, MotorAction::Stop);
@@ -190,7 +204,10 @@ fn the_rewarding_button_dispenses_food_and_can_be_changed_mid_run() {
 
     let (food, events) = press_button(&mut w, "green", 3);
     assert!(!food, "green is not rewarding");
-    assert!(events.contains(&WorldEvent::PressedButton { colour: Colour::Green, rewarding: false }));
+    assert!(events.contains(&WorldEvent::PressedButton {
+        colour: Colour::Green,
+        rewarding: false
+    }));
 
     w.set_rewarding_button(Some(Colour::Green)).unwrap();
     let (food, _) = press_button(&mut w, "green", 3);
@@ -268,8 +285,18 @@ fn same_seed_same_percepts() {
 
 #[test]
 fn generated_worlds_are_deterministic_per_seed() {
-    let mut a = SimWorld::generated(WorldKind::Troopy, GeneratorConfig::default(), WorldConfig::default()).unwrap();
-    let mut b = SimWorld::generated(WorldKind::Troopy, GeneratorConfig::default(), WorldConfig::default()).unwrap();
+    let mut a = SimWorld::generated(
+        WorldKind::Troopy,
+        GeneratorConfig::default(),
+        WorldConfig::default(),
+    )
+    .unwrap();
+    let mut b = SimWorld::generated(
+        WorldKind::Troopy,
+        GeneratorConfig::default(),
+        WorldConfig::default(),
+    )
+    .unwrap();
     let ta = trace(&mut a, 3, 300);
     let ha = a.layout().content_hash();
     assert_eq!(trace(&mut b, 3, 300), ta);
@@ -304,7 +331,12 @@ fn truncation_and_termination_follow_the_config() {
 fn percept_spec_is_complete_and_in_range() {
     for mut w in [SimWorld::troopy(), SimWorld::simmy()] {
         let spec = w.percept_spec().clone();
-        let mut names: Vec<_> = spec.sensory.iter().chain(&spec.body).map(|c| c.name.clone()).collect();
+        let mut names: Vec<_> = spec
+            .sensory
+            .iter()
+            .chain(&spec.body)
+            .map(|c| c.name.clone())
+            .collect();
         let n = names.len();
         names.sort();
         names.dedup();
@@ -312,11 +344,22 @@ fn percept_spec_is_complete_and_in_range() {
         for c in spec.sensory.iter().chain(&spec.body) {
             assert!(!c.description.is_empty(), "{}", c.name);
         }
-        for c in spec.sensory.iter().filter(|c| c.name.starts_with("camera.")) {
+        for c in spec
+            .sensory
+            .iter()
+            .filter(|c| c.name.starts_with("camera."))
+        {
             let colour = c.name.rsplit('.').next().unwrap();
-            assert!(c.description.contains(colour), "{}: {}", c.name, c.description);
             assert!(
-                ["left", "right", "ahead"].iter().any(|d| c.description.contains(d)),
+                c.description.contains(colour),
+                "{}: {}",
+                c.name,
+                c.description
+            );
+            assert!(
+                ["left", "right", "ahead"]
+                    .iter()
+                    .any(|d| c.description.contains(d)),
                 "{}: {}",
                 c.name,
                 c.description
@@ -343,20 +386,44 @@ fn percept_spec_is_complete_and_in_range() {
 
 #[test]
 fn body_channel_names_are_the_contract() {
-    let troopy: Vec<_> = SimWorld::troopy().percept_spec().body.iter().map(|c| c.name.clone()).collect();
+    let troopy: Vec<_> = SimWorld::troopy()
+        .percept_spec()
+        .body
+        .iter()
+        .map(|c| c.name.clone())
+        .collect();
     assert_eq!(
         troopy,
         [
-            "body.intake.food", "body.intake.water", "body.nociception.front", "body.nociception.rear",
-            "body.temperature", "body.exertion", "body.rest", "body.toxin", "body.contact.bonding",
+            "body.intake.food",
+            "body.intake.water",
+            "body.nociception.front",
+            "body.nociception.rear",
+            "body.temperature",
+            "body.exertion",
+            "body.rest",
+            "body.toxin",
+            "body.contact.bonding",
         ]
     );
-    let simmy: Vec<_> = SimWorld::simmy().percept_spec().body.iter().map(|c| c.name.clone()).collect();
+    let simmy: Vec<_> = SimWorld::simmy()
+        .percept_spec()
+        .body
+        .iter()
+        .map(|c| c.name.clone())
+        .collect();
     assert_eq!(
         simmy,
         [
-            "body.intake.food", "body.intake.water", "body.temperature", "body.nociception.hand",
-            "body.nociception.foot", "body.exertion", "body.rest", "body.toxin", "body.contact.person",
+            "body.intake.food",
+            "body.intake.water",
+            "body.temperature",
+            "body.nociception.hand",
+            "body.nociception.foot",
+            "body.exertion",
+            "body.rest",
+            "body.toxin",
+            "body.contact.person",
         ]
     );
 }
