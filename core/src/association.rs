@@ -1,0 +1,573 @@
+//! The Association Algorithm's store (S0 M5): the Association Database, anchor states and their
+//! similarity, the Impact Factor with reinforcement (Eq. 14), RBP increments (Eq. 19) and lazy
+//! passive decay (Eq. 15), Correlation Sensitivity, and the non-modifiable partition.
+//!
+//! Storage is struct-of-arrays with dense ids: one contiguous anchor matrix (f32, fixed width
+//! per agent) and parallel arrays for IF, CS, time, action, prime drive, AS and emotions.
+//! Passive decay is lazy: each association keeps the IF written last and the decay period in
+//! which it was written, and the decayed value is computed when read. Nothing here touches
+//! every association on every cycle.
+//!
+//! The anchor state AS_j = {S_j, D_j} (S0 M5.3) is stored as one vector
+//! `[√λ_S · Ŝ, √λ_D · D̂]`, where Ŝ is the unit sensory vector and D̂ the drive vector divided by
+//! max(|D|, 0.25). The inner product of two anchors is then λ_S·cos(S, S′) + λ_D·(D̂·D̂′), a
+//! normalised similarity in [−1, 1] that Eq. 16 clips to [0, 1]. Because it is an inner
+//! product of fixed-width vectors, an index over anchors can serve exact retrieval.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::params::Params;
+use crate::world::MotorAction;
+
+/// Drive vectors shorter than this are not stretched to unit length (so near-homeostasis
+/// does not look like a strong drive state; see spec-notes).
+pub const DRIVE_NORM_FLOOR: f32 = 0.25;
+
+/// A dense association index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct AssociationId(pub u32);
+
+impl AssociationId {
+    /// As a usize index.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// Where an association came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Origin {
+    /// Stored by the agent's own logic loop.
+    Experience,
+    /// Seeded before the first cycle (FMSI, S4 Plane 4).
+    Seed,
+    /// A phobia written to the non-modifiable partition (S1 §5.3).
+    Phobia,
+}
+
+/// Where a seeded association came from and how it was grounded (S4 H2.7).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The seed source (for example `file:seeds.jsonl` or `openai:http://…`).
+    pub source: String,
+    /// The original context text.
+    pub context: String,
+    /// The original action text.
+    pub action: String,
+    /// The original outcome text.
+    pub outcome: String,
+    /// The source's confidence.
+    pub confidence: f32,
+    /// Grounding score of the context.
+    pub context_score: f32,
+    /// Grounding score of the action.
+    pub action_score: f32,
+}
+
+/// A snapshot to store: the association A(t) of S0 Eq. 13 before it has an id.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot<'a> {
+    /// The anchor vector (built by [`AssociationDb::build_anchor`]).
+    pub anchor: &'a [f32],
+    /// EM_j, the motor action executed.
+    pub action: MotorAction,
+    /// The prime drive at encoding.
+    pub prime_drive: u8,
+    /// AS_j: the signed autonomic-stress emotion D_AS at encoding (negative = stress,
+    /// positive = relief).
+    pub autonomic: f32,
+    /// The emotion vector [DE_1, SE_1, …, DE_N, SE_N].
+    pub emotions: &'a [f32],
+}
+
+/// The Association Database 𝒜, struct-of-arrays.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AssociationDb {
+    sensory_width: usize,
+    drive_count: usize,
+    sensory_weight: f32,
+    anchors: Vec<f32>,
+    impact: Vec<f32>,
+    written_period: Vec<u32>,
+    cs: Vec<f32>,
+    cycle: Vec<u64>,
+    created: Vec<u64>,
+    action: Vec<u8>,
+    prime_drive: Vec<u8>,
+    autonomic: Vec<f32>,
+    emotions: Vec<f32>,
+    modifiable: Vec<bool>,
+    origin: Vec<Origin>,
+    provenance: BTreeMap<u32, Provenance>,
+    /// Every id in the non-modifiable partition, for the phobia check.
+    non_modifiable: Vec<u32>,
+    /// An upper bound on every association's current IF (the largest IF ever written).
+    impact_bound: f32,
+}
+
+impl AssociationDb {
+    /// An empty database for anchors of `sensory_width` sensory channels and `drive_count` drives.
+    pub fn new(sensory_width: usize, drive_count: usize, sensory_weight: f32) -> Self {
+        Self {
+            sensory_width,
+            drive_count,
+            sensory_weight,
+            anchors: Vec::new(),
+            impact: Vec::new(),
+            written_period: Vec::new(),
+            cs: Vec::new(),
+            cycle: Vec::new(),
+            created: Vec::new(),
+            action: Vec::new(),
+            prime_drive: Vec::new(),
+            autonomic: Vec::new(),
+            emotions: Vec::new(),
+            modifiable: Vec::new(),
+            origin: Vec::new(),
+            provenance: BTreeMap::new(),
+            non_modifiable: Vec::new(),
+            impact_bound: 0.0,
+        }
+    }
+
+    /// Number of associations.
+    pub fn len(&self) -> usize {
+        self.impact.len()
+    }
+
+    /// Whether the database is empty.
+    pub fn is_empty(&self) -> bool {
+        self.impact.is_empty()
+    }
+
+    /// Anchor width: sensory channels + drives.
+    pub fn width(&self) -> usize {
+        self.sensory_width + self.drive_count
+    }
+
+    /// Number of sensory components at the start of each anchor.
+    pub fn sensory_width(&self) -> usize {
+        self.sensory_width
+    }
+
+    /// Number of drives.
+    pub fn drive_count(&self) -> usize {
+        self.drive_count
+    }
+
+    /// λ_S, the weight of the sensory part.
+    pub fn sensory_weight(&self) -> f32 {
+        self.sensory_weight
+    }
+
+    /// Build the anchor vector `[√λ_S·Ŝ, √λ_D·D̂]` of a sensory state and drive vector.
+    pub fn build_anchor(&self, sensory: &[f32], drives: &[f32], out: &mut Vec<f32>) {
+        build_anchor(self.sensory_weight, sensory, drives, out);
+    }
+
+    /// The whole anchor matrix, row-major, `len() × width()`.
+    pub fn anchors(&self) -> &[f32] {
+        &self.anchors
+    }
+
+    /// The anchor of one association.
+    pub fn anchor(&self, id: AssociationId) -> &[f32] {
+        let w = self.width();
+        &self.anchors[id.index() * w..(id.index() + 1) * w]
+    }
+
+    /// EM_j.
+    pub fn action(&self, id: AssociationId) -> MotorAction {
+        MotorAction::from_index(self.action[id.index()] as usize).unwrap_or(MotorAction::Stop)
+    }
+
+    /// Action indices of every association (parallel to ids).
+    pub fn actions_raw(&self) -> &[u8] {
+        &self.action
+    }
+
+    /// The prime drive at encoding.
+    pub fn prime_drive(&self, id: AssociationId) -> u8 {
+        self.prime_drive[id.index()]
+    }
+
+    /// Prime drives of every association (parallel to ids).
+    pub fn prime_drives_raw(&self) -> &[u8] {
+        &self.prime_drive
+    }
+
+    /// AS_j, the signed autonomic emotion at encoding.
+    pub fn autonomic(&self, id: AssociationId) -> f32 {
+        self.autonomic[id.index()]
+    }
+
+    /// AS_j of every association (parallel to ids).
+    pub fn autonomic_raw(&self) -> &[f32] {
+        &self.autonomic
+    }
+
+    /// The emotion vector [DE_1, SE_1, …].
+    pub fn emotions(&self, id: AssociationId) -> &[f32] {
+        let w = 2 * self.drive_count;
+        &self.emotions[id.index() * w..(id.index() + 1) * w]
+    }
+
+    /// CS_j.
+    pub fn correlation_sensitivity(&self, id: AssociationId) -> f32 {
+        self.cs[id.index()]
+    }
+
+    /// CS of every association (parallel to ids).
+    pub fn cs_raw(&self) -> &[f32] {
+        &self.cs
+    }
+
+    /// t_j: the cycle the association was last stored or updated.
+    pub fn cycle(&self, id: AssociationId) -> u64 {
+        self.cycle[id.index()]
+    }
+
+    /// The cycle the association was first stored.
+    pub fn created(&self, id: AssociationId) -> u64 {
+        self.created[id.index()]
+    }
+
+    /// Whether RBP, Eq. 14 and Eq. 15 may change this association.
+    pub fn is_modifiable(&self, id: AssociationId) -> bool {
+        self.modifiable[id.index()]
+    }
+
+    /// Where it came from.
+    pub fn origin(&self, id: AssociationId) -> Origin {
+        self.origin[id.index()]
+    }
+
+    /// Seeding provenance, if seeded.
+    pub fn provenance(&self, id: AssociationId) -> Option<&Provenance> {
+        self.provenance.get(&id.0)
+    }
+
+    /// Ids of the non-modifiable partition.
+    pub fn non_modifiable(&self) -> impl Iterator<Item = AssociationId> + '_ {
+        self.non_modifiable.iter().map(|&i| AssociationId(i))
+    }
+
+    /// An upper bound on every association's current IF.
+    pub fn impact_bound(&self) -> f32 {
+        self.impact_bound
+    }
+
+    /// The IF stored at the last write, before decay.
+    pub fn impact_written(&self, id: AssociationId) -> f32 {
+        self.impact[id.index()]
+    }
+
+    /// IF_j now: the written IF decayed by Eq. 15 once per whole decay period since it was written.
+    #[inline]
+    pub fn impact_at(&self, id: AssociationId, decay: &DecayTable, period: u32) -> f32 {
+        let i = id.index();
+        if self.modifiable[i] {
+            self.impact[i] * decay.factor(period.saturating_sub(self.written_period[i]))
+        } else {
+            self.impact[i]
+        }
+    }
+
+    /// Raw arrays for a fast scan: (written IF, written period, modifiable).
+    pub fn impact_raw(&self) -> (&[f32], &[u32], &[bool]) {
+        (&self.impact, &self.written_period, &self.modifiable)
+    }
+
+    /// Append a new association with the given IF (S0 Eq. 13).
+    pub fn insert(
+        &mut self,
+        snapshot: &Snapshot<'_>,
+        impact: f32,
+        cs: f32,
+        cycle: u64,
+        period: u32,
+        origin: Origin,
+    ) -> AssociationId {
+        assert_eq!(snapshot.anchor.len(), self.width(), "anchor width");
+        assert_eq!(snapshot.emotions.len(), 2 * self.drive_count, "emotion width");
+        let id = AssociationId(u32::try_from(self.len()).expect("at most 2^32 associations"));
+        self.anchors.extend_from_slice(snapshot.anchor);
+        self.impact.push(impact.clamp(0.0, 1.0));
+        self.written_period.push(period);
+        self.cs.push(cs);
+        self.cycle.push(cycle);
+        self.created.push(cycle);
+        self.action.push(snapshot.action.index() as u8);
+        self.prime_drive.push(snapshot.prime_drive);
+        self.autonomic.push(snapshot.autonomic.clamp(-1.0, 1.0));
+        self.emotions.extend_from_slice(snapshot.emotions);
+        let modifiable = origin != Origin::Phobia;
+        self.modifiable.push(modifiable);
+        self.origin.push(origin);
+        if !modifiable {
+            self.non_modifiable.push(id.0);
+        }
+        self.impact_bound = self.impact_bound.max(impact.clamp(0.0, 1.0));
+        id
+    }
+
+    /// Attach seeding provenance.
+    pub fn set_provenance(&mut self, id: AssociationId, provenance: Provenance) {
+        self.provenance.insert(id.0, provenance);
+    }
+
+    /// "Used to update an existing entry" (S0 M5): refresh t_j and blend AS_j and the
+    /// emotion vector toward the new snapshot at rate 1 − α. The anchor (the key) and IF are
+    /// unchanged. Non-modifiable associations are never updated.
+    pub fn update(&mut self, id: AssociationId, snapshot: &Snapshot<'_>, alpha: f32, cycle: u64) {
+        let i = id.index();
+        if !self.modifiable[i] {
+            return;
+        }
+        self.cycle[i] = cycle;
+        self.autonomic[i] = alpha * self.autonomic[i] + (1.0 - alpha) * snapshot.autonomic.clamp(-1.0, 1.0);
+        let w = 2 * self.drive_count;
+        for (old, new) in self.emotions[i * w..(i + 1) * w].iter_mut().zip(snapshot.emotions) {
+            *old = alpha * *old + (1.0 - alpha) * new;
+        }
+    }
+
+    fn write_impact(&mut self, id: AssociationId, value: f32, period: u32) -> f32 {
+        let i = id.index();
+        let v = value.clamp(0.0, 1.0);
+        self.impact[i] = v;
+        self.written_period[i] = period;
+        self.impact_bound = self.impact_bound.max(v);
+        v
+    }
+
+    /// S0 Eq. 14: IF ← α·IF + (1 − α)·SE_PD. Returns (old, new); non-modifiable ones are unchanged.
+    pub fn reinforce(&mut self, id: AssociationId, se_pd: f32, alpha: f32, decay: &DecayTable, period: u32) -> (f32, f32) {
+        let old = self.impact_at(id, decay, period);
+        if !self.modifiable[id.index()] {
+            return (old, old);
+        }
+        let new = self.write_impact(id, reinforcement_update(old, se_pd, alpha), period);
+        (old, new)
+    }
+
+    /// S0 Eq. 19: IF ← IF + ΔIF·(1 − IF), clipped to [0, 1]. Returns (old, new).
+    pub fn backpropagate(&mut self, id: AssociationId, delta: f32, decay: &DecayTable, period: u32) -> (f32, f32) {
+        let old = self.impact_at(id, decay, period);
+        if !self.modifiable[id.index()] {
+            return (old, old);
+        }
+        let new = self.write_impact(id, rbp_update(old, delta), period);
+        (old, new)
+    }
+
+    /// Set CS_j (clamped to [0, cap]); non-modifiable associations keep theirs.
+    pub fn set_cs(&mut self, id: AssociationId, cs: f32, cap: f32) {
+        if self.modifiable[id.index()] {
+            self.cs[id.index()] = cs.clamp(0.0, cap);
+        }
+    }
+}
+
+/// Build `[√λ_S·Ŝ, √λ_D·D̂]` (see the module docs).
+pub fn build_anchor(sensory_weight: f32, sensory: &[f32], drives: &[f32], out: &mut Vec<f32>) {
+    out.clear();
+    let s_norm = sensory.iter().map(|x| x * x).sum::<f32>().sqrt();
+    let ws = sensory_weight.sqrt() / s_norm.max(1e-12);
+    out.extend(sensory.iter().map(|x| if s_norm > 0.0 { x * ws } else { 0.0 }));
+    let d_norm = drives.iter().map(|x| x * x).sum::<f32>().sqrt();
+    let wd = (1.0 - sensory_weight).sqrt() / d_norm.max(DRIVE_NORM_FLOOR);
+    out.extend(drives.iter().map(|x| x * wd));
+}
+
+/// Inner product, with four accumulators so the compiler vectorises it.
+#[inline]
+pub fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f32; 8];
+    let chunks = n / 8;
+    for c in 0..chunks {
+        let (x, y) = (&a[c * 8..c * 8 + 8], &b[c * 8..c * 8 + 8]);
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s: f32 = acc.iter().sum();
+    for k in chunks * 8..n {
+        s += a[k] * b[k];
+    }
+    s
+}
+
+/// sim(AS_j, AS(t)) of S0 Eq. 16: the anchor inner product clipped to [0, 1].
+#[inline]
+pub fn similarity(a: &[f32], b: &[f32]) -> f32 {
+    dot(a, b).clamp(0.0, 1.0)
+}
+
+/// S0 Eq. 14.
+pub fn reinforcement_update(impact: f32, se_pd: f32, alpha: f32) -> f32 {
+    (alpha * impact + (1.0 - alpha) * se_pd).clamp(0.0, 1.0)
+}
+
+/// S0 Eq. 19.
+pub fn rbp_update(impact: f32, delta: f32) -> f32 {
+    (impact + delta * (1.0 - impact)).clamp(0.0, 1.0)
+}
+
+/// S0 M5.4 drive-pressure global modulation: CS_eff = CS·(1 − α_c·|DE_PD|).
+pub fn effective_cs(cs: f32, alpha_c: f32, focus: f32) -> f32 {
+    cs * (1.0 - alpha_c * focus.clamp(0.0, 1.0))
+}
+
+/// Powers of β for lazy passive decay (S0 Eq. 15 applied once per decay period).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecayTable {
+    powers: Vec<f32>,
+}
+
+impl DecayTable {
+    /// Table for the given parameters.
+    pub fn new(params: &Params) -> Self {
+        let mut powers = vec![1.0f32];
+        let mut v = 1.0f32;
+        while powers.len() < (1 << 16) {
+            v *= params.beta;
+            powers.push(v);
+            if v < 1e-9 {
+                break;
+            }
+        }
+        Self { powers }
+    }
+
+    /// β^periods.
+    #[inline]
+    pub fn factor(&self, periods: u32) -> f32 {
+        match self.powers.get(periods as usize) {
+            Some(&f) => f,
+            None => {
+                let last = *self.powers.last().unwrap_or(&0.0);
+                if last < 1e-9 { 0.0 } else { last }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn db_with(n: usize) -> (AssociationDb, DecayTable) {
+        let mut db = AssociationDb::new(2, 1, 0.5);
+        let mut a = Vec::new();
+        for i in 0..n {
+            db.build_anchor(&[1.0, i as f32], &[-0.5], &mut a);
+            let s = Snapshot { anchor: &a, action: MotorAction::Forward, prime_drive: 0, autonomic: -0.2, emotions: &[-0.5, 0.0] };
+            db.insert(&s, 0.5, 0.1, 0, 0, Origin::Experience);
+        }
+        (db, DecayTable::new(&Params::default()))
+    }
+
+    #[test]
+    fn anchor_is_weighted_unit_parts_and_self_similarity_is_one() {
+        let mut a = Vec::new();
+        build_anchor(0.7, &[3.0, 4.0], &[-0.8, 0.0], &mut a);
+        let s: f32 = a[..2].iter().map(|x| x * x).sum();
+        let d: f32 = a[2..].iter().map(|x| x * x).sum();
+        assert!((s - 0.7).abs() < 1e-6 && (d - 0.3).abs() < 1e-6);
+        assert!((similarity(&a, &a) - 1.0).abs() < 1e-6);
+        // A weak drive vector is not stretched: |D| = 0.1 < floor 0.25.
+        build_anchor(0.7, &[1.0, 0.0], &[0.1, 0.0], &mut a);
+        let d: f32 = a[2..].iter().map(|x| x * x).sum();
+        assert!((d - 0.3 * 0.16).abs() < 1e-6, "{d}");
+    }
+
+    #[test]
+    fn eq16_same_senses_different_drive_state_is_less_similar() {
+        let (mut hungry, mut thirsty) = (Vec::new(), Vec::new());
+        build_anchor(0.7, &[1.0, 0.0], &[-0.8, 0.0], &mut hungry);
+        build_anchor(0.7, &[1.0, 0.0], &[0.0, -0.8], &mut thirsty);
+        assert!((similarity(&hungry, &thirsty) - 0.7).abs() < 1e-6, "only the sensory part matches");
+        let mut sated = Vec::new();
+        build_anchor(0.7, &[1.0, 0.0], &[0.8, 0.0], &mut sated);
+        assert!((similarity(&hungry, &sated) - 0.4).abs() < 1e-6, "opposite drive sign subtracts");
+    }
+
+    #[test]
+    fn eq14_running_average() {
+        assert!((reinforcement_update(0.5, 1.0, 0.9) - 0.55).abs() < 1e-6);
+        assert!((reinforcement_update(0.5, 0.0, 0.9) - 0.45).abs() < 1e-6);
+        assert_eq!(reinforcement_update(1.0, 1.0, 0.9), 1.0);
+    }
+
+    #[test]
+    fn eq19_diminishing_returns_and_clip() {
+        assert!((rbp_update(0.2, 0.5) - 0.6).abs() < 1e-6, "0.2 + 0.5·0.8");
+        assert_eq!(rbp_update(1.0, 0.5), 1.0, "saturated gets nothing");
+        assert_eq!(rbp_update(0.5, 3.0), 1.0, "clipped");
+    }
+
+    #[test]
+    fn eq15_lazy_passive_decay_per_period() {
+        let (mut db, decay) = db_with(1);
+        let id = AssociationId(0);
+        assert_eq!(db.impact_at(id, &decay, 0), 0.5);
+        assert!((db.impact_at(id, &decay, 1) - 0.49).abs() < 1e-6, "β = 0.98 once");
+        assert!((db.impact_at(id, &decay, 10) - 0.5 * 0.98f32.powi(10)).abs() < 1e-6);
+        assert_eq!(db.impact_at(id, &decay, 100_000), 0.0, "long-forgotten");
+        // A write materialises the decayed value and restarts decay from it.
+        let (old, new) = db.backpropagate(id, 0.5, &decay, 10);
+        assert!((old - 0.5 * 0.98f32.powi(10)).abs() < 1e-6);
+        assert!((new - (old + 0.5 * (1.0 - old))).abs() < 1e-6);
+        assert_eq!(db.impact_at(id, &decay, 10), new);
+    }
+
+    #[test]
+    fn non_modifiable_partition_is_never_changed() {
+        let mut db = AssociationDb::new(2, 1, 0.5);
+        let decay = DecayTable::new(&Params::default());
+        let mut a = Vec::new();
+        db.build_anchor(&[1.0, 0.0], &[-1.0], &mut a);
+        let s = Snapshot { anchor: &a, action: MotorAction::Withdraw, prime_drive: 0, autonomic: -1.0, emotions: &[-1.0, 0.0] };
+        let id = db.insert(&s, 1.0, 0.9, 0, 0, Origin::Phobia);
+        assert_eq!(db.impact_at(id, &decay, 1_000_000), 1.0, "no passive decay");
+        assert_eq!(db.reinforce(id, 0.0, 0.9, &decay, 5).1, 1.0);
+        assert_eq!(db.backpropagate(id, 1.0, &decay, 5).1, 1.0);
+        db.set_cs(id, 0.0, 0.95);
+        assert_eq!(db.correlation_sensitivity(id), 0.9);
+        let safe = Snapshot { autonomic: 0.5, ..s };
+        db.update(id, &safe, 0.9, 99);
+        assert_eq!(db.autonomic(id), -1.0);
+        assert_eq!(db.non_modifiable().collect::<Vec<_>>(), vec![id]);
+    }
+
+    #[test]
+    fn cs_effective_floor() {
+        assert!((effective_cs(0.10, 0.5, 0.8) - 0.06).abs() < 1e-6);
+        assert_eq!(effective_cs(0.10, 0.5, 0.0), 0.10);
+    }
+
+    #[test]
+    fn update_blends_and_refreshes_time() {
+        let (mut db, _) = db_with(2);
+        let a = db.anchor(AssociationId(1)).to_vec();
+        let s = Snapshot { anchor: &a, action: MotorAction::Forward, prime_drive: 0, autonomic: 0.8, emotions: &[0.0, 1.0] };
+        db.update(AssociationId(1), &s, 0.9, 42);
+        assert_eq!(db.cycle(AssociationId(1)), 42);
+        assert!((db.autonomic(AssociationId(1)) - (0.9 * -0.2 + 0.1 * 0.8)).abs() < 1e-6);
+        assert_eq!(db.created(AssociationId(1)), 0);
+    }
+
+    #[test]
+    fn dot_matches_naive() {
+        let a: Vec<f32> = (0..37).map(|i| i as f32 * 0.1).collect();
+        let b: Vec<f32> = (0..37).map(|i| 1.0 - i as f32 * 0.01).collect();
+        let naive: f32 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((dot(&a, &b) - naive).abs() < 1e-3);
+    }
+}

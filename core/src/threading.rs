@@ -1,0 +1,128 @@
+//! Threading state (S0 M5.5, M8.3): the Threading Cache, the Executive Control Buffer, and the
+//! bookkeeping that lets the ECB advance to the next candidate when an executed one brings no
+//! BSOR+ or satiation within its patience window.
+//!
+//! A candidate that failed is remembered together with the context (anchor) it failed in; it
+//! is skipped while the agent stays in a context at least `cs_exact`-similar to that one, and
+//! becomes eligible again elsewhere ("failed here" is not "fails everywhere"; see spec-notes).
+//! The cache and the failure memory are cleared at a satiation event (M8.4).
+
+use serde::{Deserialize, Serialize};
+
+use crate::association::{AssociationId, dot};
+
+/// What the Executive Control Buffer holds (S0 Eq. 35–36 notes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(tag = "ecb", content = "association", rename_all = "snake_case")]
+pub enum EcbContent {
+    /// The real-time incoming state.
+    #[default]
+    Incoming,
+    /// A candidate re-evoked from the Threading Cache (or, undirected, a recalled association).
+    Recalled(AssociationId),
+}
+
+/// An executed learned candidate awaiting its outcome.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pending {
+    /// The association whose action was executed.
+    pub id: AssociationId,
+    /// When it was first executed in this run of cycles.
+    pub cycle: u64,
+    /// Whether it was a partial match (sim < cs_exact), which CS tightening/relaxation applies to.
+    pub partial: bool,
+    /// The anchor it was executed in.
+    pub anchor: Vec<f32>,
+}
+
+/// Everything threading carries between cycles (state, checkpointed).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ThreadingState {
+    /// The Threading Cache: ranked (id, IF·sim), at most K_TC.
+    pub cache: Vec<(AssociationId, f32)>,
+    /// The ECB.
+    pub ecb: EcbContent,
+    /// Executed candidates awaiting BSOR+ or satiation.
+    pub pending: Vec<Pending>,
+    /// Candidates that failed, with the anchor of the context they failed in.
+    pub rejected: Vec<(AssociationId, Vec<f32>)>,
+}
+
+/// Most failures remembered at once.
+const MAX_REJECTED: usize = 64;
+
+impl ThreadingState {
+    /// Whether `id` failed in a context at least `cs_exact`-similar to `anchor`.
+    pub fn is_rejected_here(&self, id: AssociationId, anchor: &[f32], cs_exact: f32) -> bool {
+        self.rejected.iter().any(|(r, a)| *r == id && dot(a, anchor) >= cs_exact)
+    }
+
+    /// Forget failures whose context the agent has left.
+    pub fn prune_rejections(&mut self, anchor: &[f32], cs_exact: f32) {
+        self.rejected.retain(|(_, a)| dot(a, anchor) >= cs_exact);
+    }
+
+    /// Note that `id` was executed now (unless already awaiting an outcome).
+    pub fn note_executed(&mut self, id: AssociationId, cycle: u64, partial: bool, anchor: &[f32]) {
+        if !self.pending.iter().any(|p| p.id == id) {
+            self.pending.push(Pending { id, cycle, partial, anchor: anchor.to_vec() });
+        }
+    }
+
+    /// Take the pending candidates whose patience ran out.
+    pub fn take_expired(&mut self, now: u64, patience: u32) -> Vec<Pending> {
+        let (expired, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.pending)
+            .into_iter()
+            .partition(|p| now >= p.cycle + patience as u64);
+        self.pending = kept;
+        expired
+    }
+
+    /// Record a failure in its context.
+    pub fn reject(&mut self, p: Pending) {
+        if self.rejected.len() == MAX_REJECTED {
+            self.rejected.remove(0);
+        }
+        self.rejected.push((p.id, p.anchor));
+    }
+
+    /// At a satiation event: clear the cache and the failure memory (M8.4) and hand back the
+    /// pending candidates, which all succeeded.
+    pub fn satiation(&mut self) -> Vec<Pending> {
+        self.cache.clear();
+        self.rejected.clear();
+        self.ecb = EcbContent::Incoming;
+        std::mem::take(&mut self.pending)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejection_is_local_to_its_context() {
+        let mut t = ThreadingState::default();
+        t.note_executed(AssociationId(7), 10, true, &[1.0, 0.0]);
+        t.note_executed(AssociationId(7), 11, true, &[1.0, 0.0]);
+        assert_eq!(t.pending.len(), 1, "one pending entry per candidate");
+        assert!(t.take_expired(14, 5).is_empty());
+        let expired = t.take_expired(15, 5);
+        assert_eq!(expired.len(), 1);
+        t.reject(expired.into_iter().next().unwrap());
+        assert!(t.is_rejected_here(AssociationId(7), &[1.0, 0.0], 0.9));
+        assert!(!t.is_rejected_here(AssociationId(7), &[0.0, 1.0], 0.9), "elsewhere it may be tried");
+        t.prune_rejections(&[0.0, 1.0], 0.9);
+        assert!(t.rejected.is_empty());
+    }
+
+    #[test]
+    fn satiation_clears_cache_and_returns_pending() {
+        let mut t = ThreadingState { cache: vec![(AssociationId(1), 0.5)], ..Default::default() };
+        t.note_executed(AssociationId(1), 0, false, &[1.0]);
+        t.reject(Pending { id: AssociationId(2), cycle: 0, partial: true, anchor: vec![1.0] });
+        let ok = t.satiation();
+        assert_eq!(ok.len(), 1);
+        assert!(t.cache.is_empty() && t.rejected.is_empty() && t.pending.is_empty());
+    }
+}
