@@ -246,6 +246,7 @@ struct Scratch {
     sensory: Vec<f32>,
     sensory_anchor: Vec<f32>,
     anchor: Vec<f32>,
+    key: Vec<f32>,
     emotions: Vec<Emotion>,
     values: Vec<f32>,
     emotion_vector: Vec<f32>,
@@ -721,8 +722,17 @@ impl Agent {
         // CS_eff = CS·(1 − α_c·|DE_PD|), |DE_PD| = ES_PD (Eq. 6); the clamp stands in for it.
         let de_pd = p.focus_clamp.unwrap_or(self.state.drives[pd].es);
         let cs_scale = 1.0 - p.alpha_c * de_pd.clamp(0.0, 1.0);
-        // The anchor state of this cycle: S(t) and the signed drive vector as felt.
-        build_anchor(p.sensory_weight, &self.scratch.sensory, values, &mut self.scratch.anchor);
+        // The anchor state of this cycle: S(t) and the signed drive vector as felt, without the
+        // derived drives (AS, anger, fear): they are functions of the others and of recall
+        // itself, and a key that recall changes would make matching self-referential
+        // (spec-notes).
+        let key = &mut self.scratch.key;
+        key.clear();
+        key.extend_from_slice(values);
+        for i in [self.derived.stress, self.derived.anger, self.derived.fear].into_iter().flatten() {
+            key[i] = 0.0;
+        }
+        build_anchor(p.sensory_weight, &self.scratch.sensory, key, &mut self.scratch.anchor);
         (pd, focus, theta, directed, cs_scale)
     }
 
@@ -941,31 +951,43 @@ impl Agent {
         let mut rbp = None;
         if let Some(i) = trigger {
             let se = self.scratch.emotions[i].satiation;
+            let secondary = Some(i) == self.derived.stress;
             for (id, t_j) in self.state.temporal_buffer.entries().collect::<Vec<_>>() {
+                // Only snapshots taken in pursuit of the satiated drive are credited, unless the
+                // event is Autonomic Stress relief (secondary reinforcement from any drive).
+                if p.rbp_prime_drive_only && !secondary && self.state.db.prime_drive(id) as usize != i {
+                    continue;
+                }
                 let delta = rbp_increment(p.gamma, t_star, t_j, se);
+                self.state.db.retag_autonomic(id, delta, se);
                 let (old, new) = self.state.db.backpropagate(id, delta, &self.decay, period);
                 debug_assert!((new - rbp_update(old, delta)).abs() < 1e-6 || !self.state.db.is_modifiable(id));
                 self.record.if_updates.push(IfUpdate { id, old, new, cause: IfCause::Backpropagation });
             }
             rbp = Some(RbpEvent { drive: i, satiation: se });
         }
-        let bsor_plus = matches!(bsor.in_force, Some((_, BsorSign::Positive))) && bsor.activation > 0.0;
-        let success = rbp.is_some() || bsor_plus;
+        // M5.4: satiation within the window tightens a partial match's CS, its absence relaxes
+        // it; M5.5: a candidate with neither satiation nor BSOR+ is abandoned (ECB advances).
+        if matches!(bsor.in_force, Some((_, BsorSign::Positive))) && bsor.activation > 0.0 {
+            self.state.threading.note_bsor_plus();
+        }
         let mut outcome: Vec<(crate::threading::Pending, bool)> = Vec::new();
-        if success {
-            let ok = if rbp.is_some() { self.state.threading.satiation() } else { std::mem::take(&mut self.state.threading.pending) };
-            outcome.extend(ok.into_iter().map(|p| (p, true)));
+        // Success is satiation of the drive being pursued; AS relief alone (secondary
+        // reinforcement) credits the buffer but does not settle the candidates.
+        let primary = rbp.is_some_and(|e| Some(e.drive) != self.derived.stress);
+        if primary {
+            outcome.extend(self.state.threading.satiation().into_iter().map(|p| (p, true)));
         }
         outcome.extend(self.state.threading.take_expired(t_star, p.ecb_patience).into_iter().map(|p| (p, false)));
-        for (pending, ok) in outcome {
+        for (pending, satiated) in outcome {
             let id = pending.id;
             if pending.partial {
                 let cs = self.state.db.correlation_sensitivity(id);
-                let new = if ok { cs + p.cs_tighten } else { cs - p.cs_relax };
+                let new = if satiated { cs + p.cs_tighten } else { cs - p.cs_relax };
                 self.state.db.set_cs(id, new, p.cs_max);
                 self.record.cs_updates.push((id, self.state.db.correlation_sensitivity(id)));
             }
-            if !ok {
+            if !satiated && !pending.bsor_plus {
                 self.state.threading.reject(pending);
             }
         }

@@ -364,6 +364,16 @@ impl AssociationDb {
         (old, new)
     }
 
+    /// Secondary reinforcement (S0 M10.2): a cue followed by satiation comes to evoke relief.
+    /// Moves AS_j toward the satiation value `se` by the RBP increment `delta`.
+    pub fn retag_autonomic(&mut self, id: AssociationId, delta: f32, se: f32) {
+        let i = id.index();
+        if self.modifiable[i] {
+            let d = delta.clamp(0.0, 1.0);
+            self.autonomic[i] = (self.autonomic[i] + d * (se - self.autonomic[i])).clamp(-1.0, 1.0);
+        }
+    }
+
     /// Set CS_j (clamped to [0, cap]); non-modifiable associations keep theirs.
     pub fn set_cs(&mut self, id: AssociationId, cs: f32, cap: f32) {
         if self.modifiable[id.index()] {

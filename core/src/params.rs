@@ -84,6 +84,8 @@ macro_rules! numeric_params {
             pub threading_enabled: bool,
             /// Clamp Focus to this value instead of |D_PD| (S1 §6.4 focus-clamp study).
             pub focus_clamp: Option<f32>,
+            /// RBP credits only buffered snapshots stored under the satiated drive (spec-notes).
+            pub rbp_prime_drive_only: bool,
         }
 
         impl Default for Params {
@@ -94,6 +96,7 @@ macro_rules! numeric_params {
                     bonding_satiation: BondingSatiation::Rate,
                     threading_enabled: true,
                     focus_clamp: None,
+                    rbp_prime_drive_only: true,
                 }
             }
         }

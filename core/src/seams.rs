@@ -111,7 +111,8 @@ pub trait CandidateRetrieval {
 /// Gut feel (S3.3; serial: S-match sum; Plane 2: NGA).
 pub trait GutFeel {
     /// GF(t) ∈ [−1, 1]: the IF-weighted aggregate of the stored autonomic emotions of every
-    /// association whose sensory similarity to `sensory_query` is at least `threshold`.
+    /// association whose sensory similarity to `sensory_query` is at least `threshold`
+    /// (see [`gut_feel_from_sums`] for the exact form).
     /// `sensory_query` is the sensory part of the anchor, √λ_S·Ŝ.
     fn gut_feel(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], threshold: f32) -> f32;
 
@@ -221,7 +222,7 @@ impl GutFeel for SerialScan {
             // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
             if s / lambda >= threshold {
                 let f = if modifiable[j] { impact[j] * decay.factor(period.saturating_sub(written[j])) } else { impact[j] };
-                acc += f * autonomic[j];
+                acc += f * f * autonomic[j];
                 weight += f;
             }
         }
@@ -234,10 +235,11 @@ impl GutFeel for SerialScan {
     }
 }
 
-/// S3.3 normalised: Σ IF_j·AS_j / max(1, Σ IF_j) — the plain sum while the matched IF mass
-/// is below 1, the IF-weighted mean beyond (see spec-notes), so GF stays in [−1, 1].
+/// S3.3 normalised: GF = Σ IF_j·(IF_j·AS_j) / Σ IF_j, the IF-weighted mean of the terms
+/// IF_j·AS_j of S3.3, so that GF stays in [−1, 1], weak memories give a weak gut feel and the
+/// count of matches does not inflate it (see spec-notes). `weighted_sum` is Σ IF_j²·AS_j.
 pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
-    (weighted_sum / impact_sum.max(1.0)).clamp(-1.0, 1.0)
+    if impact_sum > 0.0 { (weighted_sum / impact_sum).clamp(-1.0, 1.0) } else { 0.0 }
 }
 
 impl CandidateRetrieval for SerialScan {

@@ -2,6 +2,10 @@
 //! bookkeeping that lets the ECB advance to the next candidate when an executed one brings no
 //! BSOR+ or satiation within its patience window.
 //!
+//! Two outcomes are tracked, as S0 distinguishes them: a candidate with no satiation within
+//! the window has its CS relaxed (M5.4 relaxation rule), and one that also brought no BSOR+
+//! is abandoned so the ECB advances to the next (M5.5); satiation tightens CS.
+//!
 //! A candidate that failed is remembered together with the context (anchor) it failed in; it
 //! is skipped while the agent stays in a context at least `cs_exact`-similar to that one, and
 //! becomes eligible again elsewhere ("failed here" is not "fails everywhere"; see spec-notes).
@@ -33,6 +37,8 @@ pub struct Pending {
     pub partial: bool,
     /// The anchor it was executed in.
     pub anchor: Vec<f32>,
+    /// Whether a BSOR+ followed (the imagined trajectory looked viable).
+    pub bsor_plus: bool,
 }
 
 /// Everything threading carries between cycles (state, checkpointed).
@@ -65,7 +71,14 @@ impl ThreadingState {
     /// Note that `id` was executed now (unless already awaiting an outcome).
     pub fn note_executed(&mut self, id: AssociationId, cycle: u64, partial: bool, anchor: &[f32]) {
         if !self.pending.iter().any(|p| p.id == id) {
-            self.pending.push(Pending { id, cycle, partial, anchor: anchor.to_vec() });
+            self.pending.push(Pending { id, cycle, partial, anchor: anchor.to_vec(), bsor_plus: false });
+        }
+    }
+
+    /// A BSOR+ this cycle: every pending candidate looked viable.
+    pub fn note_bsor_plus(&mut self) {
+        for p in &mut self.pending {
+            p.bsor_plus = true;
         }
     }
 
@@ -120,7 +133,7 @@ mod tests {
     fn satiation_clears_cache_and_returns_pending() {
         let mut t = ThreadingState { cache: vec![(AssociationId(1), 0.5)], ..Default::default() };
         t.note_executed(AssociationId(1), 0, false, &[1.0]);
-        t.reject(Pending { id: AssociationId(2), cycle: 0, partial: true, anchor: vec![1.0] });
+        t.reject(Pending { id: AssociationId(2), cycle: 0, partial: true, anchor: vec![1.0], bsor_plus: false });
         let ok = t.satiation();
         assert_eq!(ok.len(), 1);
         assert!(t.cache.is_empty() && t.rejected.is_empty() && t.pending.is_empty());
