@@ -1,2 +1,107 @@
-//! Placeholder, replaced by the cycle benchmark.
-fn main() {}
+//! One full logic-loop cycle of the serial reference with N = 20 drives and |A| = 10⁴, 10⁵
+//! and 10⁶ associations (issue: at least 100× the paper's 8 ms at 10⁴, i.e. under 80 µs).
+//!
+//! Run with `cargo bench -p xmmm-core --bench cycle`. The database is filled directly with
+//! clustered synthetic associations (20 clusters of sensory states, skewed IF), so building
+//! it does not take |A| cycles.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use xmmm_core::agent::AgentSpec;
+use xmmm_core::association::{AssociationDb, Origin, Snapshot};
+use xmmm_core::drive::{ControlLaw, DriveClass, DriveSpec};
+use xmmm_core::world::{ChannelSpec, Modality, MotorAction, NoTutor, Percept, PerceptSpec};
+use xmmm_core::{Agent, Params};
+
+const SENSORY: usize = 44;
+const DRIVES: usize = 20;
+
+fn spec() -> (AgentSpec, PerceptSpec) {
+    let sensory = (0..SENSORY).map(|i| ChannelSpec::new(format!("s.{i}"), "", Modality::Visual, "eyes")).collect();
+    let body = (0..DRIVES).map(|i| ChannelSpec::new(format!("b.{i}"), "", Modality::Interoceptive, "gut")).collect();
+    let mut drives: Vec<DriveSpec> = (0..DRIVES - 3)
+        .map(|i| DriveSpec {
+            name: format!("d{i}"),
+            class: DriveClass::Homeostatic,
+            region: "gut".into(),
+            law: ControlLaw::Proxy { intake_channel: format!("b.{i}"), rise_per_s: 0.01 * (1 + i % 5) as f32, intake_per_s: 0.5, gustatory_delay_s: 2.0 },
+            stress_weight: None,
+            es_rate_max_per_s: None,
+            initial_cv: 0.05 * (i % 10) as f32,
+        })
+        .collect();
+    for (name, law) in [("autonomic_stress", ControlLaw::AutonomicStress), ("anger", ControlLaw::Anger), ("fear", ControlLaw::Fear)] {
+        drives.push(DriveSpec { name: name.into(), class: DriveClass::Allostatic, region: "chest".into(), law, stress_weight: None, es_rate_max_per_s: None, initial_cv: 0.0 });
+    }
+    (AgentSpec { drives, couplings: vec![], reflexes: vec![] }, PerceptSpec { sensory, body })
+}
+
+fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
+    let (aspec, pspec) = spec();
+    let params = Params::default();
+    let mut agent = Agent::new(params.clone(), aspec, pspec, 7).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
+    let centres: Vec<Vec<f32>> = (0..20).map(|_| (0..SENSORY).map(|_| if rng.random::<f32>() < 0.3 { rng.random() } else { 0.0 }).collect()).collect();
+    let mut db = AssociationDb::new(SENSORY, DRIVES, params.sensory_weight);
+    let mut anchor = Vec::new();
+    let emotions = vec![0.0; 2 * DRIVES];
+    for j in 0..n {
+        let c = &centres[j % centres.len()];
+        let s: Vec<f32> = c.iter().map(|&x| (x + 0.1 * rng.random::<f32>()).min(1.0)).collect();
+        let d: Vec<f32> = (0..DRIVES).map(|_| -rng.random::<f32>() * 0.5).collect();
+        db.build_anchor(&s, &d, &mut anchor);
+        let snap = Snapshot { anchor: &anchor, action: MotorAction::ALL[j % 5], prime_drive: (j % 17) as u8, autonomic: rng.random::<f32>() - 0.5, emotions: &emotions };
+        // Skewed IF: most associations are weak, a few strong.
+        let impact = rng.random::<f32>().powi(4);
+        db.insert(&snap, impact, 0.1, 0, 0, Origin::Experience);
+    }
+    let mut state = agent.state().clone();
+    state.db = db;
+    agent.restore_state(state).unwrap();
+    let percepts = (0..64)
+        .map(|k| Percept {
+            sensory: centres[k % centres.len()].iter().map(|&x| (x + 0.05).min(1.0)).collect(),
+            body: (0..DRIVES).map(|i| if (i + k) % 9 == 0 { 1.0 } else { 0.0 }).collect(),
+        })
+        .collect();
+    (agent, percepts)
+}
+
+fn cycle(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cycle");
+    group.sample_size(20);
+    for n in [10_000usize, 100_000, 1_000_000] {
+        let (agent, percepts) = agent_with(n);
+        let mut probe = agent_clone(&agent);
+        for p in percepts.iter().take(20) {
+            probe.step(p, &mut NoTutor).unwrap();
+        }
+        eprintln!("|A| = {n}: stage times of one cycle {:?}, mode {:?}", probe.record().timings, probe.record().mode);
+        group.throughput(Throughput::Elements(1));
+        group.bench_with_input(BenchmarkId::new("serial_n20", n), &n, |b, _| {
+            // Each iteration is one cycle; the database grows by at most one per cycle, so
+            // restart from the same agent for every batch.
+            b.iter_batched_ref(
+                || (agent_clone(&agent), 0usize),
+                |(a, k)| {
+                    let p = &percepts[*k % percepts.len()];
+                    *k += 1;
+                    a.step(p, &mut NoTutor).unwrap().action
+                },
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+fn agent_clone(a: &Agent) -> Agent {
+    let mut b = Agent::new(a.params().clone(), a.spec().clone(), a.percept_spec().clone(), 7).unwrap();
+    b.restore_state(a.state().clone()).unwrap();
+    b.reserve_associations(1024);
+    b
+}
+
+criterion_group!(benches, cycle);
+criterion_main!(benches);

@@ -17,7 +17,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::association::{
-    AssociationDb, AssociationId, DecayTable, Origin, Provenance, Snapshot, build_anchor, dot, rbp_update,
+    AssociationDb, AssociationId, DecayTable, Origin, Provenance, Snapshot, build_anchor, dot, push_drive_part,
+    push_sensory_part, rbp_update,
 };
 use crate::bsor::{BsorOutput, BsorSign, BsorState, enhance_deprivation, enhance_satiation};
 use crate::drive::{self, Coupling, DerivedIndex, Drive, DriveClass, DriveSpec, DriveState, Law};
@@ -367,6 +368,11 @@ impl Agent {
         })
     }
 
+    /// Reserve room for `additional` more associations (avoids reallocation pauses).
+    pub fn reserve_associations(&mut self, additional: usize) {
+        self.state.db.reserve(additional);
+    }
+
     /// Plug accelerator planes into the seams.
     pub fn set_planes(&mut self, planes: Planes) {
         self.planes = planes;
@@ -627,14 +633,7 @@ impl Agent {
     fn gut_feel_stage(&mut self) -> f32 {
         let db = &self.state.db;
         self.scratch.sensory_anchor.clear();
-        let lambda = self.params.sensory_weight;
-        let norm = self.scratch.sensory.iter().map(|x| x * x).sum::<f32>().sqrt();
-        if norm > 0.0 {
-            let k = lambda.sqrt() / norm;
-            self.scratch.sensory_anchor.extend(self.scratch.sensory.iter().map(|x| x * k));
-        } else {
-            self.scratch.sensory_anchor.resize(self.scratch.sensory.len(), 0.0);
-        }
+        push_sensory_part(self.params.sensory_weight, &self.scratch.sensory, &mut self.scratch.sensory_anchor);
         if db.is_empty() {
             return 0.0;
         }
@@ -732,7 +731,10 @@ impl Agent {
         for i in [self.derived.stress, self.derived.anger, self.derived.fear].into_iter().flatten() {
             key[i] = 0.0;
         }
-        build_anchor(p.sensory_weight, &self.scratch.sensory, key, &mut self.scratch.anchor);
+        let anchor = &mut self.scratch.anchor;
+        anchor.clear();
+        anchor.extend_from_slice(&self.scratch.sensory_anchor);
+        push_drive_part(p.sensory_weight, key, anchor);
         (pd, focus, theta, directed, cs_scale)
     }
 
@@ -814,8 +816,12 @@ impl Agent {
         let pd8 = pd as u8;
         let wanted = k_tc + self.state.threading.rejected.len();
         self.retrieve(Some(pd8), cs_scale, wanted);
-        // Threading: follow association similarity from the cache of the last cycle.
-        if p.threading_enabled && !self.state.db.is_empty() {
+        // Threading: follow association similarity from the cache of the last cycle. With the
+        // serial exact scan for retrieval, threading cannot add a candidate that the exact top-k
+        // lacks (the Linking Algorithm re-scores everything against the current anchor), so
+        // the serial threading step is only run beside an approximate retrieval plane.
+        let threading_adds = self.planes.retrieval.is_some() || self.planes.threading.is_some();
+        if p.threading_enabled && threading_adds && !self.state.db.is_empty() {
             let seeds: Vec<AssociationId> = self.state.threading.cache.iter().map(|c| c.0).collect();
             if !seeds.is_empty() {
                 let view = AssociationView::new(&self.state.db, &self.decay, self.period(), self.state.cycle);

@@ -281,6 +281,23 @@ impl AssociationDb {
         (&self.impact, &self.written_period, &self.modifiable)
     }
 
+    /// Reserve room for `additional` more associations in every array.
+    pub fn reserve(&mut self, additional: usize) {
+        let (w, e) = (self.width(), 2 * self.drive_count);
+        self.anchors.reserve(additional * w);
+        self.emotions.reserve(additional * e);
+        self.impact.reserve(additional);
+        self.written_period.reserve(additional);
+        self.cs.reserve(additional);
+        self.cycle.reserve(additional);
+        self.created.reserve(additional);
+        self.action.reserve(additional);
+        self.prime_drive.reserve(additional);
+        self.autonomic.reserve(additional);
+        self.modifiable.reserve(additional);
+        self.origin.reserve(additional);
+    }
+
     /// Append a new association with the given IF (S0 Eq. 13).
     pub fn insert(
         &mut self,
@@ -385,30 +402,44 @@ impl AssociationDb {
 /// Build `[√λ_S·Ŝ, √λ_D·D̂]` (see the module docs).
 pub fn build_anchor(sensory_weight: f32, sensory: &[f32], drives: &[f32], out: &mut Vec<f32>) {
     out.clear();
-    let s_norm = sensory.iter().map(|x| x * x).sum::<f32>().sqrt();
-    let ws = sensory_weight.sqrt() / s_norm.max(1e-12);
-    out.extend(sensory.iter().map(|x| if s_norm > 0.0 { x * ws } else { 0.0 }));
-    let d_norm = drives.iter().map(|x| x * x).sum::<f32>().sqrt();
-    let wd = (1.0 - sensory_weight).sqrt() / d_norm.max(DRIVE_NORM_FLOOR);
-    out.extend(drives.iter().map(|x| x * wd));
+    push_sensory_part(sensory_weight, sensory, out);
+    push_drive_part(sensory_weight, drives, out);
 }
 
-/// Inner product, with four accumulators so the compiler vectorises it.
+/// Append √λ_S·Ŝ, the sensory part of an anchor.
+pub fn push_sensory_part(sensory_weight: f32, sensory: &[f32], out: &mut Vec<f32>) {
+    let norm = sensory.iter().map(|x| x * x).sum::<f32>().sqrt();
+    if norm > 0.0 {
+        let k = sensory_weight.sqrt() / norm;
+        out.extend(sensory.iter().map(|x| x * k));
+    } else {
+        out.extend(std::iter::repeat_n(0.0, sensory.len()));
+    }
+}
+
+/// Append √λ_D·D̂, the drive part of an anchor (D divided by max(|D|, floor)).
+pub fn push_drive_part(sensory_weight: f32, drives: &[f32], out: &mut Vec<f32>) {
+    let norm = drives.iter().map(|x| x * x).sum::<f32>().sqrt();
+    let k = (1.0 - sensory_weight).sqrt() / norm.max(DRIVE_NORM_FLOOR);
+    out.extend(drives.iter().map(|x| x * k));
+}
+
+/// Inner product, with eight accumulators so the compiler vectorises it.
 #[inline]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0f32; 8];
-    let chunks = n / 8;
-    for c in 0..chunks {
-        let (x, y) = (&a[c * 8..c * 8 + 8], &b[c * 8..c * 8 + 8]);
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
         for k in 0..8 {
             acc[k] += x[k] * y[k];
         }
     }
-    let mut s: f32 = acc.iter().sum();
-    for k in chunks * 8..n {
-        s += a[k] * b[k];
+    let mut s = (acc[0] + acc[4]) + (acc[1] + acc[5]) + (acc[2] + acc[6]) + (acc[3] + acc[7]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
     }
     s
 }

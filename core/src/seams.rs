@@ -161,14 +161,16 @@ pub fn exact_nearest(
 /// The serial reference for every seam: exact linear scans.
 ///
 /// Within one cycle, [`GutFeel::gut_feel`] computes every association's sensory inner
-/// product, and [`CandidateRetrieval::candidates`] reuses them when its query's sensory part
-/// is the same, computing only the drive part; `nearest` reuses the full similarities.
+/// product and current IF once; [`CandidateRetrieval::candidates`] and `nearest` reuse them
+/// when their query's sensory part is the same, computing only the drive part for the
+/// associations that pass the cheap filters (prime drive, IF floor, action) first.
 #[derive(Debug, Default, Clone)]
 pub struct SerialScan {
     sensory_query: Vec<f32>,
     sensory_dots: Vec<f32>,
-    full_anchor: Vec<f32>,
-    full_sims: Vec<f32>,
+    impacts: Vec<f32>,
+    /// (len, period) the cache was computed for.
+    cached_for: Option<(usize, u32)>,
     heap: Vec<(f32, u32)>,
 }
 
@@ -178,55 +180,52 @@ impl SerialScan {
         Self::default()
     }
 
-    /// Full similarities for `anchor` over the whole database, reusing this cycle's cached
-    /// sensory products when the sensory part matches.
-    fn full_similarities(&mut self, db: &AssociationDb, anchor: &[f32]) {
-        if self.full_anchor == anchor && self.full_sims.len() == db.len() {
-            return;
-        }
+    /// Whether this cycle's cached sensory products and IFs serve a query with `anchor`.
+    fn cache_serves(&self, view: &AssociationView<'_>, anchor: &[f32]) -> bool {
+        let ws = view.db().sensory_width();
+        self.cached_for == Some((view.len(), view.period())) && self.sensory_query[..] == anchor[..ws]
+    }
+
+    /// Fill the cache: sensory products and current IF of every association.
+    fn fill(&mut self, view: &AssociationView<'_>, sensory_query: &[f32]) {
+        let db = view.db();
         let (w, ws) = (db.width(), db.sensory_width());
-        let reuse = self.sensory_dots.len() == db.len() && self.sensory_query == anchor[..ws];
-        self.full_sims.clear();
-        self.full_sims.reserve(db.len());
-        if reuse {
-            let qd = &anchor[ws..];
-            for (row, s) in db.anchors().chunks_exact(w).zip(&self.sensory_dots) {
-                self.full_sims.push(s + dot(qd, &row[ws..]));
-            }
-        } else {
-            for row in db.anchors().chunks_exact(w) {
-                self.full_sims.push(dot(anchor, row));
-            }
+        let (impact, written, modifiable) = db.impact_raw();
+        let (decay, period) = (view.decay(), view.period());
+        self.sensory_query.clear();
+        self.sensory_query.extend_from_slice(sensory_query);
+        self.sensory_dots.clear();
+        self.impacts.clear();
+        self.sensory_dots.extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
+        self.impacts.extend((0..db.len()).map(|j| {
+            if modifiable[j] { impact[j] * decay.factor(period.saturating_sub(written[j])) } else { impact[j] }
+        }));
+        self.cached_for = Some((db.len(), period));
+    }
+
+    /// Make sure the cache serves `anchor`, computing it if not.
+    fn ensure(&mut self, view: &AssociationView<'_>, anchor: &[f32]) {
+        if !self.cache_serves(view, anchor) {
+            let ws = view.db().sensory_width();
+            self.fill(view, &anchor[..ws]);
         }
-        self.full_anchor.clear();
-        self.full_anchor.extend_from_slice(anchor);
     }
 }
 
 impl GutFeel for SerialScan {
     fn gut_feel(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], threshold: f32) -> f32 {
+        self.fill(view, sensory_query);
         let db = view.db();
-        let (w, ws) = (db.width(), db.sensory_width());
         let lambda = db.sensory_weight().max(1e-12);
-        self.sensory_query.clear();
-        self.sensory_query.extend_from_slice(sensory_query);
-        self.sensory_dots.clear();
-        self.sensory_dots.reserve(db.len());
-        let (impact, written, modifiable) = db.impact_raw();
         let autonomic = db.autonomic_raw();
-        let (decay, period) = (view.decay(), view.period());
         let (mut acc, mut weight) = (0.0f32, 0.0f32);
-        for (j, row) in db.anchors().chunks_exact(w).enumerate() {
-            let s = dot(sensory_query, &row[..ws]);
-            self.sensory_dots.push(s);
+        for ((&s, &f), &a) in self.sensory_dots.iter().zip(&self.impacts).zip(autonomic) {
             // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
-            if s / lambda >= threshold {
-                let f = if modifiable[j] { impact[j] * decay.factor(period.saturating_sub(written[j])) } else { impact[j] };
-                acc += f * f * autonomic[j];
+            if s >= threshold * lambda {
+                acc += f * f * a;
                 weight += f;
             }
         }
-        self.full_anchor.clear();
         gut_feel_from_sums(acc, weight)
     }
 
@@ -244,26 +243,20 @@ pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
 
 impl CandidateRetrieval for SerialScan {
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+        self.ensure(view, query.anchor);
         let db = view.db();
-        self.full_similarities(db, query.anchor);
-        let (impact, written, modifiable) = db.impact_raw();
-        let (pds, cs) = (db.prime_drives_raw(), db.cs_raw());
-        let (decay, period) = (view.decay(), view.period());
+        let (w, ws) = (db.width(), db.sensory_width());
+        let (pds, cs, anchors) = (db.prime_drives_raw(), db.cs_raw(), db.anchors());
+        let qd = &query.anchor[ws..];
         let k = query.k.max(1);
         self.heap.clear();
         let mut worst = f32::NEG_INFINITY;
-        for (j, &s) in self.full_sims.iter().enumerate() {
-            if let Some(pd) = query.prime_drive
-                && pds[j] != pd
-            {
+        for (j, (&sd, &f)) in self.sensory_dots.iter().zip(&self.impacts).enumerate() {
+            if f < query.min_impact || query.prime_drive.is_some_and(|pd| pds[j] != pd) {
                 continue;
             }
-            let s = s.clamp(0.0, 1.0);
+            let s = (sd + dot(qd, &anchors[j * w + ws..(j + 1) * w])).clamp(0.0, 1.0);
             if s < cs[j] * query.cs_scale {
-                continue;
-            }
-            let f = if modifiable[j] { impact[j] * decay.factor(period.saturating_sub(written[j])) } else { impact[j] };
-            if f < query.min_impact {
                 continue;
             }
             let score = f * s;
@@ -282,15 +275,21 @@ impl CandidateRetrieval for SerialScan {
     }
 
     fn nearest(&mut self, view: &AssociationView<'_>, anchor: &[f32], prime_drive: u8, action: u8, min_similarity: f32) -> Option<AssociationId> {
-        let db = view.db();
-        if !(self.full_anchor == anchor && self.full_sims.len() == db.len()) {
+        if !self.cache_serves(view, anchor) {
             return exact_nearest(view, anchor, prime_drive, action, min_similarity);
         }
-        let (pds, acts) = (db.prime_drives_raw(), db.actions_raw());
+        let db = view.db();
+        let (w, ws) = (db.width(), db.sensory_width());
+        let (pds, acts, anchors) = (db.prime_drives_raw(), db.actions_raw(), db.anchors());
         let (_, _, modifiable) = db.impact_raw();
+        let qd = &anchor[ws..];
         let mut best: Option<(f32, u32)> = None;
-        for (j, &s) in self.full_sims.iter().enumerate() {
-            if s >= min_similarity && pds[j] == prime_drive && acts[j] == action && modifiable[j] && best.is_none_or(|(b, _)| s > b) {
+        for (j, &sd) in self.sensory_dots.iter().enumerate() {
+            if pds[j] != prime_drive || acts[j] != action || !modifiable[j] || sd + 1.0 - db.sensory_weight() < min_similarity {
+                continue;
+            }
+            let s = sd + dot(qd, &anchors[j * w + ws..(j + 1) * w]);
+            if s >= min_similarity && best.is_none_or(|(b, _)| s > b) {
                 best = Some((s, j as u32));
             }
         }
