@@ -18,23 +18,51 @@ const SENSORY: usize = 44;
 const DRIVES: usize = 20;
 
 fn spec() -> (AgentSpec, PerceptSpec) {
-    let sensory = (0..SENSORY).map(|i| ChannelSpec::new(format!("s.{i}"), "", Modality::Visual, "eyes")).collect();
-    let body = (0..DRIVES).map(|i| ChannelSpec::new(format!("b.{i}"), "", Modality::Interoceptive, "gut")).collect();
+    let sensory = (0..SENSORY)
+        .map(|i| ChannelSpec::new(format!("s.{i}"), "", Modality::Visual, "eyes"))
+        .collect();
+    let body = (0..DRIVES)
+        .map(|i| ChannelSpec::new(format!("b.{i}"), "", Modality::Interoceptive, "gut"))
+        .collect();
     let mut drives: Vec<DriveSpec> = (0..DRIVES - 3)
         .map(|i| DriveSpec {
             name: format!("d{i}"),
             class: DriveClass::Homeostatic,
             region: "gut".into(),
-            law: ControlLaw::Proxy { intake_channel: format!("b.{i}"), rise_per_s: 0.01 * (1 + i % 5) as f32, intake_per_s: 0.5, gustatory_delay_s: 2.0 },
+            law: ControlLaw::Proxy {
+                intake_channel: format!("b.{i}"),
+                rise_per_s: 0.01 * (1 + i % 5) as f32,
+                intake_per_s: 0.5,
+                gustatory_delay_s: 2.0,
+            },
             stress_weight: None,
             es_rate_max_per_s: None,
             initial_cv: 0.05 * (i % 10) as f32,
         })
         .collect();
-    for (name, law) in [("autonomic_stress", ControlLaw::AutonomicStress), ("anger", ControlLaw::Anger), ("fear", ControlLaw::Fear)] {
-        drives.push(DriveSpec { name: name.into(), class: DriveClass::Allostatic, region: "chest".into(), law, stress_weight: None, es_rate_max_per_s: None, initial_cv: 0.0 });
+    for (name, law) in [
+        ("autonomic_stress", ControlLaw::AutonomicStress),
+        ("anger", ControlLaw::Anger),
+        ("fear", ControlLaw::Fear),
+    ] {
+        drives.push(DriveSpec {
+            name: name.into(),
+            class: DriveClass::Allostatic,
+            region: "chest".into(),
+            law,
+            stress_weight: None,
+            es_rate_max_per_s: None,
+            initial_cv: 0.0,
+        });
     }
-    (AgentSpec { drives, couplings: vec![], reflexes: vec![] }, PerceptSpec { sensory, body })
+    (
+        AgentSpec {
+            drives,
+            couplings: vec![],
+            reflexes: vec![],
+        },
+        PerceptSpec { sensory, body },
+    )
 }
 
 fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
@@ -42,7 +70,13 @@ fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
     let params = Params::default();
     let mut agent = Agent::new(params.clone(), aspec, pspec, 7).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
-    let centres: Vec<Vec<f32>> = (0..20).map(|_| (0..SENSORY).map(|_| if rng.random::<f32>() < 0.3 { rng.random() } else { 0.0 }).collect()).collect();
+    let centres: Vec<Vec<f32>> = (0..20)
+        .map(|_| {
+            (0..SENSORY)
+                .map(|_| if rng.random::<f32>() < 0.3 { rng.random() } else { 0.0 })
+                .collect()
+        })
+        .collect();
     let mut db = AssociationDb::new(SENSORY, DRIVES, params.sensory_weight);
     let mut anchor = Vec::new();
     let emotions = vec![0.0; 2 * DRIVES];
@@ -51,7 +85,13 @@ fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
         let s: Vec<f32> = c.iter().map(|&x| (x + 0.1 * rng.random::<f32>()).min(1.0)).collect();
         let d: Vec<f32> = (0..DRIVES).map(|_| -rng.random::<f32>() * 0.5).collect();
         db.build_anchor(&s, &d, &mut anchor);
-        let snap = Snapshot { anchor: &anchor, action: MotorAction::ALL[j % 5], prime_drive: (j % 17) as u8, autonomic: rng.random::<f32>() - 0.5, emotions: &emotions };
+        let snap = Snapshot {
+            anchor: &anchor,
+            action: MotorAction::ALL[j % 5],
+            prime_drive: (j % 17) as u8,
+            autonomic: rng.random::<f32>() - 0.5,
+            emotions: &emotions,
+        };
         // Skewed IF: most associations are weak, a few strong.
         let impact = rng.random::<f32>().powi(4);
         db.insert(&snap, impact, 0.1, 0, 0, Origin::Experience);
@@ -61,7 +101,10 @@ fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
     agent.restore_state(state).unwrap();
     let percepts = (0..64)
         .map(|k| Percept {
-            sensory: centres[k % centres.len()].iter().map(|&x| (x + 0.05).min(1.0)).collect(),
+            sensory: centres[k % centres.len()]
+                .iter()
+                .map(|&x| (x + 0.05).min(1.0))
+                .collect(),
             body: (0..DRIVES).map(|i| if (i + k) % 9 == 0 { 1.0 } else { 0.0 }).collect(),
         })
         .collect();
@@ -77,7 +120,11 @@ fn cycle(c: &mut Criterion) {
         for p in percepts.iter().take(20) {
             probe.step(p, &mut NoTutor).unwrap();
         }
-        eprintln!("|A| = {n}: stage times of one cycle {:?}, mode {:?}", probe.record().timings, probe.record().mode);
+        eprintln!(
+            "|A| = {n}: stage times of one cycle {:?}, mode {:?}",
+            probe.record().timings,
+            probe.record().mode
+        );
         group.throughput(Throughput::Elements(1));
         group.bench_with_input(BenchmarkId::new("serial_n20", n), &n, |b, _| {
             // Each iteration is one cycle; the database grows by at most one per cycle, so

@@ -278,11 +278,14 @@ pub struct Agent {
 }
 
 fn drive_index(names: &[String], owner: &str, key: &'static str, name: &str) -> Result<usize, SpecError> {
-    names.iter().position(|n| n == name).ok_or_else(|| SpecError::UnknownDrive {
-        owner: owner.to_string(),
-        key,
-        drive: name.to_string(),
-    })
+    names
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| SpecError::UnknownDrive {
+            owner: owner.to_string(),
+            key,
+            drive: name.to_string(),
+        })
 }
 
 impl Agent {
@@ -318,9 +321,18 @@ impl Agent {
             .map(|c| {
                 let owner = format!("coupling {} → {}", c.from, c.to);
                 if !(0.0..=1.0).contains(&c.alpha) {
-                    return Err(SpecError::BadValue { owner, key: "alpha", value: c.alpha, allowed: "a value in [0, 1]" });
+                    return Err(SpecError::BadValue {
+                        owner,
+                        key: "alpha",
+                        value: c.alpha,
+                        allowed: "a value in [0, 1]",
+                    });
                 }
-                Ok((drive_index(&names, &owner, "to", &c.to)?, drive_index(&names, &owner, "from", &c.from)?, c.alpha))
+                Ok((
+                    drive_index(&names, &owner, "to", &c.to)?,
+                    drive_index(&names, &owner, "from", &c.from)?,
+                    c.alpha,
+                ))
             })
             .collect::<Result<Vec<_>, _>>()?;
         let reflexes = spec
@@ -332,7 +344,11 @@ impl Agent {
             .iter()
             .map(|d| matches!(d.law, Law::Bonding { .. }) && params.bonding_satiation == BondingSatiation::Complement)
             .collect();
-        let states: Vec<DriveState> = drives.iter().zip(&spec.drives).map(|(d, s)| d.initial_state(s.initial_cv)).collect();
+        let states: Vec<DriveState> = drives
+            .iter()
+            .zip(&spec.drives)
+            .map(|(d, s)| d.initial_state(s.initial_cv))
+            .collect();
         let n = drives.len();
         let state = AgentState {
             cycle: 0,
@@ -460,7 +476,10 @@ impl Agent {
     /// [0.05, 0.20] (H2.8), t = 0, origin Seed. Seeds of the wrong shape are skipped; returns
     /// how many entered.
     pub fn seed(&mut self, source: &mut dyn SeedSource) -> usize {
-        let ctx = SeedContext { percept_spec: &self.percept_spec, drive_names: &self.names };
+        let ctx = SeedContext {
+            percept_spec: &self.percept_spec,
+            drive_names: &self.names,
+        };
         let seeds = source.seeds(&ctx);
         let mut n = 0;
         let mut anchor = Vec::new();
@@ -469,7 +488,11 @@ impl Agent {
                 && s.drives.len() == self.drives.len()
                 && s.emotions.len() == 2 * self.drives.len()
                 && s.prime_drive < self.drives.len()
-                && s.sensory.iter().chain(&s.drives).chain(&s.emotions).all(|v| v.is_finite())
+                && s.sensory
+                    .iter()
+                    .chain(&s.drives)
+                    .chain(&s.emotions)
+                    .all(|v| v.is_finite())
                 && s.autonomic.is_finite()
                 && s.impact.is_finite();
             if !ok {
@@ -484,7 +507,10 @@ impl Agent {
                 emotions: &s.emotions,
             };
             let impact = s.impact.clamp(SEED_IMPACT_RANGE.0, SEED_IMPACT_RANGE.1);
-            let id = self.state.db.insert(&snap, impact, self.params.cs_default, 0, 0, Origin::Seed);
+            let id = self
+                .state
+                .db
+                .insert(&snap, impact, self.params.cs_default, 0, 0, Origin::Seed);
             if let Some(p) = s.provenance {
                 self.state.db.set_provenance(id, p);
             }
@@ -516,7 +542,11 @@ impl Agent {
         };
         let cycle = self.state.cycle;
         let period = self.period();
-        Some(self.state.db.insert(&snap, 1.0, self.params.cs_exact, cycle, period, Origin::Phobia))
+        Some(
+            self.state
+                .db
+                .insert(&snap, 1.0, self.params.cs_exact, cycle, period, Origin::Phobia),
+        )
     }
 
     /// Run one logic-loop cycle on `percept`, consulting `tutor` last (S0 M9), and return the
@@ -548,11 +578,27 @@ impl Agent {
         r.cycle = self.state.cycle;
         r.time_s = self.state.cycle as f64 * p.cycle_seconds as f64;
         r.senses.clear();
-        r.senses.extend(self.scratch.sensory.iter().enumerate().filter(|(_, v)| **v > 0.0).map(|(i, _)| i as u16));
+        r.senses.extend(
+            self.scratch
+                .sensory
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v > 0.0)
+                .map(|(i, _)| i as u16),
+        );
         r.drives.clear();
-        r.drives.extend(self.state.drives.iter().zip(&self.scratch.values).zip(&self.scratch.emotions).map(
-            |((s, &d), e)| DriveRecord { es: s.es, d, satiation_event: e.satiation_event },
-        ));
+        r.drives.extend(
+            self.state
+                .drives
+                .iter()
+                .zip(&self.scratch.values)
+                .zip(&self.scratch.emotions)
+                .map(|((s, &d), e)| DriveRecord {
+                    es: s.es,
+                    d,
+                    satiation_event: e.satiation_event,
+                }),
+        );
         r.gut_feel = gut_feel;
         r.stress = stress;
         r.bsor = bsor;
@@ -566,7 +612,11 @@ impl Agent {
         r.tc.extend_from_slice(&self.state.threading.cache);
         r.ecb = self.state.threading.ecb;
         r.action = action;
-        r.command = if self.state.asleep { MotorCommand::idle() } else { action.command() };
+        r.command = if self.state.asleep {
+            MotorCommand::idle()
+        } else {
+            action.command()
+        };
         r.source = source;
         r.satiation_events = events;
         r.rbp = rbp;
@@ -600,14 +650,27 @@ impl Agent {
                 return Err(StepError::Shape { kind, got, expected });
             }
         }
-        for (kind, values, channels) in [("sensory", &percept.sensory, &spec.sensory), ("body", &percept.body, &spec.body)] {
+        for (kind, values, channels) in [
+            ("sensory", &percept.sensory, &spec.sensory),
+            ("body", &percept.body, &spec.body),
+        ] {
             if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(StepError::NonFinite { kind, channel: channels[i].name.clone(), value: *v });
+                return Err(StepError::NonFinite {
+                    kind,
+                    channel: channels[i].name.clone(),
+                    value: *v,
+                });
             }
         }
         let s = &mut self.scratch.sensory;
         s.clear();
-        s.extend(percept.sensory.iter().zip(&spec.sensory).map(|(&v, c)| if v >= c.threshold { v.clamp(0.0, 1.0) } else { 0.0 }));
+        s.extend(
+            percept
+                .sensory
+                .iter()
+                .zip(&spec.sensory)
+                .map(|(&v, c)| if v >= c.threshold { v.clamp(0.0, 1.0) } else { 0.0 }),
+        );
         Ok(())
     }
 
@@ -633,7 +696,11 @@ impl Agent {
     fn gut_feel_stage(&mut self) -> f32 {
         let db = &self.state.db;
         self.scratch.sensory_anchor.clear();
-        push_sensory_part(self.params.sensory_weight, &self.scratch.sensory, &mut self.scratch.sensory_anchor);
+        push_sensory_part(
+            self.params.sensory_weight,
+            &self.scratch.sensory,
+            &mut self.scratch.sensory_anchor,
+        );
         if db.is_empty() {
             return 0.0;
         }
@@ -673,7 +740,12 @@ impl Agent {
     /// Emotion generation (S0 Eq. 6–8, 28) for every drive.
     fn emotion_stage(&mut self) {
         self.scratch.emotions.clear();
-        for ((d, s), &c) in self.drives.iter().zip(self.state.drives.iter_mut()).zip(&self.complement) {
+        for ((d, s), &c) in self
+            .drives
+            .iter()
+            .zip(self.state.drives.iter_mut())
+            .zip(&self.complement)
+        {
             let e = emotion(s.es, s.es_prev, s.des_prev, d.es_dot_max, c);
             s.des_prev = e.des;
             self.scratch.emotions.push(e);
@@ -686,17 +758,24 @@ impl Agent {
         let out = self.state.bsor.step(autonomic, &self.params);
         let p = &self.params;
         self.scratch.values.clear();
-        self.scratch.values.extend(self.scratch.emotions.iter().map(|e| match out.in_force {
-            Some((m, BsorSign::Positive)) if e.signed > 0.0 => enhance_satiation(e.signed, m, p.kappa_plus),
-            Some((m, BsorSign::Negative)) if e.signed < 0.0 => enhance_deprivation(e.signed, m, p.kappa_minus),
-            _ => e.signed,
-        }));
+        self.scratch
+            .values
+            .extend(self.scratch.emotions.iter().map(|e| match out.in_force {
+                Some((m, BsorSign::Positive)) if e.signed > 0.0 => enhance_satiation(e.signed, m, p.kappa_plus),
+                Some((m, BsorSign::Negative)) if e.signed < 0.0 => enhance_deprivation(e.signed, m, p.kappa_minus),
+                _ => e.signed,
+            }));
         out
     }
 
     /// Body Map (S0 M3.4): emotion rows, then genuine sense rows.
     fn body_map_stage(&mut self) {
-        let emotions = self.spec.drives.iter().zip(&self.scratch.values).map(|(d, &v)| (d.region.as_str(), v));
+        let emotions = self
+            .spec
+            .drives
+            .iter()
+            .zip(&self.scratch.values)
+            .map(|(d, &v)| (d.region.as_str(), v));
         let senses = self
             .percept_spec
             .sensory
@@ -728,7 +807,10 @@ impl Agent {
         let key = &mut self.scratch.key;
         key.clear();
         key.extend_from_slice(values);
-        for i in [self.derived.stress, self.derived.anger, self.derived.fear].into_iter().flatten() {
+        for i in [self.derived.stress, self.derived.anger, self.derived.fear]
+            .into_iter()
+            .flatten()
+        {
             key[i] = 0.0;
         }
         let anchor = &mut self.scratch.anchor;
@@ -788,7 +870,12 @@ impl Agent {
     }
 
     /// Contextual recall through the Threading Cache and ECB (S0 Eq. 16, M5.4-i, M5.5, M8.3).
-    fn recall_stage(&mut self, pd: usize, directed: bool, cs_scale: f32) -> (ThreadingMode, bool, Option<(AssociationId, f32, MotorAction)>) {
+    fn recall_stage(
+        &mut self,
+        pd: usize,
+        directed: bool,
+        cs_scale: f32,
+    ) -> (ThreadingMode, bool, Option<(AssociationId, f32, MotorAction)>) {
         let p = self.params.clone();
         let k_tc = p.k_tc as usize;
         self.state.threading.prune_rejections(&self.scratch.anchor, p.cs_exact);
@@ -847,7 +934,10 @@ impl Agent {
             let t = &mut self.state.threading;
             t.cache.clear();
             t.cache.extend(self.scratch.scored.iter().map(|s| (s.0, s.1)));
-            t.ecb = t.cache.first().map_or(EcbContent::Incoming, |c| EcbContent::Recalled(c.0));
+            t.ecb = t
+                .cache
+                .first()
+                .map_or(EcbContent::Incoming, |c| EcbContent::Recalled(c.0));
             return (ThreadingMode::PartiallyDirected, false, None);
         };
         let action = self.state.db.action(best);
@@ -880,9 +970,16 @@ impl Agent {
     ) -> (MotorAction, ActionSource) {
         let sensory = &self.scratch.sensory;
         let values = &self.scratch.values;
-        let mut inputs = MotionInputs { learned, ..Default::default() };
+        let mut inputs = MotionInputs {
+            learned,
+            ..Default::default()
+        };
         for (name, r) in &self.reflexes {
-            let slot = if r.kind.is_learn_modifiable() { &mut inputs.modifiable } else { &mut inputs.involuntary };
+            let slot = if r.kind.is_learn_modifiable() {
+                &mut inputs.modifiable
+            } else {
+                &mut inputs.involuntary
+            };
             if slot.is_none()
                 && let Some(a) = r.fire(sensory, values)
             {
@@ -904,7 +1001,9 @@ impl Agent {
         if let ActionSource::Learned { association, .. } = source {
             let sim = dot(&self.scratch.anchor, self.state.db.anchor(association));
             let partial = sim < self.params.cs_exact;
-            self.state.threading.note_executed(association, self.state.cycle, partial, &self.scratch.anchor);
+            self.state
+                .threading
+                .note_executed(association, self.state.cycle, partial, &self.scratch.anchor);
         }
         if source != ActionSource::Exploration {
             self.state.exploration.1 = 0;
@@ -946,11 +1045,25 @@ impl Agent {
     /// Satiation events (S0 Eq. 28) → RBP over the temporal buffer (Eq. 18–19), CS
     /// tightening and relaxation (M5.4), TC cleared (M8.4).
     fn satiation_stage(&mut self, bsor: &BsorOutput) -> (Vec<usize>, Option<RbpEvent>) {
-        let events: Vec<usize> = self.scratch.emotions.iter().enumerate().filter(|(_, e)| e.satiation_event).map(|(i, _)| i).collect();
+        let events: Vec<usize> = self
+            .scratch
+            .emotions
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.satiation_event)
+            .map(|(i, _)| i)
+            .collect();
         // RBP runs on a satiation event of the drive that was prime while the agent acted,
         // or of Autonomic Stress (secondary reinforcement, S0 M10.2; spec-notes).
-        let candidates = events.iter().copied().filter(|&i| Some(i) == self.state.previous_prime || Some(i) == self.derived.stress);
-        let trigger = candidates.max_by(|&a, &b| self.scratch.emotions[a].satiation.total_cmp(&self.scratch.emotions[b].satiation));
+        let candidates = events
+            .iter()
+            .copied()
+            .filter(|&i| Some(i) == self.state.previous_prime || Some(i) == self.derived.stress);
+        let trigger = candidates.max_by(|&a, &b| {
+            self.scratch.emotions[a]
+                .satiation
+                .total_cmp(&self.scratch.emotions[b].satiation)
+        });
         let p = self.params.clone();
         let period = self.period();
         let t_star = self.state.cycle;
@@ -968,9 +1081,17 @@ impl Agent {
                 self.state.db.retag_autonomic(id, delta, se);
                 let (old, new) = self.state.db.backpropagate(id, delta, &self.decay, period);
                 debug_assert!((new - rbp_update(old, delta)).abs() < 1e-6 || !self.state.db.is_modifiable(id));
-                self.record.if_updates.push(IfUpdate { id, old, new, cause: IfCause::Backpropagation });
+                self.record.if_updates.push(IfUpdate {
+                    id,
+                    old,
+                    new,
+                    cause: IfCause::Backpropagation,
+                });
             }
-            rbp = Some(RbpEvent { drive: i, satiation: se });
+            rbp = Some(RbpEvent {
+                drive: i,
+                satiation: se,
+            });
         }
         // M5.4: satiation within the window tightens a partial match's CS, its absence relaxes
         // it; M5.5: a candidate with neither satiation nor BSOR+ is abandoned (ECB advances).
@@ -984,14 +1105,22 @@ impl Agent {
         if primary {
             outcome.extend(self.state.threading.satiation().into_iter().map(|p| (p, true)));
         }
-        outcome.extend(self.state.threading.take_expired(t_star, p.ecb_patience).into_iter().map(|p| (p, false)));
+        outcome.extend(
+            self.state
+                .threading
+                .take_expired(t_star, p.ecb_patience)
+                .into_iter()
+                .map(|p| (p, false)),
+        );
         for (pending, satiated) in outcome {
             let id = pending.id;
             if pending.partial {
                 let cs = self.state.db.correlation_sensitivity(id);
                 let new = if satiated { cs + p.cs_tighten } else { cs - p.cs_relax };
                 self.state.db.set_cs(id, new, p.cs_max);
-                self.record.cs_updates.push((id, self.state.db.correlation_sensitivity(id)));
+                self.record
+                    .cs_updates
+                    .push((id, self.state.db.correlation_sensitivity(id)));
             }
             if !satiated && !pending.bsor_plus {
                 self.state.threading.reject(pending);
@@ -1034,13 +1163,23 @@ impl Agent {
                 self.state.db.update(id, &snapshot, p.alpha, cycle);
                 (id, false)
             }
-            None => (self.state.db.insert(&snapshot, p.if_init, p.cs_default, cycle, period, Origin::Experience), true),
+            None => (
+                self.state
+                    .db
+                    .insert(&snapshot, p.if_init, p.cs_default, cycle, period, Origin::Experience),
+                true,
+            ),
         };
         let d_pd = self.scratch.values[pd];
         if d_pd > 0.0 {
             let (old, new_if) = self.state.db.reinforce(id, d_pd, p.alpha, &self.decay, period);
             if old != new_if {
-                self.record.if_updates.push(IfUpdate { id, old, new: new_if, cause: IfCause::Reinforcement });
+                self.record.if_updates.push(IfUpdate {
+                    id,
+                    old,
+                    new: new_if,
+                    cause: IfCause::Reinforcement,
+                });
             }
         }
         self.state.temporal_buffer.push(id, cycle);

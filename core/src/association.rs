@@ -362,7 +362,14 @@ impl AssociationDb {
     }
 
     /// S0 Eq. 14: IF ← α·IF + (1 − α)·SE_PD. Returns (old, new); non-modifiable ones are unchanged.
-    pub fn reinforce(&mut self, id: AssociationId, se_pd: f32, alpha: f32, decay: &DecayTable, period: u32) -> (f32, f32) {
+    pub fn reinforce(
+        &mut self,
+        id: AssociationId,
+        se_pd: f32,
+        alpha: f32,
+        decay: &DecayTable,
+        period: u32,
+    ) -> (f32, f32) {
         let old = self.impact_at(id, decay, period);
         if !self.modifiable[id.index()] {
             return (old, old);
@@ -508,7 +515,13 @@ mod tests {
         let mut a = Vec::new();
         for i in 0..n {
             db.build_anchor(&[1.0, i as f32], &[-0.5], &mut a);
-            let s = Snapshot { anchor: &a, action: MotorAction::Forward, prime_drive: 0, autonomic: -0.2, emotions: &[-0.5, 0.0] };
+            let s = Snapshot {
+                anchor: &a,
+                action: MotorAction::Forward,
+                prime_drive: 0,
+                autonomic: -0.2,
+                emotions: &[-0.5, 0.0],
+            };
             db.insert(&s, 0.5, 0.1, 0, 0, Origin::Experience);
         }
         (db, DecayTable::new(&Params::default()))
@@ -533,10 +546,16 @@ mod tests {
         let (mut hungry, mut thirsty) = (Vec::new(), Vec::new());
         build_anchor(0.7, &[1.0, 0.0], &[-0.8, 0.0], &mut hungry);
         build_anchor(0.7, &[1.0, 0.0], &[0.0, -0.8], &mut thirsty);
-        assert!((similarity(&hungry, &thirsty) - 0.7).abs() < 1e-6, "only the sensory part matches");
+        assert!(
+            (similarity(&hungry, &thirsty) - 0.7).abs() < 1e-6,
+            "only the sensory part matches"
+        );
         let mut sated = Vec::new();
         build_anchor(0.7, &[1.0, 0.0], &[0.8, 0.0], &mut sated);
-        assert!((similarity(&hungry, &sated) - 0.4).abs() < 1e-6, "opposite drive sign subtracts");
+        assert!(
+            (similarity(&hungry, &sated) - 0.4).abs() < 1e-6,
+            "opposite drive sign subtracts"
+        );
     }
 
     #[test]
@@ -574,7 +593,13 @@ mod tests {
         let decay = DecayTable::new(&Params::default());
         let mut a = Vec::new();
         db.build_anchor(&[1.0, 0.0], &[-1.0], &mut a);
-        let s = Snapshot { anchor: &a, action: MotorAction::Withdraw, prime_drive: 0, autonomic: -1.0, emotions: &[-1.0, 0.0] };
+        let s = Snapshot {
+            anchor: &a,
+            action: MotorAction::Withdraw,
+            prime_drive: 0,
+            autonomic: -1.0,
+            emotions: &[-1.0, 0.0],
+        };
         let id = db.insert(&s, 1.0, 0.9, 0, 0, Origin::Phobia);
         assert_eq!(db.impact_at(id, &decay, 1_000_000), 1.0, "no passive decay");
         assert_eq!(db.reinforce(id, 0.0, 0.9, &decay, 5).1, 1.0);
@@ -597,7 +622,13 @@ mod tests {
     fn update_blends_and_refreshes_time() {
         let (mut db, _) = db_with(2);
         let a = db.anchor(AssociationId(1)).to_vec();
-        let s = Snapshot { anchor: &a, action: MotorAction::Forward, prime_drive: 0, autonomic: 0.8, emotions: &[0.0, 1.0] };
+        let s = Snapshot {
+            anchor: &a,
+            action: MotorAction::Forward,
+            prime_drive: 0,
+            autonomic: 0.8,
+            emotions: &[0.0, 1.0],
+        };
         db.update(AssociationId(1), &s, 0.9, 42);
         assert_eq!(db.cycle(AssociationId(1)), 42);
         assert!((db.autonomic(AssociationId(1)) - (0.9 * -0.2 + 0.1 * 0.8)).abs() < 1e-6);

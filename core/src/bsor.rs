@@ -58,7 +58,11 @@ pub fn predict(eta: f32, predicted_prev: f32, observed_prev: f32) -> f32 {
 
 /// S0 Eq. 22: BSOR = min(|δ|/δ_max, 1) · 1[|δ| ≥ θ_BSOR].
 pub fn activation(delta: f32, delta_max: f32, theta: f32) -> f32 {
-    if delta.abs() >= theta { (delta.abs() / delta_max).min(1.0) } else { 0.0 }
+    if delta.abs() >= theta {
+        (delta.abs() / delta_max).min(1.0)
+    } else {
+        0.0
+    }
 }
 
 /// S0 Eq. 23: SE^BSOR = min(SE + BSOR·κ+, 1).
@@ -79,13 +83,21 @@ pub fn habituation_cycles(eta: f32) -> f32 {
 impl BsorState {
     /// Advance one cycle given the signed autonomic emotion AS(t).
     pub fn step(&mut self, autonomic: f32, p: &Params) -> BsorOutput {
-        let observed = if self.primed { autonomic - self.last_autonomic } else { 0.0 };
+        let observed = if self.primed {
+            autonomic - self.last_autonomic
+        } else {
+            0.0
+        };
         self.primed = true;
         let predicted = predict(p.eta, self.predicted, self.last_observed);
         let delta = observed - predicted; // S0 Eq. 21
         let act = activation(delta, p.delta_max, p.theta_bsor);
         if act > 0.0 {
-            let sign = if delta > 0.0 { BsorSign::Positive } else { BsorSign::Negative };
+            let sign = if delta > 0.0 {
+                BsorSign::Positive
+            } else {
+                BsorSign::Negative
+            };
             // In force for this cycle and the following τ_BSOR cycles.
             self.active = Some((act, sign, p.tau_bsor + 1));
         }
@@ -102,7 +114,13 @@ impl BsorState {
         self.predicted = predicted;
         self.last_observed = observed;
         self.last_autonomic = autonomic;
-        BsorOutput { observed, predicted, delta, activation: act, in_force }
+        BsorOutput {
+            observed,
+            predicted,
+            delta,
+            activation: act,
+            in_force,
+        }
     }
 }
 
@@ -120,7 +138,10 @@ mod tests {
     fn eq22_activation_threshold_and_saturation() {
         assert_eq!(activation(0.04, 0.5, 0.05), 0.0, "below θ_BSOR");
         assert!((activation(0.1, 0.5, 0.05) - 0.2).abs() < 1e-6);
-        assert!((activation(-0.25, 0.5, 0.05) - 0.5).abs() < 1e-6, "magnitude of a negative error");
+        assert!(
+            (activation(-0.25, 0.5, 0.05) - 0.5).abs() < 1e-6,
+            "magnitude of a negative error"
+        );
         assert_eq!(activation(2.0, 0.5, 0.05), 1.0, "clipped");
     }
 
@@ -135,7 +156,10 @@ mod tests {
     #[test]
     fn positive_surprise_gives_bsor_plus_for_tau_plus_one_cycles() {
         // θ_BSOR above the small negative error that follows (pred 0.05 vs obs 0).
-        let p = Params { theta_bsor: 0.1, ..Params::default() };
+        let p = Params {
+            theta_bsor: 0.1,
+            ..Params::default()
+        };
         let mut s = BsorState::default();
         s.step(-0.5, &p);
         let out = s.step(0.0, &p); // stress relieved by 0.5 unexpectedly
@@ -172,7 +196,10 @@ mod tests {
 
     #[test]
     fn habituation_silences_activation() {
-        let p = Params { theta_bsor: 0.05, ..Params::default() };
+        let p = Params {
+            theta_bsor: 0.05,
+            ..Params::default()
+        };
         let mut s = BsorState::default();
         let mut level = -1.0;
         s.step(level, &p);
@@ -186,6 +213,9 @@ mod tests {
             }
         }
         assert!(fired[0], "the first relief surprises");
-        assert!(!fired[fired.len() - 1] || fired.len() < 15, "a repeated relief stops surprising: {fired:?}");
+        assert!(
+            !fired[fired.len() - 1] || fired.len() < 15,
+            "a repeated relief stops surprising: {fired:?}"
+        );
     }
 }

@@ -191,11 +191,41 @@ pub(crate) struct Drive {
 
 #[derive(Clone, Debug)]
 pub(crate) enum Law {
-    Level { channel: usize, set_point: f32, cv_max: f32, side: Side },
-    Proxy { intake: usize, rise: f32, fall: f32, delay_cycles: u32 },
-    Multi { intake: usize, weights: Vec<f32>, rise: Vec<f32>, fall: Vec<f32>, delay_cycles: u32 },
-    Integrator { input: usize, gain: f32, recovery: Option<usize>, recovery_gain: f32, decay: f32 },
-    Bonding { recognition: Vec<usize>, theta_cs: f32, contact: usize, k_dep: f32, max_es: f32, k_sat: f32, dt: f32 },
+    Level {
+        channel: usize,
+        set_point: f32,
+        cv_max: f32,
+        side: Side,
+    },
+    Proxy {
+        intake: usize,
+        rise: f32,
+        fall: f32,
+        delay_cycles: u32,
+    },
+    Multi {
+        intake: usize,
+        weights: Vec<f32>,
+        rise: Vec<f32>,
+        fall: Vec<f32>,
+        delay_cycles: u32,
+    },
+    Integrator {
+        input: usize,
+        gain: f32,
+        recovery: Option<usize>,
+        recovery_gain: f32,
+        decay: f32,
+    },
+    Bonding {
+        recognition: Vec<usize>,
+        theta_cs: f32,
+        contact: usize,
+        k_dep: f32,
+        max_es: f32,
+        k_sat: f32,
+        dt: f32,
+    },
     Stress,
     Anger,
     Fear,
@@ -228,14 +258,12 @@ pub(crate) struct DerivedIndex {
     pub(crate) fear: Option<usize>,
 }
 
-fn channel(
-    spec: &PerceptSpec,
-    drive: &str,
-    key: &'static str,
-    name: &str,
-    sensory: bool,
-) -> Result<usize, SpecError> {
-    let found = if sensory { spec.sensory_index(name) } else { spec.body_index(name) };
+fn channel(spec: &PerceptSpec, drive: &str, key: &'static str, name: &str, sensory: bool) -> Result<usize, SpecError> {
+    let found = if sensory {
+        spec.sensory_index(name)
+    } else {
+        spec.body_index(name)
+    };
     found.ok_or_else(|| SpecError::UnknownChannel {
         drive: drive.to_string(),
         key,
@@ -252,7 +280,11 @@ fn positive(drive: &str, key: &'static str, v: f32, allow_zero: bool) -> Result<
             owner: drive.to_string(),
             key,
             value: v,
-            allowed: if allow_zero { "a finite value ≥ 0" } else { "a finite value > 0" },
+            allowed: if allow_zero {
+                "a finite value ≥ 0"
+            } else {
+                "a finite value > 0"
+            },
         })
     }
 }
@@ -282,11 +314,15 @@ impl Drive {
     pub(crate) fn resolve(d: &DriveSpec, spec: &PerceptSpec, params: &Params) -> Result<Self, SpecError> {
         let dt = params.cycle_seconds;
         let n = d.name.as_str();
-        let delay = |s: f32| -> Result<u32, SpecError> {
-            Ok((positive(n, "gustatory_delay_s", s, true)? / dt).round() as u32)
-        };
+        let delay =
+            |s: f32| -> Result<u32, SpecError> { Ok((positive(n, "gustatory_delay_s", s, true)? / dt).round() as u32) };
         let (law, default_rate_per_s) = match &d.law {
-            ControlLaw::Level { channel: c, set_point, cv_max, side } => {
+            ControlLaw::Level {
+                channel: c,
+                set_point,
+                cv_max,
+                side,
+            } => {
                 positive(n, "cv_max", *cv_max, false)?;
                 let law = Law::Level {
                     channel: channel(spec, n, "channel", c, false)?,
@@ -297,7 +333,12 @@ impl Drive {
                 // Removing the stimulus can clear a level drive within one cycle.
                 (law, 1.0 / dt)
             }
-            ControlLaw::Proxy { intake_channel, rise_per_s, intake_per_s, gustatory_delay_s } => {
+            ControlLaw::Proxy {
+                intake_channel,
+                rise_per_s,
+                intake_per_s,
+                gustatory_delay_s,
+            } => {
                 let law = Law::Proxy {
                     intake: channel(spec, n, "intake_channel", intake_channel, false)?,
                     rise: positive(n, "rise_per_s", *rise_per_s, true)? * dt,
@@ -306,7 +347,11 @@ impl Drive {
                 };
                 (law, *intake_per_s)
             }
-            ControlLaw::MultiVariable { intake_channel, components, gustatory_delay_s } => {
+            ControlLaw::MultiVariable {
+                intake_channel,
+                components,
+                gustatory_delay_s,
+            } => {
                 let total: f32 = components.iter().map(|c| c.weight).sum();
                 if components.is_empty() || (total - 1.0).abs() > 1e-3 {
                     return Err(SpecError::BadValue {
@@ -333,7 +378,13 @@ impl Drive {
                 };
                 (law, rate)
             }
-            ControlLaw::Integrator { input_channel, input_per_s, recovery_channel, recovery_per_s, decay_per_s } => {
+            ControlLaw::Integrator {
+                input_channel,
+                input_per_s,
+                recovery_channel,
+                recovery_per_s,
+                decay_per_s,
+            } => {
                 let law = Law::Integrator {
                     input: channel(spec, n, "input_channel", input_channel, false)?,
                     gain: positive(n, "input_per_s", *input_per_s, true)? * dt,
@@ -346,7 +397,14 @@ impl Drive {
                 };
                 (law, (*recovery_per_s + *decay_per_s).max(1e-3))
             }
-            ControlLaw::SocialBonding { recognition_channels, theta_cs, contact_channel, k_dep_per_s, max_es, k_sat_per_s } => {
+            ControlLaw::SocialBonding {
+                recognition_channels,
+                theta_cs,
+                contact_channel,
+                k_dep_per_s,
+                max_es,
+                k_sat_per_s,
+            } => {
                 let recognition: Vec<usize> = spec
                     .sensory
                     .iter()
@@ -377,7 +435,12 @@ impl Drive {
             ControlLaw::Anger => (Law::Anger, 1.0 / dt),
             ControlLaw::Fear => (Law::Fear, 1.0 / dt),
         };
-        let rate = positive(n, "es_rate_max_per_s", d.es_rate_max_per_s.unwrap_or(default_rate_per_s), false)?;
+        let rate = positive(
+            n,
+            "es_rate_max_per_s",
+            d.es_rate_max_per_s.unwrap_or(default_rate_per_s),
+            false,
+        )?;
         let stress_weight = d.stress_weight.unwrap_or(params.stress_weight);
         if !(0.0..=1.0).contains(&stress_weight) {
             return Err(SpecError::BadValue {
@@ -387,7 +450,11 @@ impl Drive {
                 allowed: "a value in [0, 1]",
             });
         }
-        Ok(Drive { law, stress_weight, es_dot_max: (rate * dt).max(1e-6) })
+        Ok(Drive {
+            law,
+            stress_weight,
+            es_dot_max: (rate * dt).max(1e-6),
+        })
     }
 
     /// Whether ES of this drive is computed after gut feel (AS, anger, fear).
@@ -427,7 +494,12 @@ impl Drive {
     /// Advance a non-derived drive by one cycle and set its raw ES (before coupling).
     pub(crate) fn update(&self, s: &mut DriveState, body: &[f32], sensory: &[f32]) {
         match &self.law {
-            Law::Level { channel, set_point, cv_max, side } => {
+            Law::Level {
+                channel,
+                set_point,
+                cv_max,
+                side,
+            } => {
                 let cv = body[*channel];
                 s.cv[0] = cv;
                 let dev = match side {
@@ -437,12 +509,23 @@ impl Drive {
                 };
                 s.es = (dev / cv_max).clamp(0.0, 1.0); // S0 Eq. 1
             }
-            Law::Proxy { intake, rise, fall, delay_cycles } => {
+            Law::Proxy {
+                intake,
+                rise,
+                fall,
+                delay_cycles,
+            } => {
                 let take = body[*intake].clamp(0.0, 1.0);
                 step_proxy(&mut s.cv[0], &mut s.hold_cycles, take, *rise, *fall, *delay_cycles);
                 s.es = s.cv[0];
             }
-            Law::Multi { intake, weights, rise, fall, delay_cycles } => {
+            Law::Multi {
+                intake,
+                weights,
+                rise,
+                fall,
+                delay_cycles,
+            } => {
                 let take = body[*intake].clamp(0.0, 1.0);
                 let mut hold = s.hold_cycles;
                 for k in 0..weights.len() {
@@ -453,14 +536,28 @@ impl Drive {
                 s.hold_cycles = hold;
                 s.es = self.es_of_cv(s); // S0 Eq. 2
             }
-            Law::Integrator { input, gain, recovery, recovery_gain, decay } => {
+            Law::Integrator {
+                input,
+                gain,
+                recovery,
+                recovery_gain,
+                decay,
+            } => {
                 let up = gain * body[*input].clamp(0.0, 1.0);
                 let down = recovery.map_or(0.0, |r| recovery_gain * body[r].clamp(0.0, 1.0));
                 let cv = &mut s.cv[0];
                 *cv = (*cv + up - down - decay * *cv).clamp(0.0, 1.0);
                 s.es = *cv;
             }
-            Law::Bonding { recognition, theta_cs, contact, k_dep, max_es, k_sat, dt } => {
+            Law::Bonding {
+                recognition,
+                theta_cs,
+                contact,
+                k_dep,
+                max_es,
+                k_sat,
+                dt,
+            } => {
                 let cs_sb = recognition.iter().map(|&i| sensory[i]).fold(0.0, f32::max);
                 s.recognition = cs_sb;
                 if cs_sb >= *theta_cs && sensory[*contact] >= 0.5 {
@@ -522,7 +619,11 @@ pub fn anger(es_as: f32) -> f32 {
 
 /// S0 Eq. 5: ES_fear = min(2·(ES_AS − 0.5), 1) · 1[ES_AS ≥ 0.5].
 pub fn fear(es_as: f32) -> f32 {
-    if es_as >= 0.5 { (2.0 * (es_as - 0.5)).min(1.0) } else { 0.0 }
+    if es_as >= 0.5 {
+        (2.0 * (es_as - 0.5)).min(1.0)
+    } else {
+        0.0
+    }
 }
 
 /// S0 M2.5-i: ES_i ← ES_i · (1 − α_ij · ES_j).
@@ -599,9 +700,24 @@ mod tests {
         let d = resolve(ControlLaw::MultiVariable {
             intake_channel: "body.intake.food".into(),
             components: vec![
-                Component { name: "o".into(), weight: 0.5, rise_per_s: 1.0, intake_per_s: 1.0 },
-                Component { name: "v".into(), weight: 0.3, rise_per_s: 0.5, intake_per_s: 1.0 },
-                Component { name: "a".into(), weight: 0.2, rise_per_s: 0.0, intake_per_s: 1.0 },
+                Component {
+                    name: "o".into(),
+                    weight: 0.5,
+                    rise_per_s: 1.0,
+                    intake_per_s: 1.0,
+                },
+                Component {
+                    name: "v".into(),
+                    weight: 0.3,
+                    rise_per_s: 0.5,
+                    intake_per_s: 1.0,
+                },
+                Component {
+                    name: "a".into(),
+                    weight: 0.2,
+                    rise_per_s: 0.0,
+                    intake_per_s: 1.0,
+                },
             ],
             gustatory_delay_s: 0.0,
         });
@@ -619,7 +735,12 @@ mod tests {
             region: "throat".into(),
             law: ControlLaw::MultiVariable {
                 intake_channel: "body.intake.food".into(),
-                components: vec![Component { name: "o".into(), weight: 0.7, rise_per_s: 1.0, intake_per_s: 1.0 }],
+                components: vec![Component {
+                    name: "o".into(),
+                    weight: 0.7,
+                    rise_per_s: 1.0,
+                    intake_per_s: 1.0,
+                }],
                 gustatory_delay_s: 0.0,
             },
             stress_weight: None,
@@ -627,7 +748,10 @@ mod tests {
             initial_cv: 0.0,
         };
         let err = Drive::resolve(&d, &spec(), &Params::default()).unwrap_err();
-        assert!(err.to_string().contains("thirst") && err.to_string().contains("summing to 1"), "{err}");
+        assert!(
+            err.to_string().contains("thirst") && err.to_string().contains("summing to 1"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -35,7 +35,11 @@ pub fn deprivation_emotion(es: f32) -> f32 {
 
 /// S0 Eq. 7: SE_i = min(|dES_i/dt| / ES_dot_max, 1) in the satiation regime (dES/dt < 0), else 0.
 pub fn satiation_emotion(des: f32, es_dot_max: f32) -> f32 {
-    if des < -DERIVATIVE_EPSILON { (des.abs() / es_dot_max).min(1.0) } else { 0.0 }
+    if des < -DERIVATIVE_EPSILON {
+        (des.abs() / es_dot_max).min(1.0)
+    } else {
+        0.0
+    }
 }
 
 /// S0 Eq. 28: dES(t)/dt < 0 and dES(t−1)/dt ≥ 0.
@@ -55,8 +59,18 @@ pub fn emotion(es: f32, es_prev: f32, des_prev: f32, es_dot_max: f32, complement
         satiation_emotion(des, es_dot_max)
     };
     // S0 Eq. 8: D = DE if dES/dt ≥ 0, SE if dES/dt < 0.
-    let signed = if des < -DERIVATIVE_EPSILON { satiation } else { deprivation };
-    Emotion { deprivation, satiation, signed, des, satiation_event: is_satiation_event(des, des_prev) }
+    let signed = if des < -DERIVATIVE_EPSILON {
+        satiation
+    } else {
+        deprivation
+    };
+    Emotion {
+        deprivation,
+        satiation,
+        signed,
+        des,
+        satiation_event: is_satiation_event(des, des_prev),
+    }
 }
 
 /// One row of the Body Map (S0 M3.4): `region_id`, `modality_id`, `signal_strength`,

@@ -82,15 +82,27 @@ mod tests {
 
     #[test]
     fn eq26_largest_magnitude_either_sign() {
-        assert_eq!(prime_drive(&[-0.3, 0.7, -0.5], &[0.0; 3], &[Homeostatic; 3]), 1, "a strong SE can be prime");
+        assert_eq!(
+            prime_drive(&[-0.3, 0.7, -0.5], &[0.0; 3], &[Homeostatic; 3]),
+            1,
+            "a strong SE can be prime"
+        );
         assert_eq!(prime_drive(&[-0.3, 0.2, -0.5], &[0.0; 3], &[Homeostatic; 3]), 2);
     }
 
     #[test]
     fn eq26_tie_breaks_allostatic_then_fastest_rising() {
         assert_eq!(prime_drive(&[-0.5, -0.5], &[0.0, 0.0], &[Homeostatic, Allostatic]), 1);
-        assert_eq!(prime_drive(&[-0.5, -0.5], &[-0.4, -0.2], &[Homeostatic, Homeostatic]), 1, "rising faster");
-        assert_eq!(prime_drive(&[-0.5, -0.5], &[-0.4, -0.4], &[Allostatic, Allostatic]), 0, "full tie: lowest index");
+        assert_eq!(
+            prime_drive(&[-0.5, -0.5], &[-0.4, -0.2], &[Homeostatic, Homeostatic]),
+            1,
+            "rising faster"
+        );
+        assert_eq!(
+            prime_drive(&[-0.5, -0.5], &[-0.4, -0.4], &[Allostatic, Allostatic]),
+            0,
+            "full tie: lowest index"
+        );
     }
 
     #[test]

@@ -82,7 +82,9 @@ pub fn arbitrate(inputs: &MotionInputs<'_>, override_score: f32) -> Option<(Moto
             _ => return Some((a, ActionSource::Reflex { name: name.to_string() })),
         }
     }
-    inputs.learned.map(|(id, score, a)| (a, ActionSource::Learned { association: id, score }))
+    inputs
+        .learned
+        .map(|(id, score, a)| (a, ActionSource::Learned { association: id, score }))
 }
 
 #[cfg(test)]
@@ -99,9 +101,15 @@ mod tests {
             learned,
         };
         assert_eq!(arbitrate(&all, 0.3).unwrap().0, MotorAction::Press);
-        let no_reflex = MotionInputs { involuntary: None, ..all.clone() };
+        let no_reflex = MotionInputs {
+            involuntary: None,
+            ..all.clone()
+        };
         assert_eq!(arbitrate(&no_reflex, 0.3).unwrap().1.label(), "phobia");
-        let only_learned = MotionInputs { learned, ..Default::default() };
+        let only_learned = MotionInputs {
+            learned,
+            ..Default::default()
+        };
         assert_eq!(arbitrate(&only_learned, 0.3).unwrap().0, MotorAction::Forward);
         assert_eq!(arbitrate(&MotionInputs::default(), 0.3), None, "tutor next");
     }

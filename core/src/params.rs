@@ -300,6 +300,9 @@ mod tests {
     fn table_lists_every_numeric_parameter_with_a_source() {
         let t = Params::table();
         assert!(t.len() >= 30);
-        assert!(t.iter().all(|r| !r.source_ref.is_empty() && r.min <= r.default && r.default <= r.max));
+        assert!(
+            t.iter()
+                .all(|r| !r.source_ref.is_empty() && r.min <= r.default && r.default <= r.max)
+        );
     }
 }

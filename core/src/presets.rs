@@ -22,18 +22,34 @@ pub enum Bonding {
 }
 
 fn drive(name: &str, class: DriveClass, region: &str, law: ControlLaw) -> DriveSpec {
-    DriveSpec { name: name.into(), class, region: region.into(), law, stress_weight: None, es_rate_max_per_s: None, initial_cv: 0.0 }
+    DriveSpec {
+        name: name.into(),
+        class,
+        region: region.into(),
+        law,
+        stress_weight: None,
+        es_rate_max_per_s: None,
+        initial_cv: 0.0,
+    }
 }
 
 fn level(channel: &str, set_point: f32, cv_max: f32, side: Side) -> ControlLaw {
-    ControlLaw::Level { channel: channel.into(), set_point, cv_max, side }
+    ControlLaw::Level {
+        channel: channel.into(),
+        set_point,
+        cv_max,
+        side,
+    }
 }
 
 fn reflex(name: &str, kind: ReflexKind, drive: &str, threshold: f32, action: MotorAction) -> ReflexSpec {
     ReflexSpec {
         name: name.into(),
         kind,
-        trigger: Trigger::Drive { drive: drive.into(), threshold },
+        trigger: Trigger::Drive {
+            drive: drive.into(),
+            threshold,
+        },
         response: Response::Action { action },
     }
 }
@@ -46,7 +62,12 @@ fn hunger() -> DriveSpec {
             DriveClass::Homeostatic,
             "gut",
             // S1 §3: CV rises to its maximum in ≈ 4 minutes; S2 §1.1.1 gustatory delay.
-            ControlLaw::Proxy { intake_channel: "body.intake.food".into(), rise_per_s: 1.0 / 240.0, intake_per_s: 0.25, gustatory_delay_s: 20.0 },
+            ControlLaw::Proxy {
+                intake_channel: "body.intake.food".into(),
+                rise_per_s: 1.0 / 240.0,
+                intake_per_s: 0.25,
+                gustatory_delay_s: 20.0,
+            },
         )
     }
 }
@@ -62,9 +83,24 @@ fn thirst() -> DriveSpec {
             ControlLaw::MultiVariable {
                 intake_channel: "body.intake.water".into(),
                 components: vec![
-                    Component { name: "osmolality".into(), weight: 0.5, rise_per_s: 1.0 / 300.0, intake_per_s: 0.3 },
-                    Component { name: "volume".into(), weight: 0.3, rise_per_s: 1.0 / 400.0, intake_per_s: 0.3 },
-                    Component { name: "angiotensin".into(), weight: 0.2, rise_per_s: 1.0 / 600.0, intake_per_s: 0.2 },
+                    Component {
+                        name: "osmolality".into(),
+                        weight: 0.5,
+                        rise_per_s: 1.0 / 300.0,
+                        intake_per_s: 0.3,
+                    },
+                    Component {
+                        name: "volume".into(),
+                        weight: 0.3,
+                        rise_per_s: 1.0 / 400.0,
+                        intake_per_s: 0.3,
+                    },
+                    Component {
+                        name: "angiotensin".into(),
+                        weight: 0.2,
+                        rise_per_s: 1.0 / 600.0,
+                        intake_per_s: 0.2,
+                    },
                 ],
                 gustatory_delay_s: 20.0,
             },
@@ -73,14 +109,27 @@ fn thirst() -> DriveSpec {
 }
 
 fn pain(name: &str, channel: &str, region: &str) -> DriveSpec {
-    DriveSpec { stress_weight: Some(1.0), ..drive(name, DriveClass::Homeostatic, region, level(channel, 0.0, 1.0, Side::Above)) }
+    DriveSpec {
+        stress_weight: Some(1.0),
+        ..drive(
+            name,
+            DriveClass::Homeostatic,
+            region,
+            level(channel, 0.0, 1.0, Side::Above),
+        )
+    }
 }
 
 fn derived() -> [DriveSpec; 3] {
     [
         DriveSpec {
             es_rate_max_per_s: Some(1.0),
-            ..drive("autonomic_stress", DriveClass::Allostatic, "chest", ControlLaw::AutonomicStress)
+            ..drive(
+                "autonomic_stress",
+                DriveClass::Allostatic,
+                "chest",
+                ControlLaw::AutonomicStress,
+            )
         },
         drive("anger", DriveClass::Allostatic, "head", ControlLaw::Anger),
         drive("fear", DriveClass::Allostatic, "chest", ControlLaw::Fear),
@@ -92,14 +141,38 @@ fn common_reflexes(pains: &[(&str, MotorAction)]) -> Vec<ReflexSpec> {
     let mut r = vec![
         // (3) Involuntary satiation reflexes: keep taking food or water while it relieves.
         reflex("swallow_food", InvoluntarySatiation, "hunger", 0.05, MotorAction::Press),
-        reflex("swallow_water", InvoluntarySatiation, "thirst", 0.05, MotorAction::Press),
+        reflex(
+            "swallow_water",
+            InvoluntarySatiation,
+            "thirst",
+            0.05,
+            MotorAction::Press,
+        ),
     ];
     // (2) Learn-modifiable deprivation reflexes: pain withdrawal, fear withdrawal, anger approach.
     for (drive, action) in pains {
-        r.push(reflex(&format!("{drive}_withdrawal"), LearnModifiableDeprivation, drive, 0.5, *action));
+        r.push(reflex(
+            &format!("{drive}_withdrawal"),
+            LearnModifiableDeprivation,
+            drive,
+            0.5,
+            *action,
+        ));
     }
-    r.push(reflex("fear_withdrawal", LearnModifiableDeprivation, "fear", 0.5, MotorAction::Withdraw));
-    r.push(reflex("anger_approach", LearnModifiableDeprivation, "anger", 0.9, MotorAction::Approach));
+    r.push(reflex(
+        "fear_withdrawal",
+        LearnModifiableDeprivation,
+        "fear",
+        0.5,
+        MotorAction::Withdraw,
+    ));
+    r.push(reflex(
+        "anger_approach",
+        LearnModifiableDeprivation,
+        "anger",
+        0.9,
+        MotorAction::Approach,
+    ));
     r
 }
 
@@ -116,13 +189,29 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
         thirst(),
         pain("pain_front", "body.nociception.front", "front"),
         pain("pain_rear", "body.nociception.rear", "rear"),
-        drive("cold", DriveClass::Homeostatic, "skin", level("body.temperature", 0.5, 0.5, Side::Below)),
-        drive("warm", DriveClass::Homeostatic, "skin", level("body.temperature", 0.5, 0.5, Side::Above)),
+        drive(
+            "cold",
+            DriveClass::Homeostatic,
+            "skin",
+            level("body.temperature", 0.5, 0.5, Side::Below),
+        ),
+        drive(
+            "warm",
+            DriveClass::Homeostatic,
+            "skin",
+            level("body.temperature", 0.5, 0.5, Side::Above),
+        ),
         drive(
             "nausea",
             DriveClass::Allostatic,
             "gut",
-            ControlLaw::Integrator { input_channel: "body.toxin".into(), input_per_s: 0.5, recovery_channel: None, recovery_per_s: 0.0, decay_per_s: 0.02 },
+            ControlLaw::Integrator {
+                input_channel: "body.toxin".into(),
+                input_per_s: 0.5,
+                recovery_channel: None,
+                recovery_per_s: 0.0,
+                decay_per_s: 0.02,
+            },
         ),
         drive(
             "fatigue",
@@ -157,18 +246,49 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
         reflexes.push(ReflexSpec {
             name: "bonding_navigation".into(),
             kind: ReflexKind::LearnModifiableDeprivation,
-            trigger: Trigger::Drive { drive: "bonding".into(), threshold: 0.1 },
-            response: Response::SearchThenApproach { channels: "camera.*.blue".into(), threshold: 0.9 },
+            trigger: Trigger::Drive {
+                drive: "bonding".into(),
+                threshold: 0.1,
+            },
+            response: Response::SearchThenApproach {
+                channels: "camera.*.blue".into(),
+                threshold: 0.9,
+            },
         });
     }
-    reflexes.push(reflex("bonding_contact", ReflexKind::InvoluntarySatiation, "bonding", 0.05, MotorAction::Stop));
-    reflexes.extend(common_reflexes(&[("pain_front", MotorAction::Reverse), ("pain_rear", MotorAction::Forward)]));
+    reflexes.push(reflex(
+        "bonding_contact",
+        ReflexKind::InvoluntarySatiation,
+        "bonding",
+        0.05,
+        MotorAction::Stop,
+    ));
+    reflexes.extend(common_reflexes(&[
+        ("pain_front", MotorAction::Reverse),
+        ("pain_rear", MotorAction::Forward),
+    ]));
     // S1.7 crying; S1 §5.5 hunger distress reflex.
-    reflexes.push(reflex("cry", ReflexKind::LearnModifiableDeprivation, "bonding", theta_cry, MotorAction::Vocalise));
-    reflexes.push(reflex("hunger_distress", ReflexKind::LearnModifiableDeprivation, "hunger", 0.85, MotorAction::Vocalise));
+    reflexes.push(reflex(
+        "cry",
+        ReflexKind::LearnModifiableDeprivation,
+        "bonding",
+        theta_cry,
+        MotorAction::Vocalise,
+    ));
+    reflexes.push(reflex(
+        "hunger_distress",
+        ReflexKind::LearnModifiableDeprivation,
+        "hunger",
+        0.85,
+        MotorAction::Vocalise,
+    ));
     AgentSpec {
         drives,
-        couplings: vec![Coupling { from: "thirst".into(), to: "hunger".into(), alpha: 0.10 }],
+        couplings: vec![Coupling {
+            from: "thirst".into(),
+            to: "hunger".into(),
+            alpha: 0.10,
+        }],
         reflexes,
     }
 }
@@ -179,15 +299,31 @@ pub fn simmy() -> AgentSpec {
     let mut drives = vec![
         hunger(),
         thirst(),
-        drive("cold", DriveClass::Homeostatic, "skin", level("body.temperature", 0.5, 0.5, Side::Below)),
-        drive("warm", DriveClass::Homeostatic, "skin", level("body.temperature", 0.5, 0.5, Side::Above)),
+        drive(
+            "cold",
+            DriveClass::Homeostatic,
+            "skin",
+            level("body.temperature", 0.5, 0.5, Side::Below),
+        ),
+        drive(
+            "warm",
+            DriveClass::Homeostatic,
+            "skin",
+            level("body.temperature", 0.5, 0.5, Side::Above),
+        ),
         pain("pain_hand", "body.nociception.hand", "hand"),
         pain("pain_foot", "body.nociception.foot", "foot"),
         drive(
             "nausea",
             DriveClass::Allostatic,
             "gut",
-            ControlLaw::Integrator { input_channel: "body.toxin".into(), input_per_s: 0.5, recovery_channel: None, recovery_per_s: 0.0, decay_per_s: 0.02 },
+            ControlLaw::Integrator {
+                input_channel: "body.toxin".into(),
+                input_per_s: 0.5,
+                recovery_channel: None,
+                recovery_per_s: 0.0,
+                decay_per_s: 0.02,
+            },
         ),
         drive(
             "fatigue",
@@ -206,9 +342,26 @@ pub fn simmy() -> AgentSpec {
     drives.insert(6, stress);
     drives.push(fear);
     drives.push(anger);
-    let mut reflexes = common_reflexes(&[("pain_hand", MotorAction::Withdraw), ("pain_foot", MotorAction::Withdraw)]);
-    reflexes.push(reflex("hunger_distress", ReflexKind::LearnModifiableDeprivation, "hunger", 0.85, MotorAction::Vocalise));
-    AgentSpec { drives, couplings: vec![Coupling { from: "thirst".into(), to: "hunger".into(), alpha: 0.10 }], reflexes }
+    let mut reflexes = common_reflexes(&[
+        ("pain_hand", MotorAction::Withdraw),
+        ("pain_foot", MotorAction::Withdraw),
+    ]);
+    reflexes.push(reflex(
+        "hunger_distress",
+        ReflexKind::LearnModifiableDeprivation,
+        "hunger",
+        0.85,
+        MotorAction::Vocalise,
+    ));
+    AgentSpec {
+        drives,
+        couplings: vec![Coupling {
+            from: "thirst".into(),
+            to: "hunger".into(),
+            alpha: 0.10,
+        }],
+        reflexes,
+    }
 }
 
 #[cfg(test)]
@@ -222,7 +375,19 @@ mod tests {
         let names: Vec<_> = simmy().drives.iter().map(|d| d.name.clone()).collect();
         assert_eq!(
             names,
-            ["hunger", "thirst", "cold", "warm", "pain_hand", "pain_foot", "autonomic_stress", "nausea", "fatigue", "fear", "anger"]
+            [
+                "hunger",
+                "thirst",
+                "cold",
+                "warm",
+                "pain_hand",
+                "pain_foot",
+                "autonomic_stress",
+                "nausea",
+                "fatigue",
+                "fear",
+                "anger"
+            ]
         );
     }
 }

@@ -21,7 +21,10 @@ pub struct TemporalBuffer {
 impl TemporalBuffer {
     /// A buffer of depth K_TB.
     pub fn new(depth: usize) -> Self {
-        Self { depth: depth.max(1), entries: VecDeque::with_capacity(depth.max(1)) }
+        Self {
+            depth: depth.max(1),
+            entries: VecDeque::with_capacity(depth.max(1)),
+        }
     }
 
     /// Push the snapshot of cycle `t`, dropping the oldest beyond K_TB (FIFO).

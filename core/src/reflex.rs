@@ -28,12 +28,18 @@ pub enum ReflexKind {
 impl ReflexKind {
     /// Whether associations may override it.
     pub fn is_learn_modifiable(self) -> bool {
-        matches!(self, ReflexKind::LearnModifiableDeprivation | ReflexKind::LearnModifiableSatiation)
+        matches!(
+            self,
+            ReflexKind::LearnModifiableDeprivation | ReflexKind::LearnModifiableSatiation
+        )
     }
 
     /// Whether a drive trigger fires on deprivation (D < 0) rather than satiation (D > 0).
     pub fn is_deprivation(self) -> bool {
-        matches!(self, ReflexKind::InvoluntaryDeprivation | ReflexKind::LearnModifiableDeprivation)
+        matches!(
+            self,
+            ReflexKind::InvoluntaryDeprivation | ReflexKind::LearnModifiableDeprivation
+        )
     }
 }
 
@@ -120,7 +126,12 @@ fn channels(owner: &str, key: &'static str, pattern: &str, spec: &PerceptSpec) -
         .map(|(i, _)| i)
         .collect();
     if found.is_empty() {
-        return Err(SpecError::UnknownChannel { drive: owner.to_string(), key, channel: pattern.to_string(), kind: "sensory" });
+        return Err(SpecError::UnknownChannel {
+            drive: owner.to_string(),
+            key,
+            channel: pattern.to_string(),
+            kind: "sensory",
+        });
     }
     Ok(found)
 }
@@ -132,13 +143,18 @@ fn max_of(idx: &[usize], sensory: &[f32]) -> f32 {
 impl Reflex {
     pub(crate) fn resolve(r: &ReflexSpec, spec: &PerceptSpec, drive_names: &[String]) -> Result<Self, SpecError> {
         let trigger = match &r.trigger {
-            Trigger::Sensory { channels: c, threshold } => ResolvedTrigger::Sensory(channels(&r.name, "channels", c, spec)?, *threshold),
+            Trigger::Sensory { channels: c, threshold } => {
+                ResolvedTrigger::Sensory(channels(&r.name, "channels", c, spec)?, *threshold)
+            }
             Trigger::Drive { drive, threshold } => {
-                let i = drive_names.iter().position(|n| n == drive).ok_or_else(|| SpecError::UnknownDrive {
-                    owner: r.name.clone(),
-                    key: "drive",
-                    drive: drive.clone(),
-                })?;
+                let i = drive_names
+                    .iter()
+                    .position(|n| n == drive)
+                    .ok_or_else(|| SpecError::UnknownDrive {
+                        owner: r.name.clone(),
+                        key: "drive",
+                        drive: drive.clone(),
+                    })?;
                 ResolvedTrigger::Drive(i, *threshold)
             }
         };
@@ -148,7 +164,11 @@ impl Reflex {
                 ResolvedResponse::SearchThenApproach(channels(&r.name, "response.channels", c, spec)?, *threshold)
             }
         };
-        Ok(Self { kind: r.kind, trigger, response })
+        Ok(Self {
+            kind: r.kind,
+            trigger,
+            response,
+        })
     }
 
     /// Eq. 11 / Eq. 12: the response if the trigger holds.
@@ -167,7 +187,11 @@ impl Reflex {
         Some(match &self.response {
             ResolvedResponse::Action(a) => *a,
             ResolvedResponse::SearchThenApproach(idx, theta) => {
-                if max_of(idx, sensory) >= *theta { MotorAction::Approach } else { MotorAction::RotationalSearch }
+                if max_of(idx, sensory) >= *theta {
+                    MotorAction::Approach
+                } else {
+                    MotorAction::RotationalSearch
+                }
             }
         })
     }
@@ -191,15 +215,30 @@ mod tests {
 
     fn reflex(kind: ReflexKind, trigger: Trigger, response: Response) -> Reflex {
         let names = vec!["pain".to_string(), "bonding".to_string()];
-        Reflex::resolve(&ReflexSpec { name: "r".into(), kind, trigger, response }, &spec(), &names).unwrap()
+        Reflex::resolve(
+            &ReflexSpec {
+                name: "r".into(),
+                kind,
+                trigger,
+                response,
+            },
+            &spec(),
+            &names,
+        )
+        .unwrap()
     }
 
     #[test]
     fn eq11_sensory_trigger_at_threshold() {
         let r = reflex(
             ReflexKind::InvoluntaryDeprivation,
-            Trigger::Sensory { channels: "floor.black".into(), threshold: 0.5 },
-            Response::Action { action: MotorAction::Reverse },
+            Trigger::Sensory {
+                channels: "floor.black".into(),
+                threshold: 0.5,
+            },
+            Response::Action {
+                action: MotorAction::Reverse,
+            },
         );
         assert_eq!(r.fire(&[0.0, 0.0, 0.49], &[0.0, 0.0]), None);
         assert_eq!(r.fire(&[0.0, 0.0, 0.5], &[0.0, 0.0]), Some(MotorAction::Reverse));
@@ -209,16 +248,30 @@ mod tests {
     fn eq12_drive_trigger_respects_regime() {
         let dep = reflex(
             ReflexKind::LearnModifiableDeprivation,
-            Trigger::Drive { drive: "pain".into(), threshold: 0.5 },
-            Response::Action { action: MotorAction::Withdraw },
+            Trigger::Drive {
+                drive: "pain".into(),
+                threshold: 0.5,
+            },
+            Response::Action {
+                action: MotorAction::Withdraw,
+            },
         );
         assert_eq!(dep.fire(&[0.0; 3], &[-0.6, 0.0]), Some(MotorAction::Withdraw));
-        assert_eq!(dep.fire(&[0.0; 3], &[0.6, 0.0]), None, "satiation does not fire a deprivation reflex");
+        assert_eq!(
+            dep.fire(&[0.0; 3], &[0.6, 0.0]),
+            None,
+            "satiation does not fire a deprivation reflex"
+        );
         assert_eq!(dep.fire(&[0.0; 3], &[-0.4, 0.0]), None);
         let sat = reflex(
             ReflexKind::InvoluntarySatiation,
-            Trigger::Drive { drive: "pain".into(), threshold: 0.05 },
-            Response::Action { action: MotorAction::Stop },
+            Trigger::Drive {
+                drive: "pain".into(),
+                threshold: 0.05,
+            },
+            Response::Action {
+                action: MotorAction::Stop,
+            },
         );
         assert_eq!(sat.fire(&[0.0; 3], &[0.1, 0.0]), Some(MotorAction::Stop));
         assert_eq!(sat.fire(&[0.0; 3], &[-0.1, 0.0]), None);
@@ -228,10 +281,19 @@ mod tests {
     fn innate_navigation_searches_then_approaches() {
         let r = reflex(
             ReflexKind::LearnModifiableDeprivation,
-            Trigger::Drive { drive: "bonding".into(), threshold: 0.1 },
-            Response::SearchThenApproach { channels: "camera.*.blue".into(), threshold: 0.9 },
+            Trigger::Drive {
+                drive: "bonding".into(),
+                threshold: 0.1,
+            },
+            Response::SearchThenApproach {
+                channels: "camera.*.blue".into(),
+                threshold: 0.9,
+            },
         );
-        assert_eq!(r.fire(&[0.2, 0.0, 0.0], &[0.0, -0.5]), Some(MotorAction::RotationalSearch));
+        assert_eq!(
+            r.fire(&[0.2, 0.0, 0.0], &[0.0, -0.5]),
+            Some(MotorAction::RotationalSearch)
+        );
         assert_eq!(r.fire(&[0.2, 0.95, 0.0], &[0.0, -0.5]), Some(MotorAction::Approach));
         assert!(r.kind.is_learn_modifiable());
     }
@@ -242,13 +304,21 @@ mod tests {
             &ReflexSpec {
                 name: "cry".into(),
                 kind: ReflexKind::LearnModifiableDeprivation,
-                trigger: Trigger::Drive { drive: "bondage".into(), threshold: 0.2 },
-                response: Response::Action { action: MotorAction::Vocalise },
+                trigger: Trigger::Drive {
+                    drive: "bondage".into(),
+                    threshold: 0.2,
+                },
+                response: Response::Action {
+                    action: MotorAction::Vocalise,
+                },
             },
             &spec(),
             &["pain".to_string()],
         )
         .unwrap_err();
-        assert!(err.to_string().contains("bondage") && err.to_string().contains("cry"), "{err}");
+        assert!(
+            err.to_string().contains("bondage") && err.to_string().contains("cry"),
+            "{err}"
+        );
     }
 }

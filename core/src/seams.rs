@@ -27,7 +27,12 @@ pub struct AssociationView<'a> {
 impl<'a> AssociationView<'a> {
     /// A view of `db` at `cycle`, with decay period index `period`.
     pub fn new(db: &'a AssociationDb, decay: &'a DecayTable, period: u32, cycle: u64) -> Self {
-        Self { db, decay, period, cycle }
+        Self {
+            db,
+            decay,
+            period,
+            cycle,
+        }
     }
 
     /// The database (shared borrow: every accessor reads).
@@ -126,7 +131,13 @@ pub trait GutFeel {
 pub trait Threading {
     /// From the seed associations (the Threading Cache), follow association similarity to
     /// find further candidates for the query; put their ids, best first, into `out`.
-    fn thread(&mut self, view: &AssociationView<'_>, seeds: &[AssociationId], query: &ContextQuery<'_>, out: &mut Vec<AssociationId>);
+    fn thread(
+        &mut self,
+        view: &AssociationView<'_>,
+        seeds: &[AssociationId],
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    );
 
     /// A short name.
     fn name(&self) -> &'static str {
@@ -196,9 +207,14 @@ impl SerialScan {
         self.sensory_query.extend_from_slice(sensory_query);
         self.sensory_dots.clear();
         self.impacts.clear();
-        self.sensory_dots.extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
+        self.sensory_dots
+            .extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
         self.impacts.extend((0..db.len()).map(|j| {
-            if modifiable[j] { impact[j] * decay.factor(period.saturating_sub(written[j])) } else { impact[j] }
+            if modifiable[j] {
+                impact[j] * decay.factor(period.saturating_sub(written[j]))
+            } else {
+                impact[j]
+            }
         }));
         self.cached_for = Some((db.len(), period));
     }
@@ -238,7 +254,11 @@ impl GutFeel for SerialScan {
 /// IF_j·AS_j of S3.3, so that GF stays in [−1, 1], weak memories give a weak gut feel and the
 /// count of matches does not inflate it (see spec-notes). `weighted_sum` is Σ IF_j²·AS_j.
 pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
-    if impact_sum > 0.0 { (weighted_sum / impact_sum).clamp(-1.0, 1.0) } else { 0.0 }
+    if impact_sum > 0.0 {
+        (weighted_sum / impact_sum).clamp(-1.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 impl CandidateRetrieval for SerialScan {
@@ -274,7 +294,14 @@ impl CandidateRetrieval for SerialScan {
         out.extend(self.heap.iter().map(|&(_, j)| AssociationId(j)));
     }
 
-    fn nearest(&mut self, view: &AssociationView<'_>, anchor: &[f32], prime_drive: u8, action: u8, min_similarity: f32) -> Option<AssociationId> {
+    fn nearest(
+        &mut self,
+        view: &AssociationView<'_>,
+        anchor: &[f32],
+        prime_drive: u8,
+        action: u8,
+        min_similarity: f32,
+    ) -> Option<AssociationId> {
         if !self.cache_serves(view, anchor) {
             return exact_nearest(view, anchor, prime_drive, action, min_similarity);
         }
@@ -285,7 +312,11 @@ impl CandidateRetrieval for SerialScan {
         let qd = &anchor[ws..];
         let mut best: Option<(f32, u32)> = None;
         for (j, &sd) in self.sensory_dots.iter().enumerate() {
-            if pds[j] != prime_drive || acts[j] != action || !modifiable[j] || sd + 1.0 - db.sensory_weight() < min_similarity {
+            if pds[j] != prime_drive
+                || acts[j] != action
+                || !modifiable[j]
+                || sd + 1.0 - db.sensory_weight() < min_similarity
+            {
                 continue;
             }
             let s = sd + dot(qd, &anchors[j * w + ws..(j + 1) * w]);
@@ -304,7 +335,13 @@ impl CandidateRetrieval for SerialScan {
 impl Threading for SerialScan {
     /// One association per step: from the first seed's anchor, the best association by
     /// IF · sim(anchor_seed, anchor_j) under the query's filters.
-    fn thread(&mut self, view: &AssociationView<'_>, seeds: &[AssociationId], query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    fn thread(
+        &mut self,
+        view: &AssociationView<'_>,
+        seeds: &[AssociationId],
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) {
         let Some(&seed) = seeds.first() else { return };
         let db = view.db();
         let seed_anchor = db.anchor(seed);

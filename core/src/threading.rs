@@ -60,7 +60,9 @@ const MAX_REJECTED: usize = 64;
 impl ThreadingState {
     /// Whether `id` failed in a context at least `cs_exact`-similar to `anchor`.
     pub fn is_rejected_here(&self, id: AssociationId, anchor: &[f32], cs_exact: f32) -> bool {
-        self.rejected.iter().any(|(r, a)| *r == id && dot(a, anchor) >= cs_exact)
+        self.rejected
+            .iter()
+            .any(|(r, a)| *r == id && dot(a, anchor) >= cs_exact)
     }
 
     /// Forget failures whose context the agent has left.
@@ -71,7 +73,13 @@ impl ThreadingState {
     /// Note that `id` was executed now (unless already awaiting an outcome).
     pub fn note_executed(&mut self, id: AssociationId, cycle: u64, partial: bool, anchor: &[f32]) {
         if !self.pending.iter().any(|p| p.id == id) {
-            self.pending.push(Pending { id, cycle, partial, anchor: anchor.to_vec(), bsor_plus: false });
+            self.pending.push(Pending {
+                id,
+                cycle,
+                partial,
+                anchor: anchor.to_vec(),
+                bsor_plus: false,
+            });
         }
     }
 
@@ -124,16 +132,28 @@ mod tests {
         assert_eq!(expired.len(), 1);
         t.reject(expired.into_iter().next().unwrap());
         assert!(t.is_rejected_here(AssociationId(7), &[1.0, 0.0], 0.9));
-        assert!(!t.is_rejected_here(AssociationId(7), &[0.0, 1.0], 0.9), "elsewhere it may be tried");
+        assert!(
+            !t.is_rejected_here(AssociationId(7), &[0.0, 1.0], 0.9),
+            "elsewhere it may be tried"
+        );
         t.prune_rejections(&[0.0, 1.0], 0.9);
         assert!(t.rejected.is_empty());
     }
 
     #[test]
     fn satiation_clears_cache_and_returns_pending() {
-        let mut t = ThreadingState { cache: vec![(AssociationId(1), 0.5)], ..Default::default() };
+        let mut t = ThreadingState {
+            cache: vec![(AssociationId(1), 0.5)],
+            ..Default::default()
+        };
         t.note_executed(AssociationId(1), 0, false, &[1.0]);
-        t.reject(Pending { id: AssociationId(2), cycle: 0, partial: true, anchor: vec![1.0], bsor_plus: false });
+        t.reject(Pending {
+            id: AssociationId(2),
+            cycle: 0,
+            partial: true,
+            anchor: vec![1.0],
+            bsor_plus: false,
+        });
         let ok = t.satiation();
         assert_eq!(ok.len(), 1);
         assert!(t.cache.is_empty() && t.rejected.is_empty() && t.pending.is_empty());

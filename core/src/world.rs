@@ -234,9 +234,7 @@ impl MotorAction {
             MotorAction::TurnLeft => (Effector::Locomotion, std::f32::consts::FRAC_PI_2, 0.5),
             MotorAction::TurnRight => (Effector::Locomotion, -std::f32::consts::FRAC_PI_2, 0.5),
             MotorAction::Press => (Effector::Manipulator, 0.0, 1.0),
-            MotorAction::RotationalSearch => {
-                (Effector::Locomotion, std::f32::consts::FRAC_PI_2, 0.4)
-            }
+            MotorAction::RotationalSearch => (Effector::Locomotion, std::f32::consts::FRAC_PI_2, 0.4),
             MotorAction::Approach => (Effector::Locomotion, 0.0, 0.8),
             MotorAction::Withdraw => (Effector::Locomotion, std::f32::consts::PI, 0.8),
             MotorAction::Vocalise => (Effector::Voice, 0.0, 1.0),

@@ -17,12 +17,17 @@ fn trained(params: Params, food: usize, seed: u64) -> (xmmm_core::Agent, LineWor
     let mut world = LineWorld::new(8, 2, Some(food), Some(0));
     let mut a = agent(params, &world, 0.8, 0.0, seed);
     let recs = run(&mut a, &mut world, 40, true);
-    assert!(recs.iter().any(|r| r.rbp.is_some()), "training produced a satiation event");
+    assert!(
+        recs.iter().any(|r| r.rbp.is_some()),
+        "training produced a satiation event"
+    );
     (a, world)
 }
 
 fn first_learned(recs: &[xmmm_core::CycleRecord]) -> Option<(usize, MotorAction)> {
-    recs.iter().enumerate().find_map(|(i, r)| matches!(r.source, ActionSource::Learned { .. }).then_some((i, r.action)))
+    recs.iter()
+        .enumerate()
+        .find_map(|(i, r)| matches!(r.source, ActionSource::Learned { .. }).then_some((i, r.action)))
 }
 
 #[test]
@@ -48,7 +53,9 @@ fn eq16_learned_action_is_selected_when_hungry_but_not_when_thirsty() {
     let thirst = thirsty.drive_index("thirst").unwrap();
     assert_eq!(recs[0].prime_drive, thirst);
     assert!(
-        !recs.iter().any(|r| matches!(r.source, ActionSource::Learned { .. }) && r.action == MotorAction::Press),
+        !recs
+            .iter()
+            .any(|r| matches!(r.source, ActionSource::Learned { .. }) && r.action == MotorAction::Press),
         "the hunger-relieving press must not be retrieved when thirsty: {:?}",
         recs.iter().map(|r| (r.source.label(), r.action)).collect::<Vec<_>>()
     );
@@ -79,9 +86,16 @@ fn eq18_rbp_gives_discounted_increments_to_the_buffer_and_nothing_beyond() {
     let mut hit = None;
     for _ in 0..30 {
         let percept = world.percept();
-        before = (0..a.associations().len()).map(|j| a.view().impact(AssociationId(j as u32))).collect();
+        before = (0..a.associations().len())
+            .map(|j| a.view().impact(AssociationId(j as u32)))
+            .collect();
         tb = a.state().temporal_buffer.entries().collect();
-        let mut tutor = common::LineTutor { pos: world.pos, food: world.food, water: None, enabled: true };
+        let mut tutor = common::LineTutor {
+            pos: world.pos,
+            food: world.food,
+            water: None,
+            enabled: true,
+        };
         let rec = a.step(&percept, &mut tutor).unwrap().clone();
         world.act(rec.action);
         if rec.rbp.is_some() {
@@ -93,7 +107,11 @@ fn eq18_rbp_gives_discounted_increments_to_the_buffer_and_nothing_beyond() {
     let se = rec.rbp.unwrap().satiation;
     assert!(se > 0.5, "eating at full intake is a strong SE: {se}");
     assert_eq!(tb.len(), params.k_tb as usize);
-    let backprops: Vec<_> = rec.if_updates.iter().filter(|u| u.cause == IfCause::Backpropagation).collect();
+    let backprops: Vec<_> = rec
+        .if_updates
+        .iter()
+        .filter(|u| u.cause == IfCause::Backpropagation)
+        .collect();
     assert_eq!(backprops.len(), tb.len(), "one increment per buffered snapshot");
     let t_star = rec.cycle;
     // Walk the buffer in order, applying Eq. 18–19 to a running copy of the IFs.
@@ -104,13 +122,22 @@ fn eq18_rbp_gives_discounted_increments_to_the_buffer_and_nothing_beyond() {
         let old = expect[id.index()];
         assert!((u.old - old).abs() < 1e-6);
         expect[id.index()] = (old + delta * (1.0 - old)).clamp(0.0, 1.0);
-        assert!((u.new - expect[id.index()]).abs() < 1e-6, "Eq. 19 for {id:?}: {} vs {}", u.new, expect[id.index()]);
+        assert!(
+            (u.new - expect[id.index()]).abs() < 1e-6,
+            "Eq. 19 for {id:?}: {} vs {}",
+            u.new,
+            expect[id.index()]
+        );
     }
     let in_buffer: Vec<AssociationId> = tb.iter().map(|e| e.0).collect();
     for (j, &b) in before.iter().enumerate() {
         let id = AssociationId(j as u32);
         if !in_buffer.contains(&id) && id != rec.stored {
-            assert_eq!(a.view().impact(id), b, "association {j} outside the buffer is unchanged");
+            assert_eq!(
+                a.view().impact(id),
+                b,
+                "association {j} outside the buffer is unchanged"
+            );
         }
     }
 }
@@ -131,8 +158,14 @@ fn m54_failed_partial_match_relaxes_cs_and_successful_one_tightens_it() {
         let recs = run(&mut a, &mut world, 12, false);
         let (i, action) = first_learned(&recs).expect("a partial match is retrieved");
         assert_eq!(action, MotorAction::Press);
-        assert_eq!(recs[i].mode, ThreadingMode::Directed, "a partial match goes through the TC");
-        let ActionSource::Learned { association, .. } = recs[i].source else { unreachable!() };
+        assert_eq!(
+            recs[i].mode,
+            ThreadingMode::Directed,
+            "a partial match goes through the TC"
+        );
+        let ActionSource::Learned { association, .. } = recs[i].source else {
+            unreachable!()
+        };
         let cs_before = state.db.correlation_sensitivity(association);
         // The first outcome of that execution (later wanderings may update it again).
         let cs_after = recs
@@ -140,9 +173,15 @@ fn m54_failed_partial_match_relaxes_cs_and_successful_one_tightens_it() {
             .find_map(|r| r.cs_updates.iter().find(|u| u.0 == association).map(|u| u.1))
             .expect("the executed partial match got an outcome within the run");
         if expect_tighter {
-            assert!((cs_after - (cs_before + params.cs_tighten)).abs() < 1e-6, "tightened: {cs_before} → {cs_after}");
+            assert!(
+                (cs_after - (cs_before + params.cs_tighten)).abs() < 1e-6,
+                "tightened: {cs_before} → {cs_after}"
+            );
         } else {
-            assert!((cs_after - (cs_before - params.cs_relax)).abs() < 1e-6, "relaxed: {cs_before} → {cs_after}");
+            assert!(
+                (cs_after - (cs_before - params.cs_relax)).abs() < 1e-6,
+                "relaxed: {cs_before} → {cs_after}"
+            );
         }
     }
 }
@@ -151,7 +190,10 @@ fn m54_failed_partial_match_relaxes_cs_and_successful_one_tightens_it() {
 fn s1_lesion_threading_disabled_keeps_exact_matches_but_loses_partial_ones() {
     let (intact_trained, _) = trained(Params::default(), 5, 6);
     let state = intact_trained.state().clone();
-    let lesioned = Params { threading_enabled: false, ..Params::default() };
+    let lesioned = Params {
+        threading_enabled: false,
+        ..Params::default()
+    };
 
     // High-fidelity trained context: both arms press at once (no threading needed).
     for params in [Params::default(), lesioned.clone()] {
@@ -176,10 +218,15 @@ fn s1_lesion_threading_disabled_keeps_exact_matches_but_loses_partial_ones() {
         let recs = run(&mut a, &mut world, 80, false);
         let fed = recs.iter().any(|r| r.rbp.is_some_and(|e| e.drive == 0));
         let blocked = recs.iter().any(|r| r.threading_blocked);
-        let distress = recs.iter().any(|r| matches!(&r.source, ActionSource::Reflex { name } if name == "hunger_distress"));
+        let distress = recs
+            .iter()
+            .any(|r| matches!(&r.source, ActionSource::Reflex { name } if name == "hunger_distress"));
         outcomes.push((fed, blocked, distress));
     }
-    assert_eq!(outcomes[0].0, true, "intact agent solves the partially familiar context");
+    assert_eq!(
+        outcomes[0].0, true,
+        "intact agent solves the partially familiar context"
+    );
     assert!(!outcomes[0].1);
     assert_eq!(outcomes[1].0, false, "lesioned agent does not");
     assert!(outcomes[1].1, "lesioned agent needed threading and lacked it");

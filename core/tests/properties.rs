@@ -12,11 +12,18 @@ fn troopy_like() -> PerceptSpec {
     let mut sensory = Vec::new();
     for ray in 0..3 {
         for colour in ["red", "green", "blue", "black"] {
-            sensory.push(ChannelSpec::new(format!("camera.{ray}.{colour}"), colour, Modality::Visual, "eyes"));
+            sensory.push(ChannelSpec::new(
+                format!("camera.{ray}.{colour}"),
+                colour,
+                Modality::Visual,
+                "eyes",
+            ));
         }
     }
     for floor in ["grey", "green", "black"] {
-        sensory.push(ChannelSpec::new(format!("floor.{floor}"), floor, Modality::Tactile, "underside").with_threshold(0.5));
+        sensory.push(
+            ChannelSpec::new(format!("floor.{floor}"), floor, Modality::Tactile, "underside").with_threshold(0.5),
+        );
     }
     let body = [
         "body.intake.food",
@@ -110,12 +117,24 @@ proptest! {
 #[test]
 fn non_finite_percepts_are_rejected_with_the_channel_name() {
     let spec = troopy_like();
-    let mut agent = Agent::new(Params::default(), presets::troopy(Bonding::Naturalistic), spec.clone(), 1).unwrap();
-    let mut percept = Percept { sensory: vec![0.0; spec.sensory.len()], body: vec![0.0; spec.body.len()] };
+    let mut agent = Agent::new(
+        Params::default(),
+        presets::troopy(Bonding::Naturalistic),
+        spec.clone(),
+        1,
+    )
+    .unwrap();
+    let mut percept = Percept {
+        sensory: vec![0.0; spec.sensory.len()],
+        body: vec![0.0; spec.body.len()],
+    };
     percept.body[4] = f32::NAN;
     let err = agent.step(&percept, &mut NoTutor).unwrap_err().to_string();
     assert!(err.contains("body.temperature") && err.contains("NaN"), "{err}");
-    let short = Percept { sensory: vec![0.0; 3], body: vec![0.0; spec.body.len()] };
+    let short = Percept {
+        sensory: vec![0.0; 3],
+        body: vec![0.0; spec.body.len()],
+    };
     let err = agent.step(&short, &mut NoTutor).unwrap_err().to_string();
     assert!(err.contains("3 sensory values"), "{err}");
 }
@@ -124,6 +143,9 @@ fn non_finite_percepts_are_rejected_with_the_channel_name() {
 fn unknown_channel_in_a_body_plan_is_named_at_construction() {
     let mut spec = troopy_like();
     spec.body.retain(|c| c.name != "body.intake.water");
-    let err = Agent::new(Params::default(), presets::troopy(Bonding::Naturalistic), spec, 1).err().unwrap().to_string();
+    let err = Agent::new(Params::default(), presets::troopy(Bonding::Naturalistic), spec, 1)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(err.contains("thirst") && err.contains("body.intake.water"), "{err}");
 }

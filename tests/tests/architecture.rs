@@ -33,19 +33,44 @@ fn crate_dirs() -> Vec<PathBuf> {
 #[test]
 fn core_depends_on_no_heavy_crate() {
     let out = Command::new(env!("CARGO"))
-        .args(["tree", "-p", "xmmm-core", "-e", "normal", "--prefix", "none", "--offline"])
+        .args([
+            "tree",
+            "-p",
+            "xmmm-core",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "--offline",
+        ])
         .current_dir(workspace())
         .output()
         .expect("cargo tree runs");
-    assert!(out.status.success(), "cargo tree failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cargo tree failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let tree = String::from_utf8_lossy(&out.stdout);
-    for heavy in ["candle-core", "candle-nn", "rapier2d", "hnsw_rs", "usearch", "reqwest", "tokenizers", "rayon"] {
+    for heavy in [
+        "candle-core",
+        "candle-nn",
+        "rapier2d",
+        "hnsw_rs",
+        "usearch",
+        "reqwest",
+        "tokenizers",
+        "rayon",
+    ] {
         assert!(
             !tree.lines().any(|l| l.starts_with(&format!("{heavy} "))),
             "xmmm-core must not depend on {heavy}:\n{tree}"
         );
     }
-    assert!(tree.lines().any(|l| l.starts_with("serde ")), "sanity: the tree lists core's real dependencies");
+    assert!(
+        tree.lines().any(|l| l.starts_with("serde ")),
+        "sanity: the tree lists core's real dependencies"
+    );
 }
 
 #[test]
@@ -68,7 +93,10 @@ fn every_rust_file_starts_with_a_module_doc() {
 fn library_sources(krate: &str) -> Vec<(PathBuf, String)> {
     let mut files = Vec::new();
     rust_files(&workspace().join(krate).join("src"), &mut files);
-    files.into_iter().map(|f| (f.clone(), std::fs::read_to_string(&f).unwrap())).collect()
+    files
+        .into_iter()
+        .map(|f| (f.clone(), std::fs::read_to_string(&f).unwrap()))
+        .collect()
 }
 
 /// The text of a file before its `#[cfg(test)]` module.
@@ -81,7 +109,11 @@ fn only_evals_prints() {
     for krate in ["core", "sim", "planes", "models", "seeding"] {
         for (path, text) in library_sources(krate) {
             for bad in ["println!", "eprintln!", "print!(", "dbg!("] {
-                assert!(!non_test(&text).contains(bad), "{} prints ({bad}); only evals prints", path.display());
+                assert!(
+                    !non_test(&text).contains(bad),
+                    "{} prints ({bad}); only evals prints",
+                    path.display()
+                );
             }
         }
     }
@@ -90,8 +122,18 @@ fn only_evals_prints() {
 #[test]
 fn sim_knows_nothing_of_associations_or_drives() {
     for (path, text) in library_sources("sim") {
-        for bad in ["xmmm_core::association", "xmmm_core::agent", "xmmm_core::drive", "xmmm_core::Agent", "AssociationDb"] {
-            assert!(!text.contains(bad), "{} uses {bad}; sim may use only xmmm_core::world", path.display());
+        for bad in [
+            "xmmm_core::association",
+            "xmmm_core::agent",
+            "xmmm_core::drive",
+            "xmmm_core::Agent",
+            "AssociationDb",
+        ] {
+            assert!(
+                !text.contains(bad),
+                "{} uses {bad}; sim may use only xmmm_core::world",
+                path.display()
+            );
         }
     }
 }

@@ -20,13 +20,22 @@ pub struct LineWorld {
 
 impl LineWorld {
     pub fn new(len: usize, pos: usize, food: Option<usize>, water: Option<usize>) -> Self {
-        Self { len, pos, food, water, eating: (0.0, 0.0) }
+        Self {
+            len,
+            pos,
+            food,
+            water,
+            eating: (0.0, 0.0),
+        }
     }
 
     pub fn spec(&self) -> PerceptSpec {
         PerceptSpec {
             sensory: (0..self.len)
-                .map(|k| ChannelSpec::new(format!("place.{k}"), format!("at place {k}"), Modality::Visual, "eyes").with_threshold(0.05))
+                .map(|k| {
+                    ChannelSpec::new(format!("place.{k}"), format!("at place {k}"), Modality::Visual, "eyes")
+                        .with_threshold(0.05)
+                })
                 .collect(),
             body: vec![
                 ChannelSpec::new("body.intake.food", "eating", Modality::Interoceptive, "gut"),
@@ -37,8 +46,13 @@ impl LineWorld {
 
     pub fn percept(&self) -> Percept {
         // Graded place code: neighbouring places overlap, so a nearby place is a partial match.
-        let sensory = (0..self.len).map(|k| (1.0 - (k as f32 - self.pos as f32).abs() / 2.0).max(0.0)).collect();
-        Percept { sensory, body: vec![self.eating.0, self.eating.1] }
+        let sensory = (0..self.len)
+            .map(|k| (1.0 - (k as f32 - self.pos as f32).abs() / 2.0).max(0.0))
+            .collect();
+        Percept {
+            sensory,
+            body: vec![self.eating.0, self.eating.1],
+        }
     }
 
     pub fn act(&mut self, a: MotorAction) {
@@ -92,7 +106,12 @@ fn proxy(name: &str, region: &str, channel: &str, initial: f32) -> DriveSpec {
         name: name.into(),
         class: DriveClass::Homeostatic,
         region: region.into(),
-        law: ControlLaw::Proxy { intake_channel: channel.into(), rise_per_s: 0.02, intake_per_s: 1.0, gustatory_delay_s: 3.0 },
+        law: ControlLaw::Proxy {
+            intake_channel: channel.into(),
+            rise_per_s: 0.02,
+            intake_per_s: 1.0,
+            gustatory_delay_s: 3.0,
+        },
         stress_weight: None,
         es_rate_max_per_s: None,
         initial_cv: initial,
@@ -113,7 +132,10 @@ pub fn spec(hunger: f32, thirst: f32) -> AgentSpec {
     let reflex = |name: &str, kind, drive: &str, threshold, action| ReflexSpec {
         name: name.into(),
         kind,
-        trigger: Trigger::Drive { drive: drive.into(), threshold },
+        trigger: Trigger::Drive {
+            drive: drive.into(),
+            threshold,
+        },
         response: Response::Action { action },
     };
     AgentSpec {
@@ -126,9 +148,27 @@ pub fn spec(hunger: f32, thirst: f32) -> AgentSpec {
         ],
         couplings: vec![],
         reflexes: vec![
-            reflex("swallow_food", ReflexKind::InvoluntarySatiation, "hunger", 0.05, MotorAction::Press),
-            reflex("swallow_water", ReflexKind::InvoluntarySatiation, "thirst", 0.05, MotorAction::Press),
-            reflex("hunger_distress", ReflexKind::LearnModifiableDeprivation, "hunger", 0.9, MotorAction::Vocalise),
+            reflex(
+                "swallow_food",
+                ReflexKind::InvoluntarySatiation,
+                "hunger",
+                0.05,
+                MotorAction::Press,
+            ),
+            reflex(
+                "swallow_water",
+                ReflexKind::InvoluntarySatiation,
+                "thirst",
+                0.05,
+                MotorAction::Press,
+            ),
+            reflex(
+                "hunger_distress",
+                ReflexKind::LearnModifiableDeprivation,
+                "hunger",
+                0.9,
+                MotorAction::Vocalise,
+            ),
         ],
     }
 }
@@ -142,7 +182,12 @@ pub fn run(agent: &mut Agent, world: &mut LineWorld, cycles: usize, tutor_on: bo
     let mut out = Vec::new();
     for _ in 0..cycles {
         let percept = world.percept();
-        let mut tutor = LineTutor { pos: world.pos, food: world.food, water: world.water, enabled: tutor_on };
+        let mut tutor = LineTutor {
+            pos: world.pos,
+            food: world.food,
+            water: world.water,
+            enabled: tutor_on,
+        };
         let rec = agent.step(&percept, &mut tutor).expect("valid percept").clone();
         world.act(rec.action);
         out.push(rec);
