@@ -1,0 +1,31 @@
+//! # xmmm-evals — runs, experiments and the `xmmm` command line
+//!
+//! The library part of the `xmmm` binary, so that tests and experiments reuse it:
+//!
+//! | module | what |
+//! |---|---|
+//! | [`scenario`] | scenario TOML: world, layout, body plan, `[params]`, tutor, cycles, seed |
+//! | [`run`] | the run loop: world + agent + tutor, with per-cycle [`run::Observer`]s |
+//! | [`trace`] | the per-cycle JSON-lines trace (plain or zstd) |
+//! | [`metrics`] | trials (time-to-reward, tutor time), satiation counts, throughput |
+//! | [`plots`] | PNG plots: path, drives, trials |
+//! | [`output`] | the run directory and the `xmmm run` job |
+//! | [`replay`] | a readable per-cycle account from a trace |
+//!
+//! Architecture invariant: `evals` is the only crate that prints, draws, or reads the command
+//! line; it never changes an Impact Factor or chooses an action (only `core` does).
+
+pub mod error;
+pub mod metrics;
+pub mod output;
+pub mod plots;
+pub mod replay;
+pub mod run;
+pub mod scenario;
+pub mod trace;
+
+pub use error::EvalError;
+pub use metrics::{Metrics, Summary, Trial};
+pub use output::{RunOptions, RunOutcome, execute};
+pub use run::{CycleView, Observer, Run};
+pub use scenario::{ResolvedScenario, Scenario};
