@@ -5,6 +5,8 @@
 //! clustered synthetic associations (20 clusters of sensory states, skewed IF), so building
 //! it does not take |A| cycles.
 
+#![allow(missing_docs)] // criterion's macros generate undocumented items
+
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -223,12 +223,9 @@ fn s1_lesion_threading_disabled_keeps_exact_matches_but_loses_partial_ones() {
             .any(|r| matches!(&r.source, ActionSource::Reflex { name } if name == "hunger_distress"));
         outcomes.push((fed, blocked, distress));
     }
-    assert_eq!(
-        outcomes[0].0, true,
-        "intact agent solves the partially familiar context"
-    );
+    assert!(outcomes[0].0, "intact agent solves the partially familiar context");
     assert!(!outcomes[0].1);
-    assert_eq!(outcomes[1].0, false, "lesioned agent does not");
+    assert!(!outcomes[1].0, "lesioned agent does not");
     assert!(outcomes[1].1, "lesioned agent needed threading and lacked it");
     assert!(outcomes[1].2, "lesioned agent falls back to the hunger distress reflex");
 }

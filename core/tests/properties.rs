@@ -47,7 +47,8 @@ struct RandomTutor(u32);
 impl Tutor for RandomTutor {
     fn guide(&mut self, _: &str, urgency: f32) -> Option<MotorAction> {
         self.0 = self.0.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-        (urgency > 0.3 && self.0 % 3 == 0).then(|| MotorAction::ALL[(self.0 >> 8) as usize % MotorAction::ALL.len()])
+        (urgency > 0.3 && self.0.is_multiple_of(3))
+            .then(|| MotorAction::ALL[(self.0 >> 8) as usize % MotorAction::ALL.len()])
     }
 }
 
