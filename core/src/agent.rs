@@ -462,6 +462,26 @@ impl Agent {
         &self.record
     }
 
+    /// Set a drive's control variables (every component of a multi-variable drive) to `cv`
+    /// and its error signal to match, as an experimenter's manipulation would (a fasted
+    /// start, S1 §6.1; drive-state manipulation, S2 §2.3). Derived drives (AS, anger, fear)
+    /// cannot be set: they follow the others. Returns false for an unknown or derived drive.
+    pub fn set_drive_level(&mut self, name: &str, cv: f32) -> bool {
+        let Some(i) = self.drive_index(name) else { return false };
+        if self.drives[i].is_derived() || !cv.is_finite() {
+            return false;
+        }
+        let s = &mut self.state.drives[i];
+        for c in &mut s.cv {
+            *c = cv.clamp(0.0, 1.0);
+        }
+        s.es = cv.clamp(0.0, 1.0);
+        s.es_prev = s.es;
+        s.des_prev = 0.0;
+        s.hold_cycles = 0;
+        true
+    }
+
     /// Put the agent to sleep or wake it (S3 sleep dreaming: motor output suppressed,
     /// threading and RBP continue).
     pub fn set_asleep(&mut self, asleep: bool) {
@@ -754,8 +774,11 @@ impl Agent {
 
     /// BSOR (S0 Eq. 20–24): the enhanced emotion values that go to the Body Map.
     fn bsor_stage(&mut self) -> BsorOutput {
-        let autonomic = self.derived.stress.map_or(0.0, |i| self.scratch.emotions[i].signed);
-        let out = self.state.bsor.step(autonomic, &self.params);
+        // ΔAS is taken on the calm level −ES_AS, which is continuous: the signed D_AS of Eq. 8
+        // jumps from −ES to +SE at every regime change, and a prediction error on it would fire
+        // BSOR at every flicker of stress (spec-notes).
+        let calm = self.derived.stress.map_or(0.0, |i| -self.state.drives[i].es);
+        let out = self.state.bsor.step(calm, &self.params);
         let p = &self.params;
         self.scratch.values.clear();
         self.scratch
@@ -981,7 +1004,7 @@ impl Agent {
                 &mut inputs.involuntary
             };
             if slot.is_none()
-                && let Some(a) = r.fire(sensory, values)
+                && let Some(a) = r.fire(sensory, values, pd)
             {
                 *slot = Some((name.as_str(), a));
             }
@@ -989,6 +1012,28 @@ impl Agent {
         inputs.phobia = self.phobia_check();
         if self.state.asleep {
             return (MotorAction::Stop, ActionSource::Sleep);
+        }
+        // A distress call is answered: when the only input is a learn-modifiable vocalisation,
+        // the tutor (the caregiver it calls) may act instead (S1 §5.4: "distress signal only;
+        // navigation requires tutor").
+        let calling = inputs.involuntary.is_none()
+            && inputs.phobia.is_none()
+            && inputs.learned.is_none()
+            && inputs.modifiable.is_some_and(|(_, a)| a == MotorAction::Vocalise);
+        if calling && let Some(a) = tutor.guide(&self.names[pd], focus) {
+            return (a, ActionSource::Tutor);
+        }
+        // The tutor takes over when no learned association *applies*: a candidate scoring
+        // below `tutor_yield_score` is too weak to pre-empt guidance (it still acts alone).
+        if inputs.involuntary.is_none()
+            && inputs.phobia.is_none()
+            && inputs.modifiable.is_none()
+            && directed
+            && let Some((_, score, _)) = inputs.learned
+            && score < self.params.tutor_yield_score
+            && let Some(a) = tutor.guide(&self.names[pd], focus)
+        {
+            return (a, ActionSource::Tutor);
         }
         let chosen = arbitrate(&inputs, self.params.reflex_override_score);
         let (action, source) = match chosen {
@@ -1050,15 +1095,16 @@ impl Agent {
             .emotions
             .iter()
             .enumerate()
-            .filter(|(_, e)| e.satiation_event)
+            .filter(|(_, e)| e.satiation_event && e.satiation >= self.params.satiation_min_se)
             .map(|(i, _)| i)
             .collect();
         // RBP runs on a satiation event of the drive that was prime while the agent acted,
         // or of Autonomic Stress (secondary reinforcement, S0 M10.2; spec-notes).
+        let secondary = self.params.secondary_reinforcement;
         let candidates = events
             .iter()
             .copied()
-            .filter(|&i| Some(i) == self.state.previous_prime || Some(i) == self.derived.stress);
+            .filter(|&i| Some(i) == self.state.previous_prime || (secondary && Some(i) == self.derived.stress));
         let trigger = candidates.max_by(|&a, &b| {
             self.scratch.emotions[a]
                 .satiation
@@ -1122,7 +1168,7 @@ impl Agent {
                     .cs_updates
                     .push((id, self.state.db.correlation_sensitivity(id)));
             }
-            if !satiated && !pending.bsor_plus {
+            if !satiated {
                 self.state.threading.reject(pending);
             }
         }
@@ -1140,7 +1186,8 @@ impl Agent {
             self.scratch.emotion_vector.push(e.deprivation);
             self.scratch.emotion_vector.push(e.satiation);
         }
-        let autonomic = self.derived.stress.map_or(0.0, |i| self.scratch.values[i]);
+        // AS_j: the stress level at encoding (≤ 0); satiation re-tags it toward relief.
+        let autonomic = self.derived.stress.map_or(0.0, |i| -self.state.drives[i].es);
         let snapshot = Snapshot {
             anchor: &self.scratch.anchor,
             action,
@@ -1173,6 +1220,7 @@ impl Agent {
         let d_pd = self.scratch.values[pd];
         if d_pd > 0.0 {
             let (old, new_if) = self.state.db.reinforce(id, d_pd, p.alpha, &self.decay, period);
+            self.state.db.retag_autonomic(id, 1.0 - p.alpha, d_pd);
             if old != new_if {
                 self.record.if_updates.push(IfUpdate {
                     id,

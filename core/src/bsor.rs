@@ -3,9 +3,8 @@
 //! enhances satiation (BSOR+) or deprivation (BSOR−) emotions for τ_BSOR cycles, and
 //! habituation as the prediction catches up with a repeated reward.
 //!
-//! ΔAS is taken on the signed autonomic emotion D_AS (negative = stress, positive = relief),
-//! so a better-than-expected change (stress falling faster than predicted) is a positive
-//! prediction error and gives BSOR+ (see spec-notes).
+//! ΔAS is taken on the calm level −ES_AS, so a better-than-expected change (stress falling
+//! faster than predicted) is a positive prediction error and gives BSOR+ (see spec-notes).
 
 use serde::{Deserialize, Serialize};
 
@@ -28,7 +27,7 @@ pub struct BsorState {
     pub predicted: f32,
     /// ΔAS_obs(t − 1).
     pub last_observed: f32,
-    /// AS(t − 1), the signed autonomic emotion.
+    /// The calm level −ES_AS(t − 1).
     pub last_autonomic: f32,
     /// The active override: its magnitude, sign and cycles left (including this one).
     pub active: Option<(f32, BsorSign, u32)>,
@@ -81,7 +80,7 @@ pub fn habituation_cycles(eta: f32) -> f32 {
 }
 
 impl BsorState {
-    /// Advance one cycle given the signed autonomic emotion AS(t).
+    /// Advance one cycle given the calm level −ES_AS(t).
     pub fn step(&mut self, autonomic: f32, p: &Params) -> BsorOutput {
         let observed = if self.primed {
             autonomic - self.last_autonomic

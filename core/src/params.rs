@@ -86,6 +86,9 @@ macro_rules! numeric_params {
             pub focus_clamp: Option<f32>,
             /// RBP credits only buffered snapshots stored under the satiated drive (spec-notes).
             pub rbp_prime_drive_only: bool,
+            /// RBP also runs on satiation events of Autonomic Stress (S0 M10.2 secondary
+            /// reinforcement through the buffer; spec-notes).
+            pub secondary_reinforcement: bool,
         }
 
         impl Default for Params {
@@ -97,6 +100,7 @@ macro_rules! numeric_params {
                     threading_enabled: true,
                     focus_clamp: None,
                     rbp_prime_drive_only: true,
+                    secondary_reinforcement: false,
                 }
             }
         }
@@ -228,8 +232,14 @@ numeric_params! {
     tau_bsor: u32 = 4, [0, 100], "S0 M7.2: 3–5";
     /// Score IF·sim at which a learned association overrides a learn-modifiable reflex.
     reflex_override_score: f32 = 0.3, [0.0, 1.0], "S0 M4 learn-modifiable reflexes";
+    /// Score IF·sim below which a learned candidate does not pre-empt the tutor (S1 §5.1: the
+    /// tutor guides when no learned association applies; spec-notes).
+    tutor_yield_score: f32 = 0.15, [0.0, 1.0], "S1 §5.1 tutor; S0 M9 (threshold: spec-notes)";
     /// Sensory similarity at which a phobia association is recognised.
     phobia_threshold: f32 = 0.8, [0.0, 1.0], "S0 M9 phobia trigger; S1 §5.3";
+    /// Smallest SE at which a satiation event (Eq. 28) counts: "+0.01 represents the slowest
+    /// perceptible improvement" (S0 M3.2); below it, jitter of a recall-driven ES is not a reward.
+    satiation_min_se: f32 = 0.05, [0.0, 1.0], "S0 Eq. 28, M3.2 (threshold: spec-notes)";
     /// Cycles an exploratory action persists before a new one is drawn.
     exploration_persistence: u32 = 5, [1, 1000], "S1 §5.1 exploration (spec-notes)";
 }

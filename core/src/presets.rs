@@ -51,6 +51,15 @@ fn reflex(name: &str, kind: ReflexKind, drive: &str, threshold: f32, action: Mot
             threshold,
         },
         response: Response::Action { action },
+        only_when_prime: false,
+    }
+}
+
+/// A distress call (learn-modifiable deprivation reflex) that fires only while its drive is prime.
+fn distress(name: &str, drive: &str, threshold: f32) -> ReflexSpec {
+    ReflexSpec {
+        only_when_prime: true,
+        ..reflex(name, ReflexKind::LearnModifiableDeprivation, drive, threshold, MotorAction::Vocalise)
     }
 }
 
@@ -123,7 +132,7 @@ fn pain(name: &str, channel: &str, region: &str) -> DriveSpec {
 fn derived() -> [DriveSpec; 3] {
     [
         DriveSpec {
-            es_rate_max_per_s: Some(1.0),
+            es_rate_max_per_s: Some(10.0),
             ..drive(
                 "autonomic_stress",
                 DriveClass::Allostatic,
@@ -254,6 +263,7 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
                 channels: "camera.*.blue".into(),
                 threshold: 0.9,
             },
+            only_when_prime: false,
         });
     }
     reflexes.push(reflex(
@@ -264,24 +274,12 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
         MotorAction::Stop,
     ));
     reflexes.extend(common_reflexes(&[
-        ("pain_front", MotorAction::Reverse),
-        ("pain_rear", MotorAction::Forward),
+        ("pain_front", MotorAction::Withdraw),
+        ("pain_rear", MotorAction::Withdraw),
     ]));
     // S1.7 crying; S1 §5.5 hunger distress reflex.
-    reflexes.push(reflex(
-        "cry",
-        ReflexKind::LearnModifiableDeprivation,
-        "bonding",
-        theta_cry,
-        MotorAction::Vocalise,
-    ));
-    reflexes.push(reflex(
-        "hunger_distress",
-        ReflexKind::LearnModifiableDeprivation,
-        "hunger",
-        0.85,
-        MotorAction::Vocalise,
-    ));
+    reflexes.push(distress("cry", "bonding", theta_cry));
+    reflexes.push(distress("hunger_distress", "hunger", 0.85));
     AgentSpec {
         drives,
         couplings: vec![Coupling {
@@ -346,13 +344,7 @@ pub fn simmy() -> AgentSpec {
         ("pain_hand", MotorAction::Withdraw),
         ("pain_foot", MotorAction::Withdraw),
     ]);
-    reflexes.push(reflex(
-        "hunger_distress",
-        ReflexKind::LearnModifiableDeprivation,
-        "hunger",
-        0.85,
-        MotorAction::Vocalise,
-    ));
+    reflexes.push(distress("hunger_distress", "hunger", 0.85));
     AgentSpec {
         drives,
         couplings: vec![Coupling {

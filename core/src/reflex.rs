@@ -95,6 +95,10 @@ pub struct ReflexSpec {
     pub trigger: Trigger,
     /// What it does.
     pub response: Response,
+    /// Fire only while the triggering drive is the prime drive (distress calls: crying,
+    /// S1.7, and the hunger distress reflex, S1 §5.5, signal the agent's most urgent need).
+    #[serde(default)]
+    pub only_when_prime: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -113,6 +117,7 @@ enum ResolvedResponse {
 #[derive(Clone, Debug)]
 pub(crate) struct Reflex {
     pub(crate) kind: ReflexKind,
+    only_when_prime: bool,
     trigger: ResolvedTrigger,
     response: ResolvedResponse,
 }
@@ -165,16 +170,18 @@ impl Reflex {
             }
         };
         Ok(Self {
+            only_when_prime: r.only_when_prime,
             kind: r.kind,
             trigger,
             response,
         })
     }
 
-    /// Eq. 11 / Eq. 12: the response if the trigger holds.
-    pub(crate) fn fire(&self, sensory: &[f32], drives: &[f32]) -> Option<MotorAction> {
+    /// Eq. 11 / Eq. 12: the response if the trigger holds (`prime` is the prime drive).
+    pub(crate) fn fire(&self, sensory: &[f32], drives: &[f32], prime: usize) -> Option<MotorAction> {
         let triggered = match &self.trigger {
             ResolvedTrigger::Sensory(idx, theta) => max_of(idx, sensory) >= *theta,
+            ResolvedTrigger::Drive(i, _) if self.only_when_prime && *i != prime => false,
             ResolvedTrigger::Drive(i, theta) => {
                 let d = drives[*i];
                 let in_regime = if self.kind.is_deprivation() { d < 0.0 } else { d > 0.0 };
@@ -221,6 +228,7 @@ mod tests {
                 kind,
                 trigger,
                 response,
+                only_when_prime: false,
             },
             &spec(),
             &names,
@@ -240,8 +248,8 @@ mod tests {
                 action: MotorAction::Reverse,
             },
         );
-        assert_eq!(r.fire(&[0.0, 0.0, 0.49], &[0.0, 0.0]), None);
-        assert_eq!(r.fire(&[0.0, 0.0, 0.5], &[0.0, 0.0]), Some(MotorAction::Reverse));
+        assert_eq!(r.fire(&[0.0, 0.0, 0.49], &[0.0, 0.0], 0), None);
+        assert_eq!(r.fire(&[0.0, 0.0, 0.5], &[0.0, 0.0], 0), Some(MotorAction::Reverse));
     }
 
     #[test]
@@ -256,13 +264,13 @@ mod tests {
                 action: MotorAction::Withdraw,
             },
         );
-        assert_eq!(dep.fire(&[0.0; 3], &[-0.6, 0.0]), Some(MotorAction::Withdraw));
+        assert_eq!(dep.fire(&[0.0; 3], &[-0.6, 0.0], 0), Some(MotorAction::Withdraw));
         assert_eq!(
-            dep.fire(&[0.0; 3], &[0.6, 0.0]),
+            dep.fire(&[0.0; 3], &[0.6, 0.0], 0),
             None,
             "satiation does not fire a deprivation reflex"
         );
-        assert_eq!(dep.fire(&[0.0; 3], &[-0.4, 0.0]), None);
+        assert_eq!(dep.fire(&[0.0; 3], &[-0.4, 0.0], 0), None);
         let sat = reflex(
             ReflexKind::InvoluntarySatiation,
             Trigger::Drive {
@@ -273,8 +281,8 @@ mod tests {
                 action: MotorAction::Stop,
             },
         );
-        assert_eq!(sat.fire(&[0.0; 3], &[0.1, 0.0]), Some(MotorAction::Stop));
-        assert_eq!(sat.fire(&[0.0; 3], &[-0.1, 0.0]), None);
+        assert_eq!(sat.fire(&[0.0; 3], &[0.1, 0.0], 0), Some(MotorAction::Stop));
+        assert_eq!(sat.fire(&[0.0; 3], &[-0.1, 0.0], 0), None);
     }
 
     #[test]
@@ -291,11 +299,26 @@ mod tests {
             },
         );
         assert_eq!(
-            r.fire(&[0.2, 0.0, 0.0], &[0.0, -0.5]),
+            r.fire(&[0.2, 0.0, 0.0], &[0.0, -0.5], 0),
             Some(MotorAction::RotationalSearch)
         );
-        assert_eq!(r.fire(&[0.2, 0.95, 0.0], &[0.0, -0.5]), Some(MotorAction::Approach));
+        assert_eq!(r.fire(&[0.2, 0.95, 0.0], &[0.0, -0.5], 0), Some(MotorAction::Approach));
         assert!(r.kind.is_learn_modifiable());
+    }
+
+    #[test]
+    fn distress_reflex_fires_only_for_the_prime_drive() {
+        let names = vec!["pain".to_string(), "bonding".to_string()];
+        let spec_ = ReflexSpec {
+            name: "cry".into(),
+            kind: ReflexKind::LearnModifiableDeprivation,
+            trigger: Trigger::Drive { drive: "bonding".into(), threshold: 0.2 },
+            response: Response::Action { action: MotorAction::Vocalise },
+            only_when_prime: true,
+        };
+        let r = Reflex::resolve(&spec_, &spec(), &names).unwrap();
+        assert_eq!(r.fire(&[0.0; 3], &[-0.8, -0.3], 0), None, "pain is prime: no crying");
+        assert_eq!(r.fire(&[0.0; 3], &[-0.1, -0.3], 1), Some(MotorAction::Vocalise));
     }
 
     #[test]
@@ -311,6 +334,7 @@ mod tests {
                 response: Response::Action {
                     action: MotorAction::Vocalise,
                 },
+                only_when_prime: false,
             },
             &spec(),
             &["pain".to_string()],

@@ -39,6 +39,8 @@ pub struct Pending {
     pub anchor: Vec<f32>,
     /// Whether a BSOR+ followed (the imagined trajectory looked viable).
     pub bsor_plus: bool,
+    /// Whether a BSOR+ already extended its window.
+    pub extended: bool,
 }
 
 /// Everything threading carries between cycles (state, checkpointed).
@@ -79,6 +81,7 @@ impl ThreadingState {
                 partial,
                 anchor: anchor.to_vec(),
                 bsor_plus: false,
+                extended: false,
             });
         }
     }
@@ -90,11 +93,23 @@ impl ThreadingState {
         }
     }
 
-    /// Take the pending candidates whose patience ran out.
+    /// Take the pending candidates whose patience ran out. A BSOR+ (the trajectory looked
+    /// viable) buys a candidate one more window, once.
     pub fn take_expired(&mut self, now: u64, patience: u32) -> Vec<Pending> {
-        let (expired, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.pending)
-            .into_iter()
-            .partition(|p| now >= p.cycle + patience as u64);
+        let mut expired = Vec::new();
+        let mut kept = Vec::new();
+        for mut p in std::mem::take(&mut self.pending) {
+            if now < p.cycle + patience as u64 {
+                kept.push(p);
+            } else if p.bsor_plus && !p.extended {
+                p.extended = true;
+                p.bsor_plus = false;
+                p.cycle = now;
+                kept.push(p);
+            } else {
+                expired.push(p);
+            }
+        }
         self.pending = kept;
         expired
     }
@@ -153,6 +168,7 @@ mod tests {
             partial: true,
             anchor: vec![1.0],
             bsor_plus: false,
+            extended: false,
         });
         let ok = t.satiation();
         assert_eq!(ok.len(), 1);

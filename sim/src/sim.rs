@@ -579,6 +579,15 @@ impl SimWorld {
                 }
                 None => (m, m),
             },
+            // Away from what hurts: forward and turning when only the rear is in pain (a
+            // withdrawal backward would go deeper), else back off turning away from the
+            // nearest thing seen.
+            MotorAction::Withdraw if self.zone_at(2, ObjectKind::PainBand) && !self.zone_at(1, ObjectKind::PainBand) => {
+                match self.nearest_seen() {
+                    Some((angle, _)) if angle < 0.0 => (m, 0.4 * m),
+                    _ => (0.4 * m, m),
+                }
+            }
             MotorAction::Withdraw => match self.nearest_seen() {
                 Some((angle, _)) if angle < 0.0 => (-m, -0.4 * m),
                 _ => (-0.4 * m, -m),

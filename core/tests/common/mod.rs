@@ -137,6 +137,7 @@ pub fn spec(hunger: f32, thirst: f32) -> AgentSpec {
             threshold,
         },
         response: Response::Action { action },
+        only_when_prime: name == "hunger_distress",
     };
     AgentSpec {
         drives: vec![
