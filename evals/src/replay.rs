@@ -169,10 +169,11 @@ pub fn replay(dir: &Path, from: Option<f64>, to: Option<f64>, out: &mut dyn Writ
     let (from, to) = (from.unwrap_or(f64::NEG_INFINITY), to.unwrap_or(f64::INFINITY));
     read_trace(&trace, |line| {
         let t = line.record.time_s;
-        if t > to + 1e-9 {
+        // Cycle times are f32 steps summed in f64: allow a millisecond either side.
+        if t > to + 1e-3 {
             return false;
         }
-        if t + 1e-9 < from {
+        if t + 1e-3 < from {
             return true;
         }
         if let Err(e) = writeln!(out, "{}", describe(&line, &names)) {

@@ -1,0 +1,142 @@
+//! Scenario loading: errors name the file, the line and the problem; parameters name the key
+//! and the range; layouts outside the arena come through sim's typed error; an existing run
+//! directory is refused; the resolved scenario round-trips.
+
+mod common;
+
+use common::{short, temp_dir};
+use xmmm_evals::error::EvalError;
+use xmmm_evals::output::{RunOptions, execute};
+use xmmm_evals::scenario::{DEFAULT_SCENARIO_NAME, LayoutSource, Scenario};
+use xmmm_sim::{Layout, LayoutProblem, SimError};
+
+#[test]
+fn default_scenario_parses_and_resolves() {
+    let s = Scenario::default_scenario().unwrap();
+    assert_eq!(s.world, xmmm_sim::WorldKind::Troopy);
+    assert!(s.tutor.config().enabled);
+    let r = s.resolve(DEFAULT_SCENARIO_NAME).unwrap();
+    assert_eq!(r.drive_names()[0], "hunger");
+    assert_eq!(r.layout, Layout::troopy_default());
+}
+
+#[test]
+fn unknown_key_names_file_line_and_key() {
+    let dir = temp_dir("unknown-key");
+    let file = dir.join("bad.toml");
+    std::fs::write(
+        &file,
+        "world = \"troopy\"\ncycles = 10\n\n[tutor]\nenabled = true\nurgency = 0.2\n",
+    )
+    .unwrap();
+    let err = Scenario::from_file(&file).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, EvalError::Scenario { line: 6, .. }), "{msg}");
+    assert!(msg.contains("bad.toml:6:"), "{msg}");
+    assert!(msg.contains("urgency"), "{msg}");
+}
+
+#[test]
+fn bad_parameter_names_key_range_and_line() {
+    let text = "world = \"troopy\"\ncycles = 10\n[params]\nalpha = 0.9\ngamma = 1.5\n";
+    let err = Scenario::from_toml_str(text, "p.toml").unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, EvalError::Param { line: 5, .. }), "{msg}");
+    assert!(msg.contains("p.toml:5:"), "{msg}");
+    assert!(msg.contains("`gamma`") && msg.contains("[0, 1]"), "{msg}");
+    // NaN is out of range too, and an unknown parameter is an unknown key with its line.
+    let err = Scenario::from_toml_str("world = \"troopy\"\ncycles = 10\n[params]\neta = nan\n", "p.toml").unwrap_err();
+    assert!(err.to_string().contains("`eta`"), "{err}");
+    let err =
+        Scenario::from_toml_str("world = \"troopy\"\ncycles = 10\n[params]\nalphaa = 0.5\n", "p.toml").unwrap_err();
+    assert!(matches!(err, EvalError::Scenario { line: 4, .. }), "{err}");
+    assert!(err.to_string().contains("alphaa"), "{err}");
+}
+
+#[test]
+fn zero_cycles_and_unknown_trial_drive_are_errors() {
+    let err = Scenario::from_toml_str("world = \"troopy\"\ncycles = 0\n", "z.toml").unwrap_err();
+    assert!(matches!(err, EvalError::Scenario { line: 2, .. }), "{err}");
+    let s = Scenario::from_toml_str(
+        "world = \"troopy\"\ncycles = 5\n[trials]\ndrive = \"boredom\"\n",
+        "t.toml",
+    )
+    .unwrap();
+    let err = s.resolve("t.toml").unwrap_err();
+    assert!(err.to_string().contains("boredom"), "{err}");
+}
+
+#[test]
+fn layout_outside_the_arena_is_sims_typed_error() {
+    let dir = temp_dir("outside");
+    let mut layout = Layout::troopy_default();
+    layout.objects[0].x = 0.9;
+    std::fs::write(dir.join("arena.toml"), layout.to_toml_string().unwrap()).unwrap();
+    let file = dir.join("scenario.toml");
+    std::fs::write(
+        &file,
+        "world = \"troopy\"\ncycles = 10\nlayout = { file = \"arena.toml\" }\n",
+    )
+    .unwrap();
+    let s = Scenario::from_file(&file).unwrap();
+    assert!(matches!(&s.layout, LayoutSource::File(p) if p == &dir.join("arena.toml")));
+    let err = s.resolve(&file.display().to_string()).unwrap_err();
+    match &err {
+        EvalError::Sim {
+            source:
+                SimError::Invalid {
+                    problem: LayoutProblem::OutsideArena { name, .. },
+                    line,
+                    ..
+                },
+            ..
+        } => {
+            assert_eq!(name, "food");
+            assert!(*line > 0);
+        }
+        other => panic!("expected an OutsideArena layout error, got {other}"),
+    }
+    assert!(err.to_string().contains("arena.toml"), "{err}");
+}
+
+#[test]
+fn generated_layout_resolves_inline_and_round_trips() {
+    let text = "name = \"gen\"\nworld = \"troopy\"\ncycles = 10\nseed = 4\nlayout = { generated = { seed = 7 } }\n";
+    let s = Scenario::from_toml_str(text, "g.toml").unwrap();
+    let r = s.resolve("g.toml").unwrap();
+    assert_eq!(r.layout, xmmm_sim::generate_troopy(7, &Default::default()).unwrap());
+    let resolved_text = r.to_toml_string().unwrap();
+    let again = Scenario::from_toml_str(&resolved_text, "resolved.toml").unwrap();
+    assert_eq!(again, r.scenario, "the resolved scenario parses back to itself");
+    let r2 = again.resolve("resolved.toml").unwrap();
+    assert_eq!(r2.layout, r.layout);
+    assert_eq!(r2.tutor, r.tutor);
+    assert_eq!(r2.world_config, r.world_config);
+    for key in ["alpha", "gamma", "k_tc", "theta_act", "urgency_threshold", "substeps"] {
+        assert!(
+            resolved_text.contains(&format!("{key} = ")),
+            "resolved scenario lacks {key}"
+        );
+    }
+}
+
+#[test]
+fn existing_output_directory_is_refused_unless_forced() {
+    let dir = temp_dir("exists");
+    std::fs::write(dir.join("keep.txt"), "x").unwrap();
+    let r = short(5, 1, false).resolve("short").unwrap();
+    let options = RunOptions {
+        out: dir.clone(),
+        no_plots: true,
+        ..Default::default()
+    };
+    let err = execute(&r, &options, &mut |_, _| Ok(())).unwrap_err();
+    assert!(matches!(&err, EvalError::OutDirExists { dir: d } if d == &dir), "{err}");
+    assert!(
+        !dir.join("scenario.toml").exists(),
+        "nothing written into a refused directory"
+    );
+    let forced = RunOptions { force: true, ..options };
+    execute(&r, &forced, &mut |_, _| Ok(())).unwrap();
+    assert!(dir.join("summary.json").is_file());
+}
