@@ -1,0 +1,61 @@
+//! Cycles per second of the default scenario as |𝒜| grows: the agent is seeded with `n`
+//! random associations (S4 Plane 4's entry point) and run for a few thousand cycles, printing
+//! throughput and the core's stage timings (`cargo run -p xmmm-evals --release --example scaling`).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use xmmm_core::agent::{SeedAssociation, SeedContext, SeedSource};
+use xmmm_core::world::MotorAction;
+use xmmm_evals::{Metrics, Run, Scenario};
+
+struct RandomSeeds(usize, ChaCha8Rng);
+
+impl SeedSource for RandomSeeds {
+    fn seeds(&mut self, c: &SeedContext<'_>) -> Vec<SeedAssociation> {
+        let (ws, nd) = (c.percept_spec.sensory.len(), c.drive_names.len());
+        let rng = &mut self.1;
+        (0..self.0)
+            .map(|_| SeedAssociation {
+                sensory: (0..ws)
+                    .map(|_| if rng.random::<f32>() < 0.2 { rng.random() } else { 0.0 })
+                    .collect(),
+                drives: (0..nd).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect(),
+                action: MotorAction::LOCOMOTION[rng.random_range(0..4)],
+                prime_drive: rng.random_range(0..nd),
+                autonomic: 0.0,
+                emotions: (0..2 * nd).map(|_| rng.random()).collect(),
+                impact: 0.1,
+                provenance: None,
+            })
+            .collect()
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let cycles = 3000;
+    for n in [0usize, 1_000, 10_000, 100_000] {
+        let mut s = Scenario::default_scenario()?;
+        s.cycles = cycles;
+        let r = s.resolve("default")?;
+        let mut run = Run::new(&r)?;
+        let seeded = run.agent_mut().seed(&mut RandomSeeds(n, ChaCha8Rng::seed_from_u64(9)));
+        let names = r.drive_names();
+        let mut m = Metrics::new(names, 0, 0.1, cycles);
+        run.run(cycles, &mut m)?;
+        let sm = m.summary("scaling", 1);
+        let st = sm.stages;
+        println!(
+            "|A| seeded {seeded:>6} → {:>6}: {:>7.0} cycles/s; per cycle µs: drives {:.1}, gut feel {:.1}, \
+             emotion {:.1}, retrieval {:.1}, learning {:.1}, outside the agent {:.1}",
+            sm.associations,
+            sm.cycles_per_second,
+            st.drives_ns / 1e3,
+            st.gut_feel_ns / 1e3,
+            st.emotion_ns / 1e3,
+            st.retrieval_ns / 1e3,
+            st.learning_ns / 1e3,
+            st.other_ns / 1e3
+        );
+    }
+    Ok(())
+}
