@@ -128,18 +128,31 @@ fn cycle(c: &mut Criterion) {
             probe.record().mode
         );
         group.throughput(Throughput::Elements(1));
+        // One agent steps through a fixed cycle of percepts; it is re-cloned (untimed) every
+        // 64 cycles so |A| stays within 64 of its nominal size.
         group.bench_with_input(BenchmarkId::new("serial_n20", n), &n, |b, _| {
-            // Each iteration is one cycle; the database grows by at most one per cycle, so
-            // restart from the same agent for every batch.
-            b.iter_batched_ref(
-                || (agent_clone(&agent), 0usize),
-                |(a, k)| {
-                    let p = &percepts[*k % percepts.len()];
-                    *k += 1;
-                    a.step(p, &mut NoTutor).unwrap().action
-                },
-                criterion::BatchSize::LargeInput,
-            )
+            b.iter_custom(|iters| {
+                let mut total = std::time::Duration::ZERO;
+                let mut done = 0u64;
+                while done < iters {
+                    let mut a = agent_clone(&agent);
+                    for (k, p) in percepts.iter().cycle().take(64).enumerate() {
+                        if done == iters {
+                            break;
+                        }
+                        // Warm the clone's scratch buffers with one untimed cycle.
+                        if k == 0 {
+                            a.step(p, &mut NoTutor).unwrap();
+                            continue;
+                        }
+                        let t = std::time::Instant::now();
+                        std::hint::black_box(a.step(p, &mut NoTutor).unwrap().action);
+                        total += t.elapsed();
+                        done += 1;
+                    }
+                }
+                total
+            })
         });
     }
     group.finish();
@@ -148,7 +161,7 @@ fn cycle(c: &mut Criterion) {
 fn agent_clone(a: &Agent) -> Agent {
     let mut b = Agent::new(a.params().clone(), a.spec().clone(), a.percept_spec().clone(), 7).unwrap();
     b.restore_state(a.state().clone()).unwrap();
-    b.reserve_associations(1024);
+    b.reserve_associations(1 << 16);
     b
 }
 

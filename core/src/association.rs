@@ -431,22 +431,29 @@ pub fn push_drive_part(sensory_weight: f32, drives: &[f32], out: &mut Vec<f32>) 
     out.extend(drives.iter().map(|x| x * k));
 }
 
-/// Inner product, with eight accumulators so the compiler vectorises it.
-#[inline]
+/// Inner product. Fixed-size 16-lane blocks let the compiler keep the accumulators in
+/// full-width vector registers.
+#[inline(always)]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f32; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let mut acc = [0.0f32; 16];
+    let (ca, cb) = (a.chunks_exact(16), b.chunks_exact(16));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
+        let x: &[f32; 16] = x.try_into().expect("16-lane chunk");
+        let y: &[f32; 16] = y.try_into().expect("16-lane chunk");
+        for k in 0..16 {
             acc[k] += x[k] * y[k];
         }
     }
-    let mut s = (acc[0] + acc[4]) + (acc[1] + acc[5]) + (acc[2] + acc[6]) + (acc[3] + acc[7]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
+    let mut tail = [0.0f32; 16];
+    for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+        tail[k] = x * y;
+    }
+    let mut s = 0.0;
+    for k in 0..16 {
+        s += acc[k] + tail[k];
     }
     s
 }

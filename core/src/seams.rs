@@ -179,7 +179,6 @@ pub fn exact_nearest(
 pub struct SerialScan {
     sensory_query: Vec<f32>,
     sensory_dots: Vec<f32>,
-    impacts: Vec<f32>,
     /// (len, period) the cache was computed for.
     cached_for: Option<(usize, u32)>,
     heap: Vec<(f32, u32)>,
@@ -191,32 +190,21 @@ impl SerialScan {
         Self::default()
     }
 
-    /// Whether this cycle's cached sensory products and IFs serve a query with `anchor`.
+    /// Whether this cycle's cached sensory products serve a query with `anchor`.
     fn cache_serves(&self, view: &AssociationView<'_>, anchor: &[f32]) -> bool {
         let ws = view.db().sensory_width();
         self.cached_for == Some((view.len(), view.period())) && self.sensory_query[..] == anchor[..ws]
     }
 
-    /// Fill the cache: sensory products and current IF of every association.
+    /// Fill the cache: the sensory product of every association.
     fn fill(&mut self, view: &AssociationView<'_>, sensory_query: &[f32]) {
         let db = view.db();
         let (w, ws) = (db.width(), db.sensory_width());
-        let (impact, written, modifiable) = db.impact_raw();
-        let (decay, period) = (view.decay(), view.period());
         self.sensory_query.clear();
         self.sensory_query.extend_from_slice(sensory_query);
         self.sensory_dots.clear();
-        self.impacts.clear();
-        self.sensory_dots
-            .extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
-        self.impacts.extend((0..db.len()).map(|j| {
-            if modifiable[j] {
-                impact[j] * decay.factor(period.saturating_sub(written[j]))
-            } else {
-                impact[j]
-            }
-        }));
-        self.cached_for = Some((db.len(), period));
+        self.sensory_dots.extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
+        self.cached_for = Some((db.len(), view.period()));
     }
 
     /// Make sure the cache serves `anchor`, computing it if not.
@@ -232,13 +220,14 @@ impl GutFeel for SerialScan {
     fn gut_feel(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], threshold: f32) -> f32 {
         self.fill(view, sensory_query);
         let db = view.db();
-        let lambda = db.sensory_weight().max(1e-12);
+        let cut = threshold * db.sensory_weight().max(1e-12);
         let autonomic = db.autonomic_raw();
         let (mut acc, mut weight) = (0.0f32, 0.0f32);
-        for ((&s, &f), &a) in self.sensory_dots.iter().zip(&self.impacts).zip(autonomic) {
+        for (j, &s) in self.sensory_dots.iter().enumerate() {
             // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
-            if s >= threshold * lambda {
-                acc += f * f * a;
+            if s >= cut {
+                let f = view.impact(AssociationId(j as u32));
+                acc += f * f * autonomic[j];
                 weight += f;
             }
         }
@@ -254,28 +243,27 @@ impl GutFeel for SerialScan {
 /// IF_j·AS_j of S3.3, so that GF stays in [−1, 1], weak memories give a weak gut feel and the
 /// count of matches does not inflate it (see spec-notes). `weighted_sum` is Σ IF_j²·AS_j.
 pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
-    if impact_sum > 0.0 {
-        (weighted_sum / impact_sum).clamp(-1.0, 1.0)
-    } else {
-        0.0
-    }
+    if impact_sum > 0.0 { (weighted_sum / impact_sum).clamp(-1.0, 1.0) } else { 0.0 }
 }
 
 impl CandidateRetrieval for SerialScan {
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
         self.ensure(view, query.anchor);
         let db = view.db();
-        let (w, ws) = (db.width(), db.sensory_width());
+        let w = db.width();
         let (pds, cs, anchors) = (db.prime_drives_raw(), db.cs_raw(), db.anchors());
-        let qd = &query.anchor[ws..];
         let k = query.k.max(1);
         self.heap.clear();
         let mut worst = f32::NEG_INFINITY;
-        for (j, (&sd, &f)) in self.sensory_dots.iter().zip(&self.impacts).enumerate() {
-            if f < query.min_impact || query.prime_drive.is_some_and(|pd| pds[j] != pd) {
+        for j in 0..self.sensory_dots.len() {
+            if query.prime_drive.is_some_and(|pd| pds[j] != pd) {
                 continue;
             }
-            let s = (sd + dot(qd, &anchors[j * w + ws..(j + 1) * w])).clamp(0.0, 1.0);
+            let f = view.impact(AssociationId(j as u32));
+            if f < query.min_impact {
+                continue;
+            }
+            let s = dot(query.anchor, &anchors[j * w..(j + 1) * w]).clamp(0.0, 1.0);
             if s < cs[j] * query.cs_scale {
                 continue;
             }
@@ -306,20 +294,17 @@ impl CandidateRetrieval for SerialScan {
             return exact_nearest(view, anchor, prime_drive, action, min_similarity);
         }
         let db = view.db();
-        let (w, ws) = (db.width(), db.sensory_width());
+        let w = db.width();
         let (pds, acts, anchors) = (db.prime_drives_raw(), db.actions_raw(), db.anchors());
         let (_, _, modifiable) = db.impact_raw();
-        let qd = &anchor[ws..];
+        // The drive part contributes at most 1 − λ_S: skip rows that cannot reach the bar.
+        let reach = 1.0 - db.sensory_weight();
         let mut best: Option<(f32, u32)> = None;
         for (j, &sd) in self.sensory_dots.iter().enumerate() {
-            if pds[j] != prime_drive
-                || acts[j] != action
-                || !modifiable[j]
-                || sd + 1.0 - db.sensory_weight() < min_similarity
-            {
+            if sd + reach < min_similarity || pds[j] != prime_drive || acts[j] != action || !modifiable[j] {
                 continue;
             }
-            let s = sd + dot(qd, &anchors[j * w + ws..(j + 1) * w]);
+            let s = dot(anchor, &anchors[j * w..(j + 1) * w]);
             if s >= min_similarity && best.is_none_or(|(b, _)| s > b) {
                 best = Some((s, j as u32));
             }
