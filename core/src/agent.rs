@@ -766,7 +766,9 @@ impl Agent {
             .zip(self.state.drives.iter_mut())
             .zip(&self.complement)
         {
-            let e = emotion(s.es, s.es_prev, s.des_prev, d.es_dot_max, c);
+            let mut e = emotion(s.es, s.es_prev, s.des_prev, d.es_dot_max, c);
+            // Eq. 28 with a perceptibility floor: a fall too slow to feel is not an event.
+            e.satiation_event &= e.satiation >= self.params.satiation_min_se;
             s.des_prev = e.des;
             self.scratch.emotions.push(e);
         }
@@ -1095,7 +1097,7 @@ impl Agent {
             .emotions
             .iter()
             .enumerate()
-            .filter(|(_, e)| e.satiation_event && e.satiation >= self.params.satiation_min_se)
+            .filter(|(_, e)| e.satiation_event)
             .map(|(i, _)| i)
             .collect();
         // RBP runs on a satiation event of the drive that was prime while the agent acted,

@@ -59,7 +59,13 @@ fn reflex(name: &str, kind: ReflexKind, drive: &str, threshold: f32, action: Mot
 fn distress(name: &str, drive: &str, threshold: f32) -> ReflexSpec {
     ReflexSpec {
         only_when_prime: true,
-        ..reflex(name, ReflexKind::LearnModifiableDeprivation, drive, threshold, MotorAction::Vocalise)
+        ..reflex(
+            name,
+            ReflexKind::LearnModifiableDeprivation,
+            drive,
+            threshold,
+            MotorAction::Vocalise,
+        )
     }
 }
 

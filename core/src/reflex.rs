@@ -312,8 +312,13 @@ mod tests {
         let spec_ = ReflexSpec {
             name: "cry".into(),
             kind: ReflexKind::LearnModifiableDeprivation,
-            trigger: Trigger::Drive { drive: "bonding".into(), threshold: 0.2 },
-            response: Response::Action { action: MotorAction::Vocalise },
+            trigger: Trigger::Drive {
+                drive: "bonding".into(),
+                threshold: 0.2,
+            },
+            response: Response::Action {
+                action: MotorAction::Vocalise,
+            },
             only_when_prime: true,
         };
         let r = Reflex::resolve(&spec_, &spec(), &names).unwrap();

@@ -203,7 +203,8 @@ impl SerialScan {
         self.sensory_query.clear();
         self.sensory_query.extend_from_slice(sensory_query);
         self.sensory_dots.clear();
-        self.sensory_dots.extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
+        self.sensory_dots
+            .extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
         self.cached_for = Some((db.len(), view.period()));
     }
 
@@ -243,7 +244,11 @@ impl GutFeel for SerialScan {
 /// IF_j·AS_j of S3.3, so that GF stays in [−1, 1], weak memories give a weak gut feel and the
 /// count of matches does not inflate it (see spec-notes). `weighted_sum` is Σ IF_j²·AS_j.
 pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
-    if impact_sum > 0.0 { (weighted_sum / impact_sum).clamp(-1.0, 1.0) } else { 0.0 }
+    if impact_sum > 0.0 {
+        (weighted_sum / impact_sum).clamp(-1.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 impl CandidateRetrieval for SerialScan {

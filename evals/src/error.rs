@@ -11,6 +11,9 @@ use xmmm_sim::SimError;
 /// Everything that can go wrong loading a scenario, running it, or writing its outputs.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
+    /// An experiment protocol cannot run on this agent or world.
+    #[error("protocol: {0}")]
+    Protocol(String),
     /// A file could not be read.
     #[error("cannot read {file}: {source}")]
     Read {

@@ -17,6 +17,7 @@
 
 pub mod error;
 pub mod metrics;
+pub mod navigation;
 pub mod output;
 pub mod plots;
 pub mod replay;

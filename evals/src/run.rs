@@ -28,6 +28,16 @@ pub enum WorldTutor {
     Simmy(SimmyTutor),
 }
 
+impl WorldTutor {
+    /// Switch guidance on or off (an experiment protocol's choice).
+    pub fn set_enabled(&mut self, enabled: bool) {
+        match self {
+            WorldTutor::Troopy(t) => t.config_mut().enabled = enabled,
+            WorldTutor::Simmy(t) => t.config_mut().enabled = enabled,
+        }
+    }
+}
+
 impl Tutor for WorldTutor {
     fn guide(&mut self, prime_drive: &str, urgency: f32) -> Option<MotorAction> {
         match self {
@@ -165,6 +175,12 @@ impl Run {
             world: &self.world,
         };
         observer.on_cycle(&view)
+    }
+
+    /// Take the world's current percept as the next cycle's input (after the world was changed
+    /// by hand, for example a robot placed at a start pose).
+    pub fn refresh_percept(&mut self) {
+        self.percept = self.world.observe();
     }
 
     /// `cycles` cycles, each seen by `observer`.

@@ -78,21 +78,9 @@ pub fn body_channel_names(world: WorldKind) -> &'static [&'static str] {
 fn body_channel(name: &str) -> ChannelSpec {
     let (desc, modality, region) = match name {
         "body.intake.food" => ("food being taken in, eating", Modality::Chemical, "mouth"),
-        "body.intake.water" => (
-            "water being taken in, drinking",
-            Modality::Chemical,
-            "mouth",
-        ),
-        "body.nociception.front" => (
-            "pain at the front of the body",
-            Modality::Nociceptive,
-            "front",
-        ),
-        "body.nociception.rear" => (
-            "pain at the rear of the body",
-            Modality::Nociceptive,
-            "rear",
-        ),
+        "body.intake.water" => ("water being taken in, drinking", Modality::Chemical, "mouth"),
+        "body.nociception.front" => ("pain at the front of the body", Modality::Nociceptive, "front"),
+        "body.nociception.rear" => ("pain at the rear of the body", Modality::Nociceptive, "rear"),
         "body.nociception.hand" => ("pain in the hand, a burn", Modality::Nociceptive, "hand"),
         "body.nociception.foot" => ("pain in the foot, a cut", Modality::Nociceptive, "foot"),
         "body.temperature" => (
@@ -100,31 +88,11 @@ fn body_channel(name: &str) -> ChannelSpec {
             Modality::Thermal,
             "skin",
         ),
-        "body.exertion" => (
-            "effort of the muscles this moment",
-            Modality::Interoceptive,
-            "muscles",
-        ),
-        "body.rest" => (
-            "the body is still and resting",
-            Modality::Interoceptive,
-            "muscles",
-        ),
-        "body.toxin" => (
-            "toxin in the gut, feeling sick",
-            Modality::Interoceptive,
-            "gut",
-        ),
-        "body.contact.bonding" => (
-            "touching the companion, close contact",
-            Modality::Tactile,
-            "underside",
-        ),
-        "body.contact.person" => (
-            "touching a person, close contact",
-            Modality::Tactile,
-            "skin",
-        ),
+        "body.exertion" => ("effort of the muscles this moment", Modality::Interoceptive, "muscles"),
+        "body.rest" => ("the body is still and resting", Modality::Interoceptive, "muscles"),
+        "body.toxin" => ("toxin in the gut, feeling sick", Modality::Interoceptive, "gut"),
+        "body.contact.bonding" => ("touching the companion, close contact", Modality::Tactile, "underside"),
+        "body.contact.person" => ("touching a person, close contact", Modality::Tactile, "skin"),
         _ => ("body signal", Modality::Interoceptive, "body"),
     };
     ChannelSpec::new(name, desc, modality, region)
@@ -203,10 +171,7 @@ pub(crate) fn build_spec(world: WorldKind, camera: &CameraSpec) -> (PerceptSpec,
         Modality::Proprioceptive,
         "body",
     ));
-    let body = body_channel_names(world)
-        .iter()
-        .map(|n| body_channel(n))
-        .collect();
+    let body = body_channel_names(world).iter().map(|n| body_channel(n)).collect();
     (
         PerceptSpec { sensory, body },
         SensoryIndex {

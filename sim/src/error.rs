@@ -90,9 +90,7 @@ pub enum SimError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LayoutProblem {
     /// An object lies (partly) outside the arena or room.
-    #[error(
-        "object {name:?} at ({x:.3}, {y:.3}) with extent {extent:.3} m lies outside the arena ({bounds})"
-    )]
+    #[error("object {name:?} at ({x:.3}, {y:.3}) with extent {extent:.3} m lies outside the arena ({bounds})")]
     OutsideArena {
         /// Object name.
         name: String,

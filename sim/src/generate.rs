@@ -72,11 +72,7 @@ fn range(rng: &mut ChaCha8Rng, [lo, hi]: [f32; 2], name: &'static str) -> Result
             allowed: "0 < min <= max",
         });
     }
-    Ok(if lo == hi {
-        lo
-    } else {
-        rng.random_range(lo..=hi)
-    })
+    Ok(if lo == hi { lo } else { rng.random_range(lo..=hi) })
 }
 
 /// A group of objects placed together: member indices and their offsets in the group frame.
@@ -294,10 +290,7 @@ fn place_groups(layout: &mut Layout, rng: &mut ChaCha8Rng, clearance: f32) -> Re
                     .iter()
                     .map(|&(i, mx, my, ma)| footprint(layout, i, mx, my, ma))
                     .collect();
-                if prints
-                    .iter()
-                    .all(|p| placed.iter().all(|q| !overlaps(p, q, gap)))
-                {
+                if prints.iter().all(|p| placed.iter().all(|q| !overlaps(p, q, gap))) {
                     spot = Some((members, prints));
                     break;
                 }

@@ -107,19 +107,13 @@ impl ObjectKind {
     pub fn is_food(self) -> bool {
         matches!(
             self,
-            ObjectKind::FoodSource
-                | ObjectKind::FoodBowl
-                | ObjectKind::Fruit
-                | ObjectKind::SpoiledFood
+            ObjectKind::FoodSource | ObjectKind::FoodBowl | ObjectKind::Fruit | ObjectKind::SpoiledFood
         )
     }
 
     /// Whether touching an object of this kind is water intake.
     pub fn is_water(self) -> bool {
-        matches!(
-            self,
-            ObjectKind::WaterSource | ObjectKind::Sink | ObjectKind::Glass
-        )
+        matches!(self, ObjectKind::WaterSource | ObjectKind::Sink | ObjectKind::Glass)
     }
 }
 
@@ -140,9 +134,7 @@ impl ArenaSpec {
     pub fn contains(&self, x: f32, y: f32, extent: f32) -> bool {
         match (self.radius, self.size) {
             (Some(r), None) => (x * x + y * y).sqrt() + extent <= r + 1e-5,
-            (None, Some([w, h])) => {
-                x.abs() + extent <= w / 2.0 + 1e-5 && y.abs() + extent <= h / 2.0 + 1e-5
-            }
+            (None, Some([w, h])) => x.abs() + extent <= w / 2.0 + 1e-5 && y.abs() + extent <= h / 2.0 + 1e-5,
             _ => false,
         }
     }
@@ -344,14 +336,12 @@ impl Layout {
     /// The embedded default Troopy arena.
     pub fn troopy_default() -> Self {
         // The embedded layouts are tested to parse and validate.
-        Self::from_toml_str(TROOPY_DEFAULT_TOML, "troopy_default.toml")
-            .expect("embedded troopy_default.toml is valid")
+        Self::from_toml_str(TROOPY_DEFAULT_TOML, "troopy_default.toml").expect("embedded troopy_default.toml is valid")
     }
 
     /// The embedded default Simmy room.
     pub fn simmy_default() -> Self {
-        Self::from_toml_str(SIMMY_DEFAULT_TOML, "simmy_default.toml")
-            .expect("embedded simmy_default.toml is valid")
+        Self::from_toml_str(SIMMY_DEFAULT_TOML, "simmy_default.toml").expect("embedded simmy_default.toml is valid")
     }
 
     /// Parse and validate a layout from TOML text; `file` names it in errors.
@@ -465,12 +455,7 @@ impl Layout {
             ));
         }
         let c = &self.camera;
-        range(
-            "camera.rays",
-            c.rays as f32,
-            c.rays >= 1 && c.rays <= 64,
-            "1 to 64",
-        )?;
+        range("camera.rays", c.rays as f32, c.rays >= 1 && c.rays <= 64, "1 to 64")?;
         range(
             "camera.fov_deg",
             c.fov_deg,

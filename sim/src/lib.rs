@@ -30,11 +30,8 @@ pub use colour::{CAMERA_PALETTE, Colour, FLOOR_PALETTE};
 pub use error::{LayoutProblem, SimError};
 pub use generate::{GeneratorConfig, generate, generate_simmy, generate_troopy};
 pub use layout::{
-    ArenaSpec, ButtonConfig, CameraSpec, FeederConfig, Layout, ObjectKind, ObjectSpec, RobotSpec,
-    WorldKind,
+    ArenaSpec, ButtonConfig, CameraSpec, FeederConfig, Layout, ObjectKind, ObjectSpec, RobotSpec, WorldKind,
 };
-pub use sim::{
-    Contact, SimWorld, TerminateWhen, WorldConfig, WorldProbe, WorldSnapshot, random_command,
-};
+pub use sim::{Contact, SimWorld, TerminateWhen, WorldConfig, WorldProbe, WorldSnapshot, random_command};
 pub use tutor::{SimmyTutor, TroopyTutor, TutorConfig, TutorTarget, target_for};
 pub use world::{Pose, Step, StepInfo, World, WorldEvent};

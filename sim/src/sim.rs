@@ -201,9 +201,7 @@ fn build_physics(layout: &Layout, pose: Pose, config: &WorldConfig) -> Physics {
     let ground = world.insert_body(RigidBodyBuilder::fixed());
     if wall.len() >= 2 {
         world.insert_collider(
-            ColliderBuilder::polyline(wall, None)
-                .friction(0.0)
-                .user_data(WALL),
+            ColliderBuilder::polyline(wall, None).friction(0.0).user_data(WALL),
             Some(ground),
         );
     }
@@ -295,11 +293,7 @@ impl SimWorld {
     }
 
     /// A world whose every `reset(seed)` generates a fresh layout of `kind` from the seed.
-    pub fn generated(
-        kind: WorldKind,
-        generator: GeneratorConfig,
-        config: WorldConfig,
-    ) -> Result<Self, SimError> {
+    pub fn generated(kind: WorldKind, generator: GeneratorConfig, config: WorldConfig) -> Result<Self, SimError> {
         config.check()?;
         let layout = generate(kind, 0, &generator)?;
         Ok(Self::build(layout, Some(generator), config))
@@ -476,20 +470,11 @@ impl SimWorld {
     /// Move the object called `name` to (x, y) with rotation `angle_deg` (the tutor
     /// repositioning the Mobile Feeder, an experimenter moving food). The new position must lie
     /// inside the arena.
-    pub fn move_object(
-        &mut self,
-        name: &str,
-        x: f32,
-        y: f32,
-        angle_deg: f32,
-    ) -> Result<(), SimError> {
-        let i = self
-            .layout
-            .object_index(name)
-            .ok_or_else(|| SimError::NoSuchObject {
-                name: name.to_string(),
-                layout: self.layout.name.clone(),
-            })?;
+    pub fn move_object(&mut self, name: &str, x: f32, y: f32, angle_deg: f32) -> Result<(), SimError> {
+        let i = self.layout.object_index(name).ok_or_else(|| SimError::NoSuchObject {
+            name: name.to_string(),
+            layout: self.layout.name.clone(),
+        })?;
         let mut moved = (*self.layout).clone();
         moved.objects[i].x = x;
         moved.objects[i].y = y;
@@ -582,7 +567,9 @@ impl SimWorld {
             // Away from what hurts: forward and turning when only the rear is in pain (a
             // withdrawal backward would go deeper), else back off turning away from the
             // nearest thing seen.
-            MotorAction::Withdraw if self.zone_at(2, ObjectKind::PainBand) && !self.zone_at(1, ObjectKind::PainBand) => {
+            MotorAction::Withdraw
+                if self.zone_at(2, ObjectKind::PainBand) && !self.zone_at(1, ObjectKind::PainBand) =>
+            {
                 match self.nearest_seen() {
                     Some((angle, _)) if angle < 0.0 => (m, 0.4 * m),
                     _ => (0.4 * m, m),
@@ -644,11 +631,7 @@ impl SimWorld {
         }
         // Floor zones at the centre, front and rear of the body.
         let zones_only = QueryFilter::default().exclude_solids();
-        let points = [
-            centre,
-            centre + heading * (0.5 * r),
-            centre - heading * (0.5 * r),
-        ];
+        let points = [centre, centre + heading * (0.5 * r), centre - heading * (0.5 * r)];
         for (slot, p) in self.zones.iter_mut().zip(points) {
             slot.clear();
             for (_, co) in pw.intersect_point(p, zones_only) {
@@ -705,9 +688,7 @@ impl SimWorld {
     }
 
     fn zone_at(&self, slot: usize, kind: ObjectKind) -> bool {
-        self.zones[slot]
-            .iter()
-            .any(|&i| self.layout.objects[i].kind == kind)
+        self.zones[slot].iter().any(|&i| self.layout.objects[i].kind == kind)
     }
 
     /// Stage 6: the body channels, plus their events.
@@ -725,12 +706,10 @@ impl SimWorld {
             }
         }
         // Food.
-        let mut food_source = self
-            .touching(ObjectKind::is_food)
-            .map(|i| l.objects[i].name.clone());
+        let mut food_source = self.touching(ObjectKind::is_food).map(|i| l.objects[i].name.clone());
         if food_source.is_none() && l.feeder.also_food {
-            let on_feeder = self.touching(|k| k == ObjectKind::FeederPanel).is_some()
-                || self.zone_at(0, ObjectKind::ContactZone);
+            let on_feeder =
+                self.touching(|k| k == ObjectKind::FeederPanel).is_some() || self.zone_at(0, ObjectKind::ContactZone);
             if on_feeder {
                 food_source = Some("feeder".to_string());
             }
@@ -778,15 +757,14 @@ impl SimWorld {
             }
         }
         // Temperature.
-        let temperature = if self.zone_at(0, ObjectKind::WarmZone)
-            || self.touching(|k| k == ObjectKind::Heater).is_some()
-        {
-            0.9
-        } else if self.zone_at(0, ObjectKind::ColdZone) {
-            0.1
-        } else {
-            0.5
-        };
+        let temperature =
+            if self.zone_at(0, ObjectKind::WarmZone) || self.touching(|k| k == ObjectKind::Heater).is_some() {
+                0.9
+            } else if self.zone_at(0, ObjectKind::ColdZone) {
+                0.1
+            } else {
+                0.5
+            };
         let bonding = self.zone_at(0, ObjectKind::ContactZone);
         if bonding {
             events.push(WorldEvent::ContactFeeder);
@@ -810,8 +788,7 @@ impl SimWorld {
             }
         }
         self.prev_contacts.clear();
-        self.prev_contacts
-            .extend(self.contacts.iter().map(|c| c.object));
+        self.prev_contacts.extend(self.contacts.iter().map(|c| c.object));
         let b = |on: bool| f32::from(u8::from(on));
         self.percept.body = match l.world {
             WorldKind::Troopy => vec![

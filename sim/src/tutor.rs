@@ -112,17 +112,16 @@ pub fn target_for(kind: WorldKind, drive: &str, s: &WorldSnapshot) -> Option<Tut
         (WorldKind::Troopy, "bonding") => zone(nearest(s, |k| k == K::ContactZone)),
         (_, "cold") => zone(nearest(s, |k| k == K::WarmZone)),
         (_, "warm") => zone(nearest(s, |k| k == K::ColdZone)),
-        (WorldKind::Troopy, "pain_front" | "pain_rear")
-        | (WorldKind::Simmy, "pain_hand" | "pain_foot") => Some(TutorTarget::LeavePain {
-            withdraw_when_safe: false,
-        }),
+        (WorldKind::Troopy, "pain_front" | "pain_rear") | (WorldKind::Simmy, "pain_hand" | "pain_foot") => {
+            Some(TutorTarget::LeavePain {
+                withdraw_when_safe: false,
+            })
+        }
         (_, "fear") => Some(TutorTarget::LeavePain {
             withdraw_when_safe: true,
         }),
         (WorldKind::Troopy, "fatigue") | (_, "nausea") => Some(TutorTarget::Stop),
-        (WorldKind::Simmy, "fatigue") => {
-            zone(nearest(s, |k| k == K::Bed)).or(Some(TutorTarget::Stop))
-        }
+        (WorldKind::Simmy, "fatigue") => zone(nearest(s, |k| k == K::Bed)).or(Some(TutorTarget::Stop)),
         _ => None,
     }
 }

@@ -1,9 +1,6 @@
 //! Layout tests: TOML round trips, typed errors naming line and object, generator factors.
 
-use xmmm_sim::{
-    Colour, GeneratorConfig, Layout, LayoutProblem, ObjectKind, SimError, generate_simmy,
-    generate_troopy,
-};
+use xmmm_sim::{Colour, GeneratorConfig, Layout, LayoutProblem, ObjectKind, SimError, generate_simmy, generate_troopy};
 
 #[test]
 fn default_layouts_round_trip_through_toml() {
@@ -20,13 +17,8 @@ fn default_layouts_round_trip_through_toml() {
 
 #[test]
 fn unknown_key_names_the_file_and_line() {
-    let text = xmmm_sim::layout::TROOPY_DEFAULT_TOML
-        .replace("radius = 0.56", "radius = 0.56\ncolour = \"red\"");
-    let line = text
-        .lines()
-        .position(|l| l.starts_with("colour = \"red\""))
-        .unwrap()
-        + 1;
+    let text = xmmm_sim::layout::TROOPY_DEFAULT_TOML.replace("radius = 0.56", "radius = 0.56\ncolour = \"red\"");
+    let line = text.lines().position(|l| l.starts_with("colour = \"red\"")).unwrap() + 1;
     match Layout::from_toml_str(&text, "bad.toml") {
         Err(e @ SimError::Parse { .. }) => {
             let SimError::Parse {
@@ -48,8 +40,7 @@ fn unknown_key_names_the_file_and_line() {
 
 #[test]
 fn object_outside_the_arena_names_the_object_position_and_bounds() {
-    let text =
-        xmmm_sim::layout::TROOPY_DEFAULT_TOML.replace("x = 0.35\ny = 0.2", "x = 0.6\ny = 0.2");
+    let text = xmmm_sim::layout::TROOPY_DEFAULT_TOML.replace("x = 0.35\ny = 0.2", "x = 0.6\ny = 0.2");
     let err = Layout::from_toml_str(&text, "out.toml").unwrap_err();
     let msg = err.to_string();
     match &err {
@@ -101,11 +92,7 @@ fn other_validation_errors() {
         })
     ));
     let mut l = Layout::troopy_default();
-    let zone = l
-        .objects
-        .iter()
-        .position(|o| o.kind == ObjectKind::WarmZone)
-        .unwrap();
+    let zone = l.objects.iter().position(|o| o.kind == ObjectKind::WarmZone).unwrap();
     l.objects[zone].colour = Colour::Red;
     assert!(matches!(
         l.validate(),
@@ -151,24 +138,13 @@ fn no_overlap(l: &Layout) {
     let r = l.robot.radius;
     let robot = [l.robot.x - r, l.robot.y - r, l.robot.x + r, l.robot.y + r];
     for (i, a) in l.objects.iter().enumerate() {
-        assert!(
-            disjoint(aabb(a), robot),
-            "{}: robot starts on {}",
-            l.name,
-            a.name
-        );
+        assert!(disjoint(aabb(a), robot), "{}: robot starts on {}", l.name, a.name);
         for b in &l.objects[i + 1..] {
             let same_group = (a.kind == ObjectKind::Button && b.kind == ObjectKind::Button)
                 || (matches!(a.kind, ObjectKind::FeederPanel | ObjectKind::ContactZone)
                     && matches!(b.kind, ObjectKind::FeederPanel | ObjectKind::ContactZone));
             if !same_group {
-                assert!(
-                    disjoint(aabb(a), aabb(b)),
-                    "{}: {} overlaps {}",
-                    l.name,
-                    a.name,
-                    b.name
-                );
+                assert!(disjoint(aabb(a), aabb(b)), "{}: {} overlaps {}", l.name, a.name, b.name);
             }
         }
     }
@@ -180,11 +156,7 @@ fn generator_varies_the_configured_factors_only() {
     let a = generate_troopy(1, &cfg).unwrap();
     let b = generate_troopy(2, &cfg).unwrap();
     assert_ne!(a.content_hash(), b.content_hash());
-    assert_eq!(
-        generate_troopy(1, &cfg).unwrap(),
-        a,
-        "same seed, same layout"
-    );
+    assert_eq!(generate_troopy(1, &cfg).unwrap(), a, "same seed, same layout");
     let mut rewarding = std::collections::HashSet::new();
     let mut orders = std::collections::HashSet::new();
     for seed in 0..40 {
@@ -200,16 +172,8 @@ fn generator_varies_the_configured_factors_only() {
             .collect();
         orders.insert(order);
         // The feeder's contact floor stays in front of its panel (nearer the centre).
-        let panel = l
-            .objects
-            .iter()
-            .find(|o| o.kind == ObjectKind::FeederPanel)
-            .unwrap();
-        let zone = l
-            .objects
-            .iter()
-            .find(|o| o.kind == ObjectKind::ContactZone)
-            .unwrap();
+        let panel = l.objects.iter().find(|o| o.kind == ObjectKind::FeederPanel).unwrap();
+        let zone = l.objects.iter().find(|o| o.kind == ObjectKind::ContactZone).unwrap();
         assert!(zone.x.hypot(zone.y) < panel.x.hypot(panel.y), "seed {seed}");
     }
     assert_eq!(rewarding.len(), 4);
@@ -248,18 +212,12 @@ fn generator_reports_an_impossible_arena() {
         arena_radius: [0.2, 0.2],
         ..GeneratorConfig::default()
     };
-    assert!(matches!(
-        generate_troopy(0, &cfg),
-        Err(SimError::Generation { .. })
-    ));
+    assert!(matches!(generate_troopy(0, &cfg), Err(SimError::Generation { .. })));
     let bad = GeneratorConfig {
         arena_radius: [0.7, 0.5],
         ..GeneratorConfig::default()
     };
-    assert!(matches!(
-        generate_troopy(0, &bad),
-        Err(SimError::Parameter { .. })
-    ));
+    assert!(matches!(generate_troopy(0, &bad), Err(SimError::Parameter { .. })));
 }
 
 #[test]

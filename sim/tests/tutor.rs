@@ -2,18 +2,10 @@
 //! relieves the prime drive.
 
 use xmmm_core::world::{MotorAction, Tutor};
-use xmmm_sim::{
-    GeneratorConfig, SimWorld, SimmyTutor, TroopyTutor, TutorConfig, World, WorldConfig, WorldKind,
-};
+use xmmm_sim::{GeneratorConfig, SimWorld, SimmyTutor, TroopyTutor, TutorConfig, World, WorldConfig, WorldKind};
 
 /// Follow the tutor for at most `cycles`; the cycle at which `channel` first reads 1.
-fn follow(
-    world: &mut SimWorld,
-    tutor: &mut dyn Tutor,
-    drive: &str,
-    channel: &str,
-    cycles: usize,
-) -> Option<usize> {
+fn follow(world: &mut SimWorld, tutor: &mut dyn Tutor, drive: &str, channel: &str, cycles: usize) -> Option<usize> {
     for i in 0..cycles {
         let action = tutor.guide(drive, 1.0).unwrap_or(MotorAction::Stop);
         world.step(&action.command());
@@ -31,21 +23,14 @@ fn troopy_tutor_brings_the_robot_to_the_food_source() {
     let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
     assert_eq!(w.body_value("body.intake.food"), Some(0.0));
     let reached = follow(&mut w, &mut t, "hunger", "body.intake.food", 300);
-    assert!(
-        reached.is_some(),
-        "tutor did not reach food; pose {:?}",
-        w.pose()
-    );
+    assert!(reached.is_some(), "tutor did not reach food; pose {:?}", w.pose());
     // Touching food, the tutor presses.
     assert_eq!(t.guide("hunger", 1.0), Some(MotorAction::Press));
 }
 
 #[test]
 fn troopy_tutor_reaches_water_feeder_and_warmth() {
-    for (drive, channel) in [
-        ("thirst", "body.intake.water"),
-        ("bonding", "body.contact.bonding"),
-    ] {
+    for (drive, channel) in [("thirst", "body.intake.water"), ("bonding", "body.contact.bonding")] {
         let mut w = SimWorld::troopy();
         w.reset(0);
         let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
@@ -101,9 +86,7 @@ fn tutor_leads_the_robot_off_the_pain_band() {
     for _ in 0..50 {
         let a = t.guide("pain_front", 1.0).unwrap_or(MotorAction::Stop);
         w.step(&a.command());
-        if w.body_value("body.nociception.front") == Some(0.0)
-            && w.body_value("body.nociception.rear") == Some(0.0)
-        {
+        if w.body_value("body.nociception.front") == Some(0.0) && w.body_value("body.nociception.rear") == Some(0.0) {
             left = true;
             break;
         }
@@ -130,10 +113,7 @@ fn tutor_is_silent_below_threshold_when_disabled_or_without_target() {
 
 #[test]
 fn simmy_tutor_brings_the_robot_to_food_and_water() {
-    for (drive, channel) in [
-        ("hunger", "body.intake.food"),
-        ("thirst", "body.intake.water"),
-    ] {
+    for (drive, channel) in [("hunger", "body.intake.food"), ("thirst", "body.intake.water")] {
         let mut w = SimWorld::simmy();
         w.reset(0);
         let mut t = SimmyTutor::new(&w, TutorConfig::default()).unwrap();
@@ -142,30 +122,18 @@ fn simmy_tutor_brings_the_robot_to_food_and_water() {
             "{drive}: pose {:?}",
             w.pose()
         );
-        assert_eq!(
-            w.body_value("body.toxin"),
-            Some(0.0),
-            "{drive}: not the spoiled food"
-        );
+        assert_eq!(w.body_value("body.toxin"), Some(0.0), "{drive}: not the spoiled food");
     }
 }
 
 #[test]
 fn troopy_tutor_reaches_food_in_most_generated_arenas() {
-    let mut w = SimWorld::generated(
-        WorldKind::Troopy,
-        GeneratorConfig::default(),
-        WorldConfig::default(),
-    )
-    .unwrap();
+    let mut w = SimWorld::generated(WorldKind::Troopy, GeneratorConfig::default(), WorldConfig::default()).unwrap();
     let mut reached = 0;
     for seed in 0..20 {
         w.reset(seed);
         let mut t = TroopyTutor::new(&w, TutorConfig::default()).unwrap();
         reached += usize::from(follow(&mut w, &mut t, "hunger", "body.intake.food", 600).is_some());
     }
-    assert!(
-        reached >= 16,
-        "reached food in {reached}/20 generated arenas"
-    );
+    assert!(reached >= 16, "reached food in {reached}/20 generated arenas");
 }

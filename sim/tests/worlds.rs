@@ -7,8 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use xmmm_core::world::MotorAction;
 use xmmm_sim::{
-    CAMERA_PALETTE, Colour, GeneratorConfig, SimWorld, World, WorldConfig, WorldEvent, WorldKind,
-    random_command,
+    CAMERA_PALETTE, Colour, GeneratorConfig, SimWorld, World, WorldConfig, WorldEvent, WorldKind, random_command,
 };
 
 fn sensory(w: &SimWorld, name: &str) -> f32 {
@@ -17,8 +16,7 @@ fn sensory(w: &SimWorld, name: &str) -> f32 {
 }
 
 fn body(w: &SimWorld, name: &str) -> f32 {
-    w.body_value(name)
-        .unwrap_or_else(|| panic!("no body channel {name}"))
+    w.body_value(name).unwrap_or_else(|| panic!("no body channel {name}"))
 }
 
 fn step(w: &mut SimWorld, a: MotorAction) -> xmmm_sim::Step {
@@ -102,11 +100,7 @@ fn only_the_front_half_over_the_pain_band_hurts_the_front() {
     let n = (band.angle_deg + 90.0).to_radians();
     let half = band.size.unwrap()[1] / 2.0;
     let off = half + 0.5 * l.robot.radius - 0.01;
-    w.place_robot(
-        band.x + off * n.cos(),
-        band.y + off * n.sin(),
-        n + std::f32::consts::PI,
-    );
+    w.place_robot(band.x + off * n.cos(), band.y + off * n.sin(), n + std::f32::consts::PI);
     assert_eq!(body(&w, "body.nociception.front"), 1.0);
     assert_eq!(body(&w, "body.nociception.rear"), 0.0);
 }
@@ -145,8 +139,7 @@ fn wheels_move_and_turn_the_body_as_commanded() {
     let before = w.pose();
     step(&mut w, MotorAction::Reverse);
     let after = w.pose();
-    let along =
-        (after.x - before.x) * before.heading.cos() + (after.y - before.y) * before.heading.sin();
+    let along = (after.x - before.x) * before.heading.cos() + (after.y - before.y) * before.heading.sin();
     assert!(along < -0.005, "reverse moved {along}");
 }
 
@@ -157,10 +150,11 @@ fn the_wall_stops_the_robot() {
     let mut bumped = false;
     for _ in 0..100 {
         let s = step(&mut w, MotorAction::Forward);
-        bumped |=
-            s.info.events.iter().any(
-                |e| matches!(e, WorldEvent::Bumped { object, front: true } if object == "wall"),
-            );
+        bumped |= s
+            .info
+            .events
+            .iter()
+            .any(|e| matches!(e, WorldEvent::Bumped { object, front: true } if object == "wall"));
     }
     let p = w.pose();
     let r = (p.x * p.x + p.y * p.y).sqrt();
@@ -285,18 +279,8 @@ fn same_seed_same_percepts() {
 
 #[test]
 fn generated_worlds_are_deterministic_per_seed() {
-    let mut a = SimWorld::generated(
-        WorldKind::Troopy,
-        GeneratorConfig::default(),
-        WorldConfig::default(),
-    )
-    .unwrap();
-    let mut b = SimWorld::generated(
-        WorldKind::Troopy,
-        GeneratorConfig::default(),
-        WorldConfig::default(),
-    )
-    .unwrap();
+    let mut a = SimWorld::generated(WorldKind::Troopy, GeneratorConfig::default(), WorldConfig::default()).unwrap();
+    let mut b = SimWorld::generated(WorldKind::Troopy, GeneratorConfig::default(), WorldConfig::default()).unwrap();
     let ta = trace(&mut a, 3, 300);
     let ha = a.layout().content_hash();
     assert_eq!(trace(&mut b, 3, 300), ta);
@@ -331,12 +315,7 @@ fn truncation_and_termination_follow_the_config() {
 fn percept_spec_is_complete_and_in_range() {
     for mut w in [SimWorld::troopy(), SimWorld::simmy()] {
         let spec = w.percept_spec().clone();
-        let mut names: Vec<_> = spec
-            .sensory
-            .iter()
-            .chain(&spec.body)
-            .map(|c| c.name.clone())
-            .collect();
+        let mut names: Vec<_> = spec.sensory.iter().chain(&spec.body).map(|c| c.name.clone()).collect();
         let n = names.len();
         names.sort();
         names.dedup();
@@ -344,22 +323,11 @@ fn percept_spec_is_complete_and_in_range() {
         for c in spec.sensory.iter().chain(&spec.body) {
             assert!(!c.description.is_empty(), "{}", c.name);
         }
-        for c in spec
-            .sensory
-            .iter()
-            .filter(|c| c.name.starts_with("camera."))
-        {
+        for c in spec.sensory.iter().filter(|c| c.name.starts_with("camera.")) {
             let colour = c.name.rsplit('.').next().unwrap();
+            assert!(c.description.contains(colour), "{}: {}", c.name, c.description);
             assert!(
-                c.description.contains(colour),
-                "{}: {}",
-                c.name,
-                c.description
-            );
-            assert!(
-                ["left", "right", "ahead"]
-                    .iter()
-                    .any(|d| c.description.contains(d)),
+                ["left", "right", "ahead"].iter().any(|d| c.description.contains(d)),
                 "{}: {}",
                 c.name,
                 c.description
