@@ -67,7 +67,10 @@ fn spec() -> (AgentSpec, PerceptSpec) {
     )
 }
 
-fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
+/// `dense`: every sensory channel active (the worst case for the column scan); otherwise the
+/// cluster centres' own sparsity (about 30% of channels active, like a camera that sees a few
+/// objects).
+fn agent_with(n: usize, dense: bool) -> (Agent, Vec<Percept>) {
     let (aspec, pspec) = spec();
     let params = Params::default();
     let mut agent = Agent::new(params.clone(), aspec, pspec, 7).unwrap();
@@ -116,8 +119,15 @@ fn agent_with(n: usize) -> (Agent, Vec<Percept>) {
 fn cycle(c: &mut Criterion) {
     let mut group = c.benchmark_group("cycle");
     group.sample_size(20);
-    for n in [10_000usize, 100_000, 1_000_000] {
-        let (agent, percepts) = agent_with(n);
+    for (n, dense) in [
+        (10_000usize, true),
+        (10_000, false),
+        (100_000, true),
+        (100_000, false),
+        (1_000_000, true),
+    ] {
+        let (agent, percepts) = agent_with(n, dense);
+        let name = if dense { "serial_n20_dense" } else { "serial_n20_sparse" };
         let mut probe = agent_clone(&agent);
         for p in percepts.iter().take(20) {
             probe.step(p, &mut NoTutor).unwrap();
@@ -130,7 +140,7 @@ fn cycle(c: &mut Criterion) {
         group.throughput(Throughput::Elements(1));
         // One agent steps through a fixed cycle of percepts; it is re-cloned (untimed) every
         // 64 cycles so |A| stays within 64 of its nominal size.
-        group.bench_with_input(BenchmarkId::new("serial_n20", n), &n, |b, _| {
+        group.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
             b.iter_custom(|iters| {
                 let mut total = std::time::Duration::ZERO;
                 let mut done = 0u64;

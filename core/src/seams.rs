@@ -179,6 +179,12 @@ pub fn exact_nearest(
 pub struct SerialScan {
     sensory_query: Vec<f32>,
     sensory_dots: Vec<f32>,
+    /// A column-major copy of the anchors' sensory part (scratch, rebuilt from the database
+    /// as it grows; anchors never change once stored). One query against many rows is then a
+    /// sequence of vectorised axpy passes over the columns of the query's non-zero channels.
+    columns: Vec<Vec<f32>>,
+    /// Ids of the associations stored under each prime drive (scratch, like `columns`).
+    by_prime: Vec<Vec<u32>>,
     /// (len, period) the cache was computed for.
     cached_for: Option<(usize, u32)>,
     heap: Vec<(f32, u32)>,
@@ -196,15 +202,67 @@ impl SerialScan {
         self.cached_for == Some((view.len(), view.period())) && self.sensory_query[..] == anchor[..ws]
     }
 
+    /// Bring the column copy up to date with the database.
+    fn sync_columns(&mut self, db: &AssociationDb) {
+        let (w, ws) = (db.width(), db.sensory_width());
+        let synced: usize = self.by_prime.iter().map(Vec::len).sum();
+        // The copy must be of this database: same width, not longer, and the same first and
+        // last synced rows (anchors never change once stored, so this detects a swap).
+        let same_row = |j: usize| {
+            self.columns
+                .iter()
+                .zip(&db.anchors()[j * w..j * w + ws])
+                .all(|(c, &x)| c[j] == x)
+        };
+        let stale = self.columns.len() != ws
+            || synced > db.len()
+            || self.columns.first().is_some_and(|c| c.len() != synced)
+            || (synced > 0 && !(same_row(0) && same_row(synced - 1)));
+        if stale {
+            self.columns = vec![Vec::new(); ws];
+            self.by_prime.clear();
+        }
+        let have = self.columns.first().map_or(0, Vec::len);
+        for row in db.anchors()[have * w..].chunks_exact(w) {
+            for (col, &x) in self.columns.iter_mut().zip(&row[..ws]) {
+                col.push(x);
+            }
+        }
+        for (j, &pd) in db.prime_drives_raw().iter().enumerate().skip(have) {
+            let pd = pd as usize;
+            if self.by_prime.len() <= pd {
+                self.by_prime.resize(pd + 1, Vec::new());
+            }
+            self.by_prime[pd].push(j as u32);
+        }
+    }
+
     /// Fill the cache: the sensory product of every association.
     fn fill(&mut self, view: &AssociationView<'_>, sensory_query: &[f32]) {
         let db = view.db();
-        let (w, ws) = (db.width(), db.sensory_width());
+        self.sync_columns(db);
         self.sensory_query.clear();
         self.sensory_query.extend_from_slice(sensory_query);
         self.sensory_dots.clear();
-        self.sensory_dots
-            .extend(db.anchors().chunks_exact(w).map(|row| dot(sensory_query, &row[..ws])));
+        self.sensory_dots.resize(db.len(), 0.0);
+        // Blocks of rows small enough that their partial sums stay in L1 while every active
+        // column streams past once.
+        const BLOCK: usize = 1024;
+        let active: Vec<(usize, f32)> = sensory_query
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|&(_, q)| q != 0.0)
+            .collect();
+        for (b, dots) in self.sensory_dots.chunks_mut(BLOCK).enumerate() {
+            let start = b * BLOCK;
+            for &(k, q) in &active {
+                let col = &self.columns[k][start..start + dots.len()];
+                for (s, &x) in dots.iter_mut().zip(col) {
+                    *s += q * x;
+                }
+            }
+        }
         self.cached_for = Some((db.len(), view.period()));
     }
 
@@ -255,20 +313,30 @@ impl CandidateRetrieval for SerialScan {
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
         self.ensure(view, query.anchor);
         let db = view.db();
-        let w = db.width();
+        let (w, ws) = (db.width(), db.sensory_width());
         let (pds, cs, anchors) = (db.prime_drives_raw(), db.cs_raw(), db.anchors());
         let k = query.k.max(1);
         self.heap.clear();
         let mut worst = f32::NEG_INFINITY;
-        for j in 0..self.sensory_dots.len() {
-            if query.prime_drive.is_some_and(|pd| pds[j] != pd) {
-                continue;
-            }
+        let all = 0..self.sensory_dots.len() as u32;
+        let subset: &[u32] = match query.prime_drive {
+            Some(pd) => self.by_prime.get(pd as usize).map_or(&[], Vec::as_slice),
+            None => &[],
+        };
+        let ids: Box<dyn Iterator<Item = u32> + '_> = if query.prime_drive.is_some() {
+            Box::new(subset.iter().copied())
+        } else {
+            Box::new(all)
+        };
+        for j in ids {
+            let j = j as usize;
+            debug_assert!(query.prime_drive.is_none_or(|pd| pds[j] == pd));
             let f = view.impact(AssociationId(j as u32));
             if f < query.min_impact {
                 continue;
             }
-            let s = dot(query.anchor, &anchors[j * w..(j + 1) * w]).clamp(0.0, 1.0);
+            let s =
+                (self.sensory_dots[j] + dot(&query.anchor[ws..], &anchors[j * w + ws..(j + 1) * w])).clamp(0.0, 1.0);
             if s < cs[j] * query.cs_scale {
                 continue;
             }
@@ -299,17 +367,20 @@ impl CandidateRetrieval for SerialScan {
             return exact_nearest(view, anchor, prime_drive, action, min_similarity);
         }
         let db = view.db();
-        let w = db.width();
+        let (w, ws) = (db.width(), db.sensory_width());
         let (pds, acts, anchors) = (db.prime_drives_raw(), db.actions_raw(), db.anchors());
         let (_, _, modifiable) = db.impact_raw();
         // The drive part contributes at most 1 − λ_S: skip rows that cannot reach the bar.
         let reach = 1.0 - db.sensory_weight();
         let mut best: Option<(f32, u32)> = None;
-        for (j, &sd) in self.sensory_dots.iter().enumerate() {
+        let subset = self.by_prime.get(prime_drive as usize).map_or(&[][..], Vec::as_slice);
+        for &j in subset {
+            let j = j as usize;
+            let sd = self.sensory_dots[j];
             if sd + reach < min_similarity || pds[j] != prime_drive || acts[j] != action || !modifiable[j] {
                 continue;
             }
-            let s = dot(anchor, &anchors[j * w..(j + 1) * w]);
+            let s = sd + dot(&anchor[ws..], &anchors[j * w + ws..(j + 1) * w]);
             if s >= min_similarity && best.is_none_or(|(b, _)| s > b) {
                 best = Some((s, j as u32));
             }
@@ -356,5 +427,114 @@ impl Threading for SerialScan {
 
     fn name(&self) -> &'static str {
         "serial"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::association::{Origin, Snapshot, similarity};
+    use crate::params::Params;
+    use crate::world::MotorAction;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_db(n: usize, rng: &mut ChaCha8Rng) -> AssociationDb {
+        let mut db = AssociationDb::new(12, 4, 0.7);
+        let mut a = Vec::new();
+        let emotions = [0.0; 8];
+        for j in 0..n {
+            let s: Vec<f32> = (0..12)
+                .map(|_| if rng.random::<f32>() < 0.4 { rng.random() } else { 0.0 })
+                .collect();
+            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            db.build_anchor(&s, &d, &mut a);
+            let snap = Snapshot {
+                anchor: &a,
+                action: MotorAction::ALL[j % 4],
+                prime_drive: (j % 3) as u8,
+                autonomic: rng.random::<f32>() * 2.0 - 1.0,
+                emotions: &emotions,
+            };
+            let id = db.insert(
+                &snap,
+                rng.random::<f32>(),
+                rng.random::<f32>() * 0.3,
+                0,
+                rng.random_range(0..3),
+                Origin::Experience,
+            );
+            let _ = id;
+        }
+        db
+    }
+
+    /// The serial scan agrees with a brute-force reference on random data: candidates are the
+    /// exact top-k of Eq. 16 under the filters, gut feel matches S3.3's normalised sum, and
+    /// `nearest` matches the exact nearest scan.
+    #[test]
+    fn serial_scan_matches_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let decay = DecayTable::new(&Params::default());
+        let mut scan = SerialScan::new();
+        for round in 0..20 {
+            let db = random_db(300 + 37 * round, &mut rng);
+            let view = AssociationView::new(&db, &decay, 4, 2400);
+            let s: Vec<f32> = (0..12)
+                .map(|_| if rng.random::<f32>() < 0.5 { rng.random() } else { 0.0 })
+                .collect();
+            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            let mut q = Vec::new();
+            db.build_anchor(&s, &d, &mut q);
+            // Gut feel.
+            let got = scan.gut_feel(&view, &q[..12], 0.6);
+            let (mut acc, mut wsum) = (0.0f32, 0.0f32);
+            for j in 0..db.len() {
+                let id = AssociationId(j as u32);
+                if dot(&q[..12], &db.anchor(id)[..12]) / 0.7 >= 0.6 {
+                    let f = view.impact(id);
+                    acc += f * f * db.autonomic(id);
+                    wsum += f;
+                }
+            }
+            assert!((got - gut_feel_from_sums(acc, wsum)).abs() < 1e-4, "round {round}: GF");
+            // Candidates for each prime-drive filter.
+            for pd in [None, Some(0u8), Some(2)] {
+                let query = ContextQuery {
+                    anchor: &q,
+                    prime_drive: pd,
+                    cs_scale: 0.7,
+                    min_impact: 0.05,
+                    k: 10,
+                };
+                let mut out = Vec::new();
+                scan.candidates(&view, &query, &mut out);
+                let mut exact: Vec<(f32, u32)> = (0..db.len() as u32)
+                    .filter_map(|j| {
+                        let id = AssociationId(j);
+                        let sim = similarity(&q, db.anchor(id));
+                        let f = view.impact(id);
+                        let ok = pd.is_none_or(|p| db.prime_drive(id) == p)
+                            && f >= 0.05
+                            && sim >= db.correlation_sensitivity(id) * 0.7;
+                        ok.then_some((f * sim, j))
+                    })
+                    .collect();
+                exact.sort_by(|a, b| b.0.total_cmp(&a.0));
+                let mut got: Vec<u32> = out.iter().map(|i| i.0).collect();
+                got.sort_unstable();
+                let mut want: Vec<u32> = exact.iter().take(10).map(|e| e.1).collect();
+                want.sort_unstable();
+                assert_eq!(got, want, "round {round}, filter {pd:?}: exact top-10");
+            }
+            // Nearest for store-or-update.
+            for (pd, act) in [(0u8, 0u8), (1, 1), (2, 3)] {
+                assert_eq!(
+                    scan.nearest(&view, &q, pd, act, 0.5),
+                    exact_nearest(&view, &q, pd, act, 0.5),
+                    "round {round}: nearest"
+                );
+            }
+        }
     }
 }
