@@ -1015,12 +1015,12 @@ impl Agent {
         if self.state.asleep {
             return (MotorAction::Stop, ActionSource::Sleep);
         }
-        // A distress call is answered: when the only input is a learn-modifiable vocalisation,
-        // the tutor (the caregiver it calls) may act instead (S1 §5.4: "distress signal only;
+        // A distress call is answered: when a learn-modifiable vocalisation fires (the agent's
+        // own attempts have not relieved its prime drive), the tutor it calls may act instead,
+        // ahead of the learned candidates that failed (S1 §5.4: "distress signal only;
         // navigation requires tutor").
         let calling = inputs.involuntary.is_none()
             && inputs.phobia.is_none()
-            && inputs.learned.is_none()
             && inputs.modifiable.is_some_and(|(_, a)| a == MotorAction::Vocalise);
         if calling && let Some(a) = tutor.guide(&self.names[pd], focus) {
             return (a, ActionSource::Tutor);

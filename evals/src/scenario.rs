@@ -83,6 +83,8 @@ pub struct TutorSection {
     pub escape_turn_cycles: Option<u32>,
     /// Cycles of driving forward after turning away.
     pub escape_forward_cycles: Option<u32>,
+    /// Largest growth of repeated escapes (sim's `TutorConfig::max_escape_scale`).
+    pub max_escape_scale: Option<u32>,
 }
 
 impl TutorSection {
@@ -96,6 +98,7 @@ impl TutorSection {
             escape_reverse_cycles: self.escape_reverse_cycles.unwrap_or(d.escape_reverse_cycles),
             escape_turn_cycles: self.escape_turn_cycles.unwrap_or(d.escape_turn_cycles),
             escape_forward_cycles: self.escape_forward_cycles.unwrap_or(d.escape_forward_cycles),
+            max_escape_scale: self.max_escape_scale.unwrap_or(d.max_escape_scale),
         }
     }
 
@@ -107,6 +110,7 @@ impl TutorSection {
             escape_reverse_cycles: Some(c.escape_reverse_cycles),
             escape_turn_cycles: Some(c.escape_turn_cycles),
             escape_forward_cycles: Some(c.escape_forward_cycles),
+            max_escape_scale: Some(c.max_escape_scale),
         }
     }
 }

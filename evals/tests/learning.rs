@@ -11,18 +11,17 @@
 //!    than half of the seeds;
 //! 2. the same for tutor time (slope at most zero).
 //!
-//! FIXME(core): this implementation does not meet criterion 1. Observed (seeds 1–4, 12 trials;
-//! the numbers are printed with `cargo test -p xmmm-evals --test learning -- --nocapture`):
-//! time-to-reward 7 10 6 8 150 150 … s (seed 1), 6 150 10 150 … (seed 3), 150 6 150 150 …
-//! (seed 4); first third 54 s → last third 91 s, negative slope in 1 of 4 seeds. Early trials
-//! often succeed within seconds by exploration or guidance; afterwards the agent's generalised
-//! partial matches (Eq. 16 under CS_eff ≈ 0.06) pre-empt the tutor and the robot wanders, and
-//! many trials reach the 150 s limit. Tutor time is small throughout (≤ 2 s per trial on
-//! average) because the tutor is hardly consulted once any association scores above
-//! `tutor_yield_score`. The test therefore asserts what holds (every trial runs, every seed
-//! reaches food at least once, learned associations supply more actions than the tutor) and
-//! pins the unmet criterion, so that a change that makes it hold fails here and is noticed —
-//! then turn the pinned assertion into the real one.
+//! FIXME(core): this implementation does not meet criterion 1. Observed (seeds 1–4, 12 trials,
+//! printed by `cargo test -p xmmm-evals --test learning -- --nocapture`): every trial succeeds;
+//! time-to-reward per trial is 7 10 6 8 18 10 12 12 12 12 12 12 s (seed 1), 20 19 21 20 18 18 17
+//! 17 17 17 58 19 s (seed 4); the mean over seeds goes from 15.0 s (first third) to 16.7 s (last
+//! third), with a negative slope in 2 of 4 seeds. Tutor time is small throughout (2.5 s → 3.3 s,
+//! slope ≤ 0 in 3 of 4). Most trials end shortly after the 15 s tutor delay: the agent's own
+//! generalised partial matches (Eq. 16 under CS_eff ≈ 0.06) move it but rarely reach food
+//! unaided, and the tutor then finishes the route in a few seconds. The test asserts what holds
+//! (every trial runs, every seed reaches food, learned associations supply more actions than
+//! the tutor) and pins the unmet criterion, so that a change that makes it hold fails here and
+//! is noticed — then turn the pinned assertion into the real one.
 
 use rayon::prelude::*;
 use xmmm_evals::metrics::{slope, thirds};

@@ -30,6 +30,9 @@ pub struct TutorConfig {
     pub escape_turn_cycles: u32,
     /// Cycles of driving forward after turning away.
     pub escape_forward_cycles: u32,
+    /// Repeated escapes without reaching the target grow up to this many times the
+    /// configured manoeuvre, alternating sides from the third (1: every escape the same).
+    pub max_escape_scale: u32,
 }
 
 impl Default for TutorConfig {
@@ -41,6 +44,7 @@ impl Default for TutorConfig {
             escape_reverse_cycles: 3,
             escape_turn_cycles: 5,
             escape_forward_cycles: 4,
+            max_escape_scale: 1,
         }
     }
 }
@@ -141,6 +145,9 @@ struct TutorCore {
     probe: WorldProbe,
     config: TutorConfig,
     escape: Escape,
+    /// Escapes since the tutor last reached a target: each one lasts longer, so that a
+    /// manoeuvre too short to clear an obstacle is not repeated for ever.
+    attempts: u32,
 }
 
 impl TutorCore {
@@ -156,6 +163,7 @@ impl TutorCore {
             probe: world.probe(),
             config,
             escape: Escape::default(),
+            attempts: 0,
         })
     }
 
@@ -223,6 +231,7 @@ impl TutorCore {
             TutorTarget::Solid(i) => {
                 if s.contacts.iter().any(|c| c.object == Some(i)) {
                     self.escape = Escape::default();
+                    self.attempts = 0;
                     return Some(MotorAction::Press);
                 }
                 (s.layout.objects[i].x, s.layout.objects[i].y, Some(i))
@@ -230,6 +239,7 @@ impl TutorCore {
             TutorTarget::Zone(i) => {
                 if s.zones.contains(&i) {
                     self.escape = Escape::default();
+                    self.attempts = 0;
                     return Some(MotorAction::Stop);
                 }
                 (s.layout.objects[i].x, s.layout.objects[i].y, None)
@@ -262,11 +272,19 @@ impl TutorCore {
         if let Some(b) = blocker
             && action == MotorAction::Forward
         {
+            self.attempts = (self.attempts + 1).min(self.config.max_escape_scale.max(1) + 2);
+            // The first two escapes are the configured manoeuvre; later ones grow.
+            let k = self
+                .attempts
+                .saturating_sub(2)
+                .clamp(1, self.config.max_escape_scale.max(1));
+            let alternate = self.config.max_escape_scale > 1 && self.attempts >= 3 && self.attempts % 2 == 1;
             self.escape = Escape {
-                reverse: self.config.escape_reverse_cycles.saturating_sub(1),
-                turn: self.config.escape_turn_cycles,
-                forward: self.config.escape_forward_cycles,
-                turn_left: b.bearing < 0.0,
+                reverse: (k * self.config.escape_reverse_cycles).saturating_sub(1),
+                turn: k * self.config.escape_turn_cycles,
+                forward: k * self.config.escape_forward_cycles,
+                // After two attempts on the same side, alternate: that side may be a dead end.
+                turn_left: (b.bearing < 0.0) ^ alternate,
             };
             return Some(MotorAction::Reverse);
         }
