@@ -108,7 +108,7 @@ fn agent_with(n: usize, dense: bool) -> (Agent, Vec<Percept>) {
         .map(|k| Percept {
             sensory: centres[k % centres.len()]
                 .iter()
-                .map(|&x| (x + 0.05).min(1.0))
+                .map(|&x| if dense { (x + 0.05).min(1.0) } else { x })
                 .collect(),
             body: (0..DRIVES).map(|i| if (i + k) % 9 == 0 { 1.0 } else { 0.0 }).collect(),
         })
