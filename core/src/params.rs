@@ -259,11 +259,6 @@ impl Params {
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("Params serialise to TOML")
     }
-
-    /// Passive-decay multiplier after `periods` whole decay periods (Eq. 15 applied that many times).
-    pub fn decay_factor(&self, periods: u32) -> f32 {
-        self.beta.powi(periods.min(i32::MAX as u32) as i32)
-    }
 }
 
 #[cfg(test)]

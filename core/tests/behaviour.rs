@@ -241,3 +241,117 @@ fn determinism_same_seed_same_records() {
     assert_eq!(go(11), go(11));
     assert_ne!(go(11), go(12), "the seed matters (exploration)");
 }
+
+struct Seeds(Vec<xmmm_core::agent::SeedAssociation>);
+
+impl xmmm_core::agent::SeedSource for Seeds {
+    fn seeds(&mut self, _: &xmmm_core::agent::SeedContext<'_>) -> Vec<xmmm_core::agent::SeedAssociation> {
+        std::mem::take(&mut self.0)
+    }
+}
+
+#[test]
+fn seeding_clamps_impact_keeps_provenance_and_skips_malformed_seeds() {
+    use xmmm_core::association::{Origin, Provenance};
+    let world = LineWorld::new(8, 5, Some(5), None);
+    let mut a = agent(Params::default(), &world, 0.8, 0.0, 1);
+    let good = xmmm_core::agent::SeedAssociation {
+        sensory: world.percept().sensory,
+        drives: vec![-0.8, 0.0, 0.0, 0.0, 0.0],
+        action: MotorAction::Press,
+        prime_drive: 0,
+        autonomic: 0.0,
+        emotions: vec![0.0; 10],
+        impact: 0.9,
+        provenance: Some(Provenance {
+            source: "test".into(),
+            context: "at the food".into(),
+            action: "press".into(),
+            outcome: "less hungry".into(),
+            confidence: 0.9,
+            context_score: 1.0,
+            action_score: 1.0,
+        }),
+    };
+    let wrong_shape = xmmm_core::agent::SeedAssociation {
+        sensory: vec![0.0; 3],
+        ..good.clone()
+    };
+    let nan = xmmm_core::agent::SeedAssociation {
+        impact: f32::NAN,
+        ..good.clone()
+    };
+    assert_eq!(
+        a.seed(&mut Seeds(vec![good, wrong_shape, nan])),
+        1,
+        "only the well-formed seed enters"
+    );
+    let id = AssociationId(0);
+    assert_eq!(a.associations().origin(id), Origin::Seed);
+    assert_eq!(
+        a.associations().impact_written(id),
+        0.20,
+        "IF_seed clamped into [0.05, 0.20] (H2.8)"
+    );
+    assert_eq!(a.associations().provenance(id).unwrap().context, "at the food");
+    // The seed is a retrievable prior: hungry at the food, the agent presses from it.
+    let mut world = world;
+    let recs = run(&mut a, &mut world, 2, false);
+    assert!(matches!(recs[0].source, ActionSource::Learned { association, .. } if association == id));
+}
+
+#[test]
+fn seeded_phobia_gives_immediate_withdrawal_and_does_not_extinguish() {
+    // Affective template: an association formed in pain (here, any stored association).
+    let mut world = LineWorld::new(8, 2, None, None);
+    let mut a = agent(
+        Params {
+            decay_period_cycles: 1,
+            ..Params::default()
+        },
+        &world,
+        0.3,
+        0.0,
+        2,
+    );
+    run(&mut a, &mut world, 3, false);
+    let template = AssociationId(0);
+    // Sensory substitution: the stimulus is place 6, never visited.
+    let stimulus = LineWorld::new(8, 6, None, None).percept().sensory;
+    let phobia = a.seed_phobia(template, &stimulus).expect("template exists");
+    assert!(!a.associations().is_modifiable(phobia));
+    let mut world = LineWorld::new(8, 6, None, None);
+    let recs = run(&mut a, &mut world, 200, false);
+    assert!(matches!(recs[0].source, ActionSource::Phobia { association } if association == phobia));
+    assert_eq!(recs[0].action, MotorAction::Withdraw);
+    // 200 cycles of decay periods later, still at full strength (the non-modifiable partition).
+    assert_eq!(a.view().impact(phobia), 1.0);
+    assert!(
+        recs.iter()
+            .filter(|r| matches!(r.source, ActionSource::Phobia { .. }))
+            .count()
+            > 100
+    );
+}
+
+#[test]
+fn sleep_suppresses_motor_output_while_rbp_continues() {
+    let mut world = LineWorld::new(8, 5, Some(5), None);
+    let mut a = agent(Params::default(), &world, 0.8, 0.0, 3);
+    // Awake, the tutor presses at the food; then asleep while still eating: no motor output,
+    // but the satiation event still triggers RBP.
+    let mut tutor = common::LineTutor {
+        pos: 5,
+        food: Some(5),
+        water: None,
+        enabled: true,
+    };
+    let rec = a.step(&world.percept(), &mut tutor).unwrap().clone();
+    world.act(rec.action);
+    a.set_asleep(true);
+    let rec = a.step(&world.percept(), &mut tutor).unwrap().clone();
+    assert_eq!(rec.source, ActionSource::Sleep);
+    assert_eq!(rec.command.effector, xmmm_core::world::Effector::None);
+    assert!(rec.asleep);
+    assert!(rec.rbp.is_some(), "RBP runs during sleep");
+}
