@@ -1103,10 +1103,12 @@ impl Agent {
         // RBP runs on a satiation event of the drive that was prime while the agent acted,
         // or of Autonomic Stress (secondary reinforcement, S0 M10.2; spec-notes).
         let secondary = self.params.secondary_reinforcement;
-        let candidates = events
-            .iter()
-            .copied()
-            .filter(|&i| Some(i) == self.state.previous_prime || (secondary && Some(i) == self.derived.stress));
+        let candidates = events.iter().copied().filter(|&i| {
+            Some(i) == self.state.previous_prime
+                || (secondary
+                    && Some(i) == self.derived.stress
+                    && self.scratch.emotions[i].satiation >= self.params.secondary_min_se)
+        });
         let trigger = candidates.max_by(|&a, &b| {
             self.scratch.emotions[a]
                 .satiation

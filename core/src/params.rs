@@ -240,6 +240,9 @@ numeric_params! {
     /// Smallest SE at which a satiation event (Eq. 28) counts: "+0.01 represents the slowest
     /// perceptible improvement" (S0 M3.2); below it, jitter of a recall-driven ES is not a reward.
     satiation_min_se: f32 = 0.05, [0.0, 1.0], "S0 Eq. 28, M3.2 (threshold: spec-notes)";
+    /// Smallest SE of an Autonomic Stress satiation event that triggers secondary RBP (when
+    /// `secondary_reinforcement` is on): relief from recognising a cue, not recall flicker.
+    secondary_min_se: f32 = 0.15, [0.0, 1.0], "S0 M10.2 (threshold: spec-notes)";
     /// Cycles an exploratory action persists before a new one is drawn.
     exploration_persistence: u32 = 5, [1, 1000], "S1 §5.1 exploration (spec-notes)";
 }

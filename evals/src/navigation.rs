@@ -36,8 +36,8 @@ pub struct Protocol {
 impl Default for Protocol {
     fn default() -> Self {
         Self {
-            trials: 12,
-            starts: vec![(0.0, -0.19, std::f32::consts::FRAC_PI_2)],
+            trials: 15,
+            starts: vec![(0.25, -0.25, -1.0), (0.3, 0.0, 0.0), (0.1, -0.4, std::f32::consts::PI)],
             fasted_level: 0.8,
             timeout_cycles: 1500,
             meal_cycles: 150,

@@ -1,6 +1,6 @@
 //! End-to-end learning (S1 §5.1, the RBP result) in the default scenario, with the controlled
 //! protocol of S1 §6.1 (`xmmm_evals::navigation`): each trial starts fasted (hunger 0.8) at
-//! the same pose; the agent is left to itself for `tutor_delay_cycles`, after which the tutor
+//! one of three matched start poses (used in turn); the agent is left to itself for `tutor_delay_cycles`, after which the tutor
 //! may guide it; the trial ends at hunger's satiation event or after `timeout_cycles`. The
 //! agent keeps its Association Database across trials and starts empty.
 //!
@@ -11,24 +11,26 @@
 //!    than half of the seeds;
 //! 2. the same for tutor time (slope at most zero).
 //!
-//! FIXME(core): this implementation does not meet criterion 1. Observed (seeds 1–4, 12 trials,
-//! printed by `cargo test -p xmmm-evals --test learning -- --nocapture`): every trial succeeds;
-//! time-to-reward per trial is 7 10 6 8 18 10 12 12 12 12 12 12 s (seed 1), 20 19 21 20 18 18 17
-//! 17 17 17 58 19 s (seed 4); the mean over seeds goes from 15.0 s (first third) to 16.7 s (last
-//! third), with a negative slope in 2 of 4 seeds. Tutor time is small throughout (2.5 s → 3.3 s,
-//! slope ≤ 0 in 3 of 4). Most trials end shortly after the 15 s tutor delay: the agent's own
-//! generalised partial matches (Eq. 16 under CS_eff ≈ 0.06) move it but rarely reach food
-//! unaided, and the tutor then finishes the route in a few seconds. The test asserts what holds
-//! (every trial runs, every seed reaches food, learned associations supply more actions than
-//! the tutor) and pins the unmet criterion, so that a change that makes it hold fails here and
-//! is noticed — then turn the pinned assertion into the real one.
+//! FIXME(core): this implementation does not meet the criterion. Observed (seeds 1–8, 15
+//! trials from three matched starts, printed by `cargo test -p xmmm-evals --test learning --
+//! --nocapture`): mean time-to-reward 39.0 s (first third) → 32.3 s (last third), but the slope
+//! is negative in only 4 of 8 seeds; tutor time 4.8 s → 5.7 s, slope ≤ 0 in 2 of 8. Most trials
+//! end 3–6 s after the 15 s tutor delay: the agent's own partial matches move it but rarely
+//! reach food unaided, and the tutor finishes the route. RBP credits only the last K_TB = 5
+//! cycles before eating, so without secondary reinforcement only the final half-second of the
+//! route is learned; with it on (`secondary_reinforcement`, `secondary_min_se` 0.05/0.15/0.3)
+//! the last-third mean falls further (29–34 s) but the slope is negative in 3–5 of 8 seeds and
+//! tutor time does not fall consistently. The test asserts what holds (every trial runs, every
+//! seed reaches food, learned associations supply more actions than the tutor) and pins the
+//! unmet criterion, so that a change that makes it hold fails here and is noticed — then turn
+//! the pinned assertion into the real one.
 
 use rayon::prelude::*;
 use xmmm_evals::metrics::{slope, thirds};
 use xmmm_evals::navigation::{NavTrial, Protocol, navigation_trials};
 use xmmm_evals::{Run, Scenario};
 
-const SEEDS: [u64; 4] = [1, 2, 3, 4];
+const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 
 fn run_seed(seed: u64) -> Vec<NavTrial> {
     let mut s = Scenario::default_scenario().expect("default scenario");
