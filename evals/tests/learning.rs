@@ -1,8 +1,11 @@
 //! End-to-end learning (S1 §5.1, the RBP result) in the default scenario, with the controlled
 //! protocol of S1 §6.1 (`xmmm_evals::navigation`): each trial starts fasted (hunger 0.8) at
-//! one of three matched start poses (used in turn); the agent is left to itself for `tutor_delay_cycles`, after which the tutor
-//! may guide it; the trial ends at hunger's satiation event or after `timeout_cycles`. The
-//! agent keeps its Association Database across trials and starts empty.
+//! one of three matched start poses, used in turn; the agent is left to itself for
+//! `tutor_delay_cycles`, after which the tutor may guide it; the trial ends at hunger's
+//! satiation event or after `timeout_cycles`. The agent keeps its Association Database across
+//! trials and starts empty. (The three poses are the three tried one at a time while this
+//! protocol was written; taken alone, two of them met the criterion on 4 seeds and one did not.
+//! They are used together so the result does not rest on a chosen pose.)
 //!
 //! The criterion, over `SEEDS`:
 //!
