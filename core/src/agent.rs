@@ -548,9 +548,8 @@ impl Agent {
             return None;
         }
         let ws = db.sensory_width();
-        let lambda = db.sensory_weight();
-        let s_norm = stimulus.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
-        let mut anchor: Vec<f32> = stimulus.iter().map(|x| x * lambda.sqrt() / s_norm).collect();
+        let mut anchor = Vec::with_capacity(db.width());
+        push_sensory_part(db.sensory_weight(), stimulus, &mut anchor);
         anchor.extend_from_slice(&db.anchor(template)[ws..]);
         let emotions = db.emotions(template).to_vec();
         let snap = Snapshot {
