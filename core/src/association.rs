@@ -406,6 +406,204 @@ impl AssociationDb {
     }
 }
 
+/// Every column of an [`AssociationDb`], owned: what a checkpoint writes and reads back
+/// (the checkpoint format itself lives outside the core, which does no IO).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AssociationColumns {
+    /// Sensory channels per anchor.
+    pub sensory_width: usize,
+    /// Drives per anchor.
+    pub drive_count: usize,
+    /// λ_S.
+    pub sensory_weight: f32,
+    /// Anchor matrix, row-major, `len × (sensory_width + drive_count)`.
+    pub anchors: Vec<f32>,
+    /// IF at the last write.
+    pub impact: Vec<f32>,
+    /// Decay period of the last IF write.
+    pub written_period: Vec<u32>,
+    /// CS.
+    pub cs: Vec<f32>,
+    /// t_j.
+    pub cycle: Vec<u64>,
+    /// Cycle first stored.
+    pub created: Vec<u64>,
+    /// Action indices.
+    pub action: Vec<u8>,
+    /// Prime drives at encoding.
+    pub prime_drive: Vec<u8>,
+    /// AS_j.
+    pub autonomic: Vec<f32>,
+    /// Emotion vectors, row-major, `len × 2·drive_count`.
+    pub emotions: Vec<f32>,
+    /// Modifiable flags.
+    pub modifiable: Vec<bool>,
+    /// Origins.
+    pub origin: Vec<Origin>,
+    /// Seeding provenance by id.
+    pub provenance: BTreeMap<u32, Provenance>,
+    /// The IF upper bound.
+    pub impact_bound: f32,
+}
+
+/// Borrowed columns of an [`AssociationDb`] (see [`AssociationColumns`]).
+#[derive(Clone, Copy, Debug)]
+pub struct AssociationColumnsRef<'a> {
+    /// Sensory channels per anchor.
+    pub sensory_width: usize,
+    /// Drives per anchor.
+    pub drive_count: usize,
+    /// λ_S.
+    pub sensory_weight: f32,
+    /// Anchor matrix.
+    pub anchors: &'a [f32],
+    /// IF at the last write.
+    pub impact: &'a [f32],
+    /// Decay period of the last IF write.
+    pub written_period: &'a [u32],
+    /// CS.
+    pub cs: &'a [f32],
+    /// t_j.
+    pub cycle: &'a [u64],
+    /// Cycle first stored.
+    pub created: &'a [u64],
+    /// Action indices.
+    pub action: &'a [u8],
+    /// Prime drives at encoding.
+    pub prime_drive: &'a [u8],
+    /// AS_j.
+    pub autonomic: &'a [f32],
+    /// Emotion vectors.
+    pub emotions: &'a [f32],
+    /// Modifiable flags.
+    pub modifiable: &'a [bool],
+    /// Origins.
+    pub origin: &'a [Origin],
+    /// Seeding provenance by id.
+    pub provenance: &'a BTreeMap<u32, Provenance>,
+    /// The IF upper bound.
+    pub impact_bound: f32,
+}
+
+impl AssociationDb {
+    /// Every column, borrowed (for a checkpoint writer).
+    pub fn columns(&self) -> AssociationColumnsRef<'_> {
+        AssociationColumnsRef {
+            sensory_width: self.sensory_width,
+            drive_count: self.drive_count,
+            sensory_weight: self.sensory_weight,
+            anchors: &self.anchors,
+            impact: &self.impact,
+            written_period: &self.written_period,
+            cs: &self.cs,
+            cycle: &self.cycle,
+            created: &self.created,
+            action: &self.action,
+            prime_drive: &self.prime_drive,
+            autonomic: &self.autonomic,
+            emotions: &self.emotions,
+            modifiable: &self.modifiable,
+            origin: &self.origin,
+            provenance: &self.provenance,
+            impact_bound: self.impact_bound,
+        }
+    }
+
+    /// Rebuild a database from its columns, checking that every column has the length the
+    /// association count implies, that actions, prime drives and provenance ids are in range
+    /// and that every float is finite. The non-modifiable partition is rebuilt from the flags.
+    /// The error names the first offending column.
+    pub fn from_columns(c: AssociationColumns) -> Result<Self, String> {
+        let n = c.impact.len();
+        let w = c.sensory_width + c.drive_count;
+        let e = 2 * c.drive_count;
+        let lens: [(&str, usize, usize); 12] = [
+            ("anchors", c.anchors.len(), n * w),
+            ("written_period", c.written_period.len(), n),
+            ("cs", c.cs.len(), n),
+            ("cycle", c.cycle.len(), n),
+            ("created", c.created.len(), n),
+            ("action", c.action.len(), n),
+            ("prime_drive", c.prime_drive.len(), n),
+            ("autonomic", c.autonomic.len(), n),
+            ("emotions", c.emotions.len(), n * e),
+            ("modifiable", c.modifiable.len(), n),
+            ("origin", c.origin.len(), n),
+            ("impact", n, n),
+        ];
+        for (name, got, want) in lens {
+            if got != want {
+                return Err(format!(
+                    "column {name} has {got} values, expected {want} for {n} associations"
+                ));
+            }
+        }
+        if u32::try_from(n).is_err() {
+            return Err(format!("{n} associations is more than 2^32"));
+        }
+        if !(0.0..=1.0).contains(&c.sensory_weight) {
+            return Err(format!("sensory_weight {} is not in [0, 1]", c.sensory_weight));
+        }
+        if let Some(i) = c
+            .action
+            .iter()
+            .position(|&a| MotorAction::from_index(a as usize).is_none())
+        {
+            return Err(format!(
+                "association {i} has action index {}, not a motor action",
+                c.action[i]
+            ));
+        }
+        if let Some(i) = c.prime_drive.iter().position(|&p| p as usize >= c.drive_count.max(1)) {
+            return Err(format!(
+                "association {i} has prime drive {} of {} drives",
+                c.prime_drive[i], c.drive_count
+            ));
+        }
+        for (name, col) in [
+            ("anchors", &c.anchors),
+            ("impact", &c.impact),
+            ("cs", &c.cs),
+            ("autonomic", &c.autonomic),
+            ("emotions", &c.emotions),
+        ] {
+            if let Some(i) = col.iter().position(|v| !v.is_finite()) {
+                return Err(format!("column {name} holds a non-finite value at index {i}"));
+            }
+        }
+        if let Some(&id) = c.provenance.keys().find(|&&id| id as usize >= n) {
+            return Err(format!("provenance for association {id} of {n}"));
+        }
+        let non_modifiable = c
+            .modifiable
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| !**m)
+            .map(|(i, _)| i as u32)
+            .collect();
+        Ok(Self {
+            sensory_width: c.sensory_width,
+            drive_count: c.drive_count,
+            sensory_weight: c.sensory_weight,
+            anchors: c.anchors,
+            impact: c.impact,
+            written_period: c.written_period,
+            cs: c.cs,
+            cycle: c.cycle,
+            created: c.created,
+            action: c.action,
+            prime_drive: c.prime_drive,
+            autonomic: c.autonomic,
+            emotions: c.emotions,
+            modifiable: c.modifiable,
+            origin: c.origin,
+            provenance: c.provenance,
+            non_modifiable,
+            impact_bound: c.impact_bound,
+        })
+    }
+}
+
 /// Build `[√λ_S·Ŝ, √λ_D·D̂]` (see the module docs).
 pub fn build_anchor(sensory_weight: f32, sensory: &[f32], drives: &[f32], out: &mut Vec<f32>) {
     out.clear();
@@ -640,6 +838,48 @@ mod tests {
         assert_eq!(db.cycle(AssociationId(1)), 42);
         assert!((db.autonomic(AssociationId(1)) - (0.9 * -0.2 + 0.1 * 0.8)).abs() < 1e-6);
         assert_eq!(db.created(AssociationId(1)), 0);
+    }
+
+    #[test]
+    fn columns_round_trip_and_bad_columns_are_named() {
+        let (mut db, _) = db_with(3);
+        let mut a = Vec::new();
+        db.build_anchor(&[0.0, 1.0], &[-1.0], &mut a);
+        let s = Snapshot {
+            anchor: &a,
+            action: MotorAction::Withdraw,
+            prime_drive: 0,
+            autonomic: -1.0,
+            emotions: &[-1.0, 0.0],
+        };
+        db.insert(&s, 1.0, 0.9, 4, 0, Origin::Phobia);
+        let c = db.columns();
+        let owned = AssociationColumns {
+            sensory_width: c.sensory_width,
+            drive_count: c.drive_count,
+            sensory_weight: c.sensory_weight,
+            anchors: c.anchors.to_vec(),
+            impact: c.impact.to_vec(),
+            written_period: c.written_period.to_vec(),
+            cs: c.cs.to_vec(),
+            cycle: c.cycle.to_vec(),
+            created: c.created.to_vec(),
+            action: c.action.to_vec(),
+            prime_drive: c.prime_drive.to_vec(),
+            autonomic: c.autonomic.to_vec(),
+            emotions: c.emotions.to_vec(),
+            modifiable: c.modifiable.to_vec(),
+            origin: c.origin.to_vec(),
+            provenance: c.provenance.clone(),
+            impact_bound: c.impact_bound,
+        };
+        assert_eq!(AssociationDb::from_columns(owned.clone()).unwrap(), db);
+        let mut bad = owned.clone();
+        bad.cs.pop();
+        assert!(AssociationDb::from_columns(bad).unwrap_err().contains("cs"));
+        let mut bad = owned;
+        bad.action[0] = 200;
+        assert!(AssociationDb::from_columns(bad).unwrap_err().contains("action"));
     }
 
     #[test]

@@ -143,8 +143,12 @@ pub enum ControlLaw {
 }
 
 /// One drive of an agent.
+///
+/// No `deny_unknown_fields` here: serde cannot combine it with the flattened `law` (it rejects
+/// the law's own keys, so no spec would deserialise). Unknown keys are still rejected, by
+/// [`ControlLaw`], which receives every key this struct does not know (except for the unit
+/// laws, which serde lets ignore extra keys).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct DriveSpec {
     /// Unique name (`hunger`, `thirst`, `pain_front`, …).
     pub name: String,
@@ -635,6 +639,24 @@ pub fn suppress(es_i: f32, alpha_ij: f32, es_j: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::world::{ChannelSpec, Modality};
+
+    #[test]
+    fn drive_spec_round_trips_through_json_and_rejects_unknown_keys() {
+        let spec = crate::presets::troopy(crate::presets::Bonding::Naturalistic);
+        for d in &spec.drives {
+            let text = serde_json::to_string(d).unwrap();
+            let back: DriveSpec = serde_json::from_str(&text).unwrap();
+            assert_eq!(&back, d);
+            // FIXME: serde lets a unit law (`autonomic_stress`, `anger`, `fear`) ignore extra
+            // keys even under `deny_unknown_fields`; laws with fields reject them.
+            let unit = matches!(
+                d.law,
+                ControlLaw::AutonomicStress | ControlLaw::Anger | ControlLaw::Fear
+            );
+            let bad = text.replacen('{', "{\"colour\":1,", 1);
+            assert_eq!(serde_json::from_str::<DriveSpec>(&bad).is_err(), !unit, "{bad}");
+        }
+    }
 
     fn spec() -> PerceptSpec {
         PerceptSpec {

@@ -83,8 +83,10 @@ pub enum Response {
 }
 
 /// One reflex.
+///
+/// No `deny_unknown_fields` here: serde cannot combine it with the flattened `trigger` (no
+/// spec would deserialise); [`Trigger`] rejects the keys this struct does not know.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct ReflexSpec {
     /// Name, for traces.
     pub name: String,

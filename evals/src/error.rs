@@ -98,6 +98,9 @@ pub enum EvalError {
         /// What is wrong.
         message: String,
     },
+    /// A checkpoint could not be saved, loaded or used.
+    #[error(transparent)]
+    Checkpoint(#[from] crate::checkpoint::CheckpointError),
     /// An observer asked the run to stop with an error.
     #[error("observer: {0}")]
     Observer(String),
@@ -114,6 +117,15 @@ impl EvalError {
                 | EvalError::Param { .. }
                 | EvalError::Sim { .. }
                 | EvalError::Spec(_)
+                | EvalError::Checkpoint(
+                    crate::checkpoint::CheckpointError::Magic { .. }
+                        | crate::checkpoint::CheckpointError::Version { .. }
+                        | crate::checkpoint::CheckpointError::Truncated { .. }
+                        | crate::checkpoint::CheckpointError::Checksum { .. }
+                        | crate::checkpoint::CheckpointError::Malformed { .. }
+                        | crate::checkpoint::CheckpointError::Mismatch { .. }
+                        | crate::checkpoint::CheckpointError::Agent { .. }
+                )
         )
     }
 }

@@ -1,4 +1,4 @@
-//! The `xmmm` command-line program: `xmmm run`, `xmmm replay`, `xmmm params`.
+//! The `xmmm` command-line program: `xmmm run`, `xmmm replay`, `xmmm inspect`, `xmmm params`.
 //!
 //! Exit codes: 0 success; 1 a failure while running or writing; 2 bad input (scenario,
 //! parameters, layout, arguments); 3 the output directory exists and is not empty.
@@ -55,6 +55,21 @@ enum Command {
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
+        /// Save the agent to this checkpoint file at the end of the run.
+        #[arg(long, value_name = "PATH")]
+        save_agent: Option<PathBuf>,
+        /// Also save the checkpoint every N cycles (needs --save-agent).
+        #[arg(long, value_name = "N", requires = "save_agent")]
+        save_every: Option<u64>,
+        /// Continue the agent saved in this checkpoint, in the scenario's (freshly reset) world.
+        #[arg(long, value_name = "PATH")]
+        load_agent: Option<PathBuf>,
+    },
+    /// Print what an agent checkpoint holds: associations by prime drive and origin, the IF
+    /// distribution and the strongest associations.
+    Inspect {
+        /// The checkpoint file.
+        path: PathBuf,
     },
     /// Print a readable per-cycle account of a run from its trace.
     Replay {
@@ -97,7 +112,27 @@ fn dispatch(cli: Cli) -> Result<()> {
             quiet,
             realtime,
             no_plots,
-        } => run(scenario, seed, cycles, out, force, quiet, realtime, no_plots),
+            save_agent,
+            save_every,
+            load_agent,
+        } => {
+            let options = RunOptions {
+                out: out.unwrap_or_default(),
+                force,
+                realtime,
+                no_plots,
+                load_agent,
+                save_agent,
+                save_every,
+            };
+            run(scenario, seed, cycles, options, quiet)
+        }
+        Command::Inspect { path } => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            xmmm_evals::checkpoint::inspect(&path, &mut lock)?;
+            Ok(())
+        }
         Command::Replay { dir, from, to } => {
             let stdout = std::io::stdout();
             let mut lock = stdout.lock();
@@ -112,16 +147,12 @@ fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 fn run(
     scenario: Option<PathBuf>,
     seed: Option<u64>,
     cycles: Option<u64>,
-    out: Option<PathBuf>,
-    force: bool,
+    mut options: RunOptions,
     quiet: bool,
-    realtime: bool,
-    no_plots: bool,
 ) -> Result<()> {
     let (mut s, source) = match &scenario {
         Some(p) => (Scenario::from_file(p)?, p.display().to_string()),
@@ -142,13 +173,17 @@ fn run(
         s.cycles = c;
     }
     let resolved = s.resolve(&source)?;
-    let out = out.unwrap_or_else(|| default_out_dir(&s.name, s.seed));
-    let options = RunOptions {
-        out,
-        force,
-        realtime,
-        no_plots,
-    };
+    if options.out.as_os_str().is_empty() {
+        options.out = default_out_dir(&s.name, s.seed);
+    }
+    anyhow::ensure!(
+        options.save_every != Some(0),
+        EvalError::Scenario {
+            file: "--save-every".into(),
+            line: 0,
+            message: "must be at least 1".into()
+        }
+    );
     let total = s.cycles;
     let bar = if quiet {
         ProgressBar::hidden()
@@ -162,16 +197,19 @@ fn run(
     let names = resolved.drive_names();
     let started = Instant::now();
     let every = (total / 500).max(50);
+    // A loaded agent's cycle count continues from the checkpoint; the bar counts this run.
+    let mut first: Option<u64> = None;
     let mut hook = |view: &xmmm_evals::CycleView<'_>, m: &xmmm_evals::Metrics| -> Result<(), EvalError> {
         let r = view.record;
-        if r.cycle.is_multiple_of(every) || r.cycle + 1 == total {
+        let done = r.cycle - *first.get_or_insert(r.cycle);
+        if done.is_multiple_of(every) || done + 1 == total {
             let wall = started.elapsed().as_secs_f64().max(1e-9);
             let sat: u64 = m.satiation_counts().iter().sum();
-            bar.set_position(r.cycle + 1);
+            bar.set_position(done + 1);
             bar.set_message(format!(
                 "| sim {:.0} s | {:.0} cycles/s | PD {} | satiation events {} | trials {} | |A| {}",
                 r.time_s,
-                (r.cycle + 1) as f64 / wall,
+                (done + 1) as f64 / wall,
                 names.get(r.prime_drive).map_or("?", |n| n.as_str()),
                 sat,
                 m.trials().len(),

@@ -14,6 +14,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use crate::checkpoint;
 use crate::error::EvalError;
 use crate::metrics::{Metrics, Summary};
 use crate::plots::{self, DRIVES_PNG, PATH_PNG, TRIALS_PNG};
@@ -47,6 +48,12 @@ pub struct RunOptions {
     pub realtime: bool,
     /// Skip the PNG plots.
     pub no_plots: bool,
+    /// Continue the agent saved in this checkpoint (in the scenario's freshly reset world).
+    pub load_agent: Option<PathBuf>,
+    /// Save the agent here at the end of the run.
+    pub save_agent: Option<PathBuf>,
+    /// Also save it every this many cycles (needs `save_agent`).
+    pub save_every: Option<u64>,
 }
 
 /// What a finished run produced.
@@ -171,6 +178,11 @@ pub fn execute(
 ) -> Result<RunOutcome, EvalError> {
     let s = &resolved.scenario;
     let mut run = Run::new(resolved)?;
+    if let Some(path) = &options.load_agent {
+        let ck = checkpoint::load(path)?;
+        ck.check_percept_spec(run.agent().percept_spec())?;
+        run.replace_agent(ck.into_agent()?)?;
+    }
     prepare_dir(&options.out, options.force)?;
     let dir = options.out.clone();
     write_atomic(&dir.join(SCENARIO_TOML), resolved.to_toml_string()?.as_bytes())?;
@@ -196,8 +208,17 @@ pub fn execute(
             world: run.world(),
         };
         extra(&view, &metrics)?;
+        if let (Some(path), Some(every)) = (&options.save_agent, options.save_every)
+            && every > 0
+            && (run.agent().state().cycle).is_multiple_of(every)
+        {
+            checkpoint::save(path, run.agent(), &s.name, s.seed)?;
+        }
     }
     trace.finish()?;
+    if let Some(path) = &options.save_agent {
+        checkpoint::save(path, run.agent(), &s.name, s.seed)?;
+    }
     let summary = metrics.summary(&s.name, s.seed);
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| EvalError::Write {
         path: dir.join(SUMMARY_JSON),

@@ -138,6 +138,17 @@ impl Run {
         &mut self.agent
     }
 
+    /// Replace the agent (a checkpoint loaded to continue in this world); the new agent must
+    /// have been built for this world's channels. Returns the agent it replaced.
+    pub fn replace_agent(&mut self, agent: Agent) -> Result<Agent, EvalError> {
+        if agent.percept_spec() != self.world.percept_spec() {
+            return Err(EvalError::Protocol(
+                "the replacement agent was built for different channels than this world's".into(),
+            ));
+        }
+        Ok(std::mem::replace(&mut self.agent, agent))
+    }
+
     /// The world.
     pub fn world(&self) -> &SimWorld {
         &self.world
