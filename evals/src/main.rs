@@ -130,7 +130,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Inspect { path } => {
             let stdout = std::io::stdout();
             let mut lock = stdout.lock();
-            xmmm_evals::checkpoint::inspect(&path, &mut lock)?;
+            xmmm_evals::checkpoint::inspect(&path, &mut lock).map_err(EvalError::from)?;
             Ok(())
         }
         Command::Replay { dir, from, to } => {
