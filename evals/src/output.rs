@@ -7,6 +7,9 @@
 //! DIR/path.png, drives.png, trials.png
 //! ```
 //!
+//! With `RunOptions::save_agent` the agent is also saved as a checkpoint (see `checkpoint`),
+//! and with `load_agent` a saved agent continues in the freshly reset world.
+//!
 //! Every file is written under a temporary name and renamed into place, so an interrupted or
 //! failed run leaves no half-written file under a final name. An existing non-empty
 //! directory is refused unless `force` is set.
