@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::SpecError;
 use crate::params::Params;
 use crate::world::MotorAction;
 
@@ -513,11 +514,12 @@ impl AssociationDb {
     /// association count implies, that actions, prime drives and provenance ids are in range
     /// and that every float is finite. The non-modifiable partition is rebuilt from the flags.
     /// The error names the first offending column.
-    pub fn from_columns(c: AssociationColumns) -> Result<Self, String> {
+    pub fn from_columns(c: AssociationColumns) -> Result<Self, SpecError> {
+        let bad = |column: &'static str, message: String| SpecError::BadColumn { column, message };
         let n = c.impact.len();
         let w = c.sensory_width + c.drive_count;
         let e = 2 * c.drive_count;
-        let lens: [(&str, usize, usize); 12] = [
+        let lens: [(&'static str, usize, usize); 11] = [
             ("anchors", c.anchors.len(), n * w),
             ("written_period", c.written_period.len(), n),
             ("cs", c.cs.len(), n),
@@ -529,35 +531,35 @@ impl AssociationDb {
             ("emotions", c.emotions.len(), n * e),
             ("modifiable", c.modifiable.len(), n),
             ("origin", c.origin.len(), n),
-            ("impact", n, n),
         ];
         for (name, got, want) in lens {
             if got != want {
-                return Err(format!(
-                    "column {name} has {got} values, expected {want} for {n} associations"
-                ));
+                return Err(bad(name, format!("{got} values, expected {want} for {n} associations")));
             }
         }
         if u32::try_from(n).is_err() {
-            return Err(format!("{n} associations is more than 2^32"));
+            return Err(bad("impact", format!("{n} associations is more than 2^32")));
         }
         if !(0.0..=1.0).contains(&c.sensory_weight) {
-            return Err(format!("sensory_weight {} is not in [0, 1]", c.sensory_weight));
+            return Err(bad("sensory_weight", format!("{} is not in [0, 1]", c.sensory_weight)));
         }
         if let Some(i) = c
             .action
             .iter()
             .position(|&a| MotorAction::from_index(a as usize).is_none())
         {
-            return Err(format!(
-                "association {i} has action index {}, not a motor action",
-                c.action[i]
+            return Err(bad(
+                "action",
+                format!("association {i} has action index {}", c.action[i]),
             ));
         }
         if let Some(i) = c.prime_drive.iter().position(|&p| p as usize >= c.drive_count.max(1)) {
-            return Err(format!(
-                "association {i} has prime drive {} of {} drives",
-                c.prime_drive[i], c.drive_count
+            return Err(bad(
+                "prime_drive",
+                format!(
+                    "association {i} has prime drive {} of {} drives",
+                    c.prime_drive[i], c.drive_count
+                ),
             ));
         }
         for (name, col) in [
@@ -568,11 +570,11 @@ impl AssociationDb {
             ("emotions", &c.emotions),
         ] {
             if let Some(i) = col.iter().position(|v| !v.is_finite()) {
-                return Err(format!("column {name} holds a non-finite value at index {i}"));
+                return Err(bad(name, format!("a non-finite value at index {i}")));
             }
         }
         if let Some(&id) = c.provenance.keys().find(|&&id| id as usize >= n) {
-            return Err(format!("provenance for association {id} of {n}"));
+            return Err(bad("provenance", format!("provenance for association {id} of {n}")));
         }
         let non_modifiable = c
             .modifiable
@@ -876,10 +878,16 @@ mod tests {
         assert_eq!(AssociationDb::from_columns(owned.clone()).unwrap(), db);
         let mut bad = owned.clone();
         bad.cs.pop();
-        assert!(AssociationDb::from_columns(bad).unwrap_err().contains("cs"));
+        assert!(matches!(
+            AssociationDb::from_columns(bad).unwrap_err(),
+            SpecError::BadColumn { column: "cs", .. }
+        ));
         let mut bad = owned;
         bad.action[0] = 200;
-        assert!(AssociationDb::from_columns(bad).unwrap_err().contains("action"));
+        assert!(matches!(
+            AssociationDb::from_columns(bad).unwrap_err(),
+            SpecError::BadColumn { column: "action", .. }
+        ));
     }
 
     #[test]

@@ -28,6 +28,14 @@ pub enum SpecError {
         /// The drive name.
         drive: String,
     },
+    /// An Association Database column is inconsistent (a checkpoint being rebuilt).
+    #[error("association database column `{column}`: {message}")]
+    BadColumn {
+        /// The column.
+        column: &'static str,
+        /// What is wrong.
+        message: String,
+    },
     /// Two drives share a name.
     #[error("drive `{0}` is defined twice")]
     DuplicateDrive(String),

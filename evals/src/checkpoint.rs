@@ -722,7 +722,10 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
         provenance: d.provenance.clone(),
         impact_bound: d.impact_bound,
     })
-    .map_err(|message| CheckpointError::Malformed { path: p(), message })?;
+    .map_err(|e| CheckpointError::Malformed {
+        path: p(),
+        message: e.to_string(),
+    })?;
     if meta.cycle != meta.state.cycle {
         return Err(CheckpointError::Malformed {
             path: p(),
