@@ -5,6 +5,7 @@
 //! DIR/trace.jsonl[.zst]      one JSON object per cycle (see `trace`)
 //! DIR/summary.json           satiation events, trials, tutor time, |𝒜|, cycles/s (see `metrics`)
 //! DIR/path.png, drives.png, trials.png
+//! DIR/loaded_agent.json      only with --load-agent: the checkpoint, its cycle and scenario
 //! ```
 //!
 //! With `RunOptions::save_agent` the agent is also saved as a checkpoint (see `checkpoint`),
@@ -29,9 +30,12 @@ use crate::trace::{TRACE_PLAIN, TRACE_ZSTD, TraceWriter};
 pub const SCENARIO_TOML: &str = "scenario.toml";
 /// File name of the summary.
 pub const SUMMARY_JSON: &str = "summary.json";
+/// File name of the note a run continuing a checkpoint writes (which file, which cycle).
+pub const LOADED_AGENT_JSON: &str = "loaded_agent.json";
 /// Every file a run writes.
-pub const RUN_FILES: [&str; 7] = [
+pub const RUN_FILES: [&str; 8] = [
     SCENARIO_TOML,
+    LOADED_AGENT_JSON,
     TRACE_PLAIN,
     TRACE_ZSTD,
     SUMMARY_JSON,
@@ -181,14 +185,31 @@ pub fn execute(
 ) -> Result<RunOutcome, EvalError> {
     let s = &resolved.scenario;
     let mut run = Run::new(resolved)?;
+    let mut loaded = None;
     if let Some(path) = &options.load_agent {
         let ck = checkpoint::load(path)?;
         ck.check_percept_spec(run.agent().percept_spec())?;
+        loaded = Some(serde_json::json!({
+            "checkpoint": path.display().to_string(),
+            "scenario": ck.meta.scenario,
+            "seed": ck.meta.seed,
+            "cycle": ck.meta.cycle,
+            "associations": ck.meta.db.len,
+            "note": "the agent (its params and body plan too) came from this checkpoint; \
+                     the world was reset from this run's scenario and seed",
+        }));
         run.replace_agent(ck.into_agent()?)?;
     }
     prepare_dir(&options.out, options.force)?;
     let dir = options.out.clone();
     write_atomic(&dir.join(SCENARIO_TOML), resolved.to_toml_string()?.as_bytes())?;
+    if let Some(note) = loaded {
+        let text = serde_json::to_vec_pretty(&note).map_err(|e| EvalError::Write {
+            path: dir.join(LOADED_AGENT_JSON),
+            source: std::io::Error::other(e),
+        })?;
+        write_atomic(&dir.join(LOADED_AGENT_JSON), &text)?;
+    }
     let names = resolved.drive_names();
     let trial_drive = names.iter().position(|n| *n == s.trials.drive).unwrap_or(0);
     let mut metrics = Metrics::new(names, trial_drive, f64::from(s.params.cycle_seconds), s.cycles);

@@ -347,6 +347,8 @@ fn inspect_prints_its_sections_and_load_agent_checks_the_world() {
         .unwrap();
     assert!(cont.status.success(), "{}", String::from_utf8_lossy(&cont.stderr));
     assert_eq!(checkpoint::load(&dir.join("after.ckpt")).unwrap().meta.cycle, 350);
+    let note = std::fs::read_to_string(dir.join("run2").join("loaded_agent.json")).unwrap();
+    assert!(note.contains("agent.ckpt") && note.contains("\"cycle\": 300"), "{note}");
 
     // A world with other channels: exit code 2 and the channels named.
     let simmy = dir.join("simmy.toml");
