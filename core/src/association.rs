@@ -517,10 +517,15 @@ impl AssociationDb {
     pub fn from_columns(c: AssociationColumns) -> Result<Self, SpecError> {
         let bad = |column: &'static str, message: String| SpecError::BadColumn { column, message };
         let n = c.impact.len();
-        let w = c.sensory_width + c.drive_count;
-        let e = 2 * c.drive_count;
+        let too_wide = || bad("anchors", "the sensory width and drive count overflow".into());
+        let w = c.sensory_width.checked_add(c.drive_count).ok_or_else(too_wide)?;
+        let e = c.drive_count.checked_mul(2).ok_or_else(too_wide)?;
+        let (nw, ne) = (
+            n.checked_mul(w).ok_or_else(too_wide)?,
+            n.checked_mul(e).ok_or_else(too_wide)?,
+        );
         let lens: [(&'static str, usize, usize); 11] = [
-            ("anchors", c.anchors.len(), n * w),
+            ("anchors", c.anchors.len(), nw),
             ("written_period", c.written_period.len(), n),
             ("cs", c.cs.len(), n),
             ("cycle", c.cycle.len(), n),
@@ -528,7 +533,7 @@ impl AssociationDb {
             ("action", c.action.len(), n),
             ("prime_drive", c.prime_drive.len(), n),
             ("autonomic", c.autonomic.len(), n),
-            ("emotions", c.emotions.len(), n * e),
+            ("emotions", c.emotions.len(), ne),
             ("modifiable", c.modifiable.len(), n),
             ("origin", c.origin.len(), n),
         ];

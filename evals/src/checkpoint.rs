@@ -257,6 +257,10 @@ impl Checkpoint {
                 path: path.clone(),
                 source,
             })?;
+        check_references(agent.state(), &self.state).map_err(|message| CheckpointError::Malformed {
+            path: path.clone(),
+            message,
+        })?;
         agent
             .restore_state(self.state)
             .map_err(|source| CheckpointError::Agent { path, source })?;
@@ -292,6 +296,60 @@ impl Checkpoint {
             message,
         })
     }
+}
+
+/// Check that a loaded state has the shapes of a fresh agent's (`fresh`) and refers only to
+/// associations that exist, so that a file that passed its checksum but was edited (or
+/// written by a buggy build) is refused here rather than failing inside a later cycle.
+fn check_references(fresh: &AgentState, s: &AgentState) -> Result<(), String> {
+    let (n, nd, width) = (s.db.len(), fresh.drives.len(), s.db.width());
+    if s.drives.len() != nd {
+        return Err(format!("{} drive states for {nd} drives", s.drives.len()));
+    }
+    for (i, (a, b)) in s.drives.iter().zip(&fresh.drives).enumerate() {
+        if a.cv.len() != b.cv.len() {
+            return Err(format!(
+                "drive {i}: {} control variables, expected {}",
+                a.cv.len(),
+                b.cv.len()
+            ));
+        }
+    }
+    if s.previous_values.len() != nd {
+        return Err(format!(
+            "{} previous Body Map values for {nd} drives",
+            s.previous_values.len()
+        ));
+    }
+    if s.previous_prime.is_some_and(|p| p >= nd) {
+        return Err(format!("previous prime drive {:?} of {nd} drives", s.previous_prime));
+    }
+    let t = &s.threading;
+    let ids = s
+        .temporal_buffer
+        .entries()
+        .map(|(id, _)| ("temporal buffer", id))
+        .chain(t.cache.iter().map(|c| ("Threading Cache", c.0)))
+        .chain(t.pending.iter().map(|p| ("pending outcome", p.id)))
+        .chain(t.rejected.iter().map(|r| ("rejection", r.0)))
+        .chain(match t.ecb {
+            xmmm_core::threading::EcbContent::Recalled(id) => Some(("ECB", id)),
+            xmmm_core::threading::EcbContent::Incoming => None,
+        });
+    for (what, id) in ids {
+        if id.index() >= n {
+            return Err(format!("{what} refers to association {} of {n}", id.0));
+        }
+    }
+    let anchors = t
+        .pending
+        .iter()
+        .map(|p| p.anchor.len())
+        .chain(t.rejected.iter().map(|r| r.1.len()));
+    if let Some(len) = anchors.into_iter().find(|&l| l != width) {
+        return Err(format!("a threading anchor of width {len}, expected {width}"));
+    }
+    Ok(())
 }
 
 /// 64-bit FNV-1a.

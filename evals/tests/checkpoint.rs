@@ -144,6 +144,20 @@ fn bad_files_give_the_right_error_naming_the_file() {
     assert!(matches!(e, CheckpointError::Magic { .. }), "{e}");
     let e = load_bytes(&dir, "long.ckpt", &[good.as_slice(), b"extra"].concat()).unwrap_err();
     assert!(matches!(e, CheckpointError::Malformed { .. }), "{e}");
+    // A state that refers to an association the database lacks is refused when the agent is
+    // built, not at some later cycle.
+    let mut ck = checkpoint::load(&path).unwrap();
+    ck.state
+        .threading
+        .cache
+        .push((xmmm_core::AssociationId(1_000_000), 0.5));
+    let Err(e) = ck.into_agent() else {
+        panic!("a dangling id was accepted")
+    };
+    assert!(
+        e.to_string().contains("Threading Cache refers to association 1000000"),
+        "{e}"
+    );
     let e = checkpoint::load(&dir.join("missing.ckpt")).unwrap_err();
     assert!(matches!(e, CheckpointError::Io { .. }) && e.to_string().contains("missing.ckpt"));
 }
@@ -182,7 +196,11 @@ fn corrupted_content_never_panics() {
             }
         }
         reseal(&mut b);
-        if load_bytes(&dir, "mutated.ckpt", &b).is_err() {
+        // What loads must also build an agent (or be refused) without panicking.
+        if load_bytes(&dir, "mutated.ckpt", &b)
+            .and_then(|ck| ck.into_agent())
+            .is_err()
+        {
             rejected += 1;
         }
     }
