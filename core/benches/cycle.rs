@@ -8,102 +8,18 @@
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use xmmm_core::agent::AgentSpec;
-use xmmm_core::association::{AssociationDb, Origin, Snapshot};
-use xmmm_core::drive::{ControlLaw, DriveClass, DriveSpec};
-use xmmm_core::world::{ChannelSpec, Modality, MotorAction, NoTutor, Percept, PerceptSpec};
-use xmmm_core::{Agent, Params};
+use xmmm_core::Agent;
+use xmmm_core::synthetic::clustered_agent;
+use xmmm_core::world::{NoTutor, Percept};
 
 const SENSORY: usize = 44;
 const DRIVES: usize = 20;
-
-fn spec() -> (AgentSpec, PerceptSpec) {
-    let sensory = (0..SENSORY)
-        .map(|i| ChannelSpec::new(format!("s.{i}"), "", Modality::Visual, "eyes"))
-        .collect();
-    let body = (0..DRIVES)
-        .map(|i| ChannelSpec::new(format!("b.{i}"), "", Modality::Interoceptive, "gut"))
-        .collect();
-    let mut drives: Vec<DriveSpec> = (0..DRIVES - 3)
-        .map(|i| DriveSpec {
-            name: format!("d{i}"),
-            class: DriveClass::Homeostatic,
-            region: "gut".into(),
-            law: ControlLaw::Proxy {
-                intake_channel: format!("b.{i}"),
-                rise_per_s: 0.01 * (1 + i % 5) as f32,
-                intake_per_s: 0.5,
-                gustatory_delay_s: 2.0,
-            },
-            stress_weight: None,
-            es_rate_max_per_s: None,
-            initial_cv: 0.05 * (i % 10) as f32,
-        })
-        .collect();
-    for (name, law) in [
-        ("autonomic_stress", ControlLaw::AutonomicStress),
-        ("anger", ControlLaw::Anger),
-        ("fear", ControlLaw::Fear),
-    ] {
-        drives.push(DriveSpec {
-            name: name.into(),
-            class: DriveClass::Allostatic,
-            region: "chest".into(),
-            law,
-            stress_weight: None,
-            es_rate_max_per_s: None,
-            initial_cv: 0.0,
-        });
-    }
-    (
-        AgentSpec {
-            drives,
-            couplings: vec![],
-            reflexes: vec![],
-        },
-        PerceptSpec { sensory, body },
-    )
-}
 
 /// `dense`: every sensory channel active (the worst case for the column scan); otherwise the
 /// cluster centres' own sparsity (about 30% of channels active, like a camera that sees a few
 /// objects).
 fn agent_with(n: usize, dense: bool) -> (Agent, Vec<Percept>) {
-    let (aspec, pspec) = spec();
-    let params = Params::default();
-    let mut agent = Agent::new(params.clone(), aspec, pspec, 7).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
-    let centres: Vec<Vec<f32>> = (0..20)
-        .map(|_| {
-            (0..SENSORY)
-                .map(|_| if rng.random::<f32>() < 0.3 { rng.random() } else { 0.0 })
-                .collect()
-        })
-        .collect();
-    let mut db = AssociationDb::new(SENSORY, DRIVES, params.sensory_weight);
-    let mut anchor = Vec::new();
-    let emotions = vec![0.0; 2 * DRIVES];
-    for j in 0..n {
-        let c = &centres[j % centres.len()];
-        let s: Vec<f32> = c.iter().map(|&x| (x + 0.1 * rng.random::<f32>()).min(1.0)).collect();
-        let d: Vec<f32> = (0..DRIVES).map(|_| -rng.random::<f32>() * 0.5).collect();
-        db.build_anchor(&s, &d, &mut anchor);
-        let snap = Snapshot {
-            anchor: &anchor,
-            action: MotorAction::ALL[j % 5],
-            prime_drive: (j % 17) as u8,
-            autonomic: rng.random::<f32>() - 0.5,
-            emotions: &emotions,
-        };
-        // Skewed IF: most associations are weak, a few strong.
-        let impact = rng.random::<f32>().powi(4);
-        db.insert(&snap, impact, 0.1, 0, 0, Origin::Experience);
-    }
-    let mut state = agent.state().clone();
-    state.db = db;
-    agent.restore_state(state).unwrap();
+    let (agent, centres) = clustered_agent(n, SENSORY, DRIVES, 7);
     let percepts = (0..64)
         .map(|k| Percept {
             sensory: centres[k % centres.len()]

@@ -25,6 +25,7 @@
 //! | [`agent`] | one logic-loop cycle |
 //! | [`params`] | every parameter, default, range and source |
 //! | [`presets`] | Troopy's and Simmy's body plans |
+//! | [`synthetic`] | synthetic agents for benchmarks (not the model) |
 //!
 //! The core does no IO and depends on nothing heavier than serde, toml, rand and thiserror.
 
@@ -41,6 +42,7 @@ pub mod presets;
 pub mod rbp;
 pub mod reflex;
 pub mod seams;
+pub mod synthetic;
 pub mod threading;
 pub mod world;
 
