@@ -123,6 +123,38 @@ fn thirst() -> DriveSpec {
     }
 }
 
+/// Nausea: integrates the toxin channel and decays at 0.02/s.
+fn nausea() -> DriveSpec {
+    drive(
+        "nausea",
+        DriveClass::Allostatic,
+        "gut",
+        ControlLaw::Integrator {
+            input_channel: "body.toxin".into(),
+            input_per_s: 0.5,
+            recovery_channel: None,
+            recovery_per_s: 0.0,
+            decay_per_s: 0.02,
+        },
+    )
+}
+
+/// Fatigue: rises over 15 minutes of full exertion, recovers over 2 minutes of rest.
+fn fatigue(region: &str) -> DriveSpec {
+    drive(
+        "fatigue",
+        DriveClass::Homeostatic,
+        region,
+        ControlLaw::Integrator {
+            input_channel: "body.exertion".into(),
+            input_per_s: 1.0 / 900.0,
+            recovery_channel: Some("body.rest".into()),
+            recovery_per_s: 1.0 / 120.0,
+            decay_per_s: 0.0,
+        },
+    )
+}
+
 fn pain(name: &str, channel: &str, region: &str) -> DriveSpec {
     DriveSpec {
         stress_weight: Some(1.0),
@@ -216,30 +248,8 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
             "skin",
             level("body.temperature", 0.5, 0.5, Side::Above),
         ),
-        drive(
-            "nausea",
-            DriveClass::Allostatic,
-            "gut",
-            ControlLaw::Integrator {
-                input_channel: "body.toxin".into(),
-                input_per_s: 0.5,
-                recovery_channel: None,
-                recovery_per_s: 0.0,
-                decay_per_s: 0.02,
-            },
-        ),
-        drive(
-            "fatigue",
-            DriveClass::Homeostatic,
-            "wheels",
-            ControlLaw::Integrator {
-                input_channel: "body.exertion".into(),
-                input_per_s: 1.0 / 900.0,
-                recovery_channel: Some("body.rest".into()),
-                recovery_per_s: 1.0 / 120.0,
-                decay_per_s: 0.0,
-            },
-        ),
+        nausea(),
+        fatigue("wheels"),
         drive(
             "bonding",
             DriveClass::Allostatic,
@@ -317,30 +327,8 @@ pub fn simmy() -> AgentSpec {
         ),
         pain("pain_hand", "body.nociception.hand", "hand"),
         pain("pain_foot", "body.nociception.foot", "foot"),
-        drive(
-            "nausea",
-            DriveClass::Allostatic,
-            "gut",
-            ControlLaw::Integrator {
-                input_channel: "body.toxin".into(),
-                input_per_s: 0.5,
-                recovery_channel: None,
-                recovery_per_s: 0.0,
-                decay_per_s: 0.02,
-            },
-        ),
-        drive(
-            "fatigue",
-            DriveClass::Homeostatic,
-            "legs",
-            ControlLaw::Integrator {
-                input_channel: "body.exertion".into(),
-                input_per_s: 1.0 / 900.0,
-                recovery_channel: Some("body.rest".into()),
-                recovery_per_s: 1.0 / 120.0,
-                decay_per_s: 0.0,
-            },
-        ),
+        nausea(),
+        fatigue("legs"),
     ];
     let [stress, anger, fear] = derived();
     drives.insert(6, stress);
