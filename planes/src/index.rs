@@ -1,0 +1,281 @@
+//! Vector indexes for Plane 1 (the NAI): one small trait and two implementations.
+//!
+//! [`VectorIndex`] stores `(id, vector)` pairs and answers "the `k` stored vectors with the
+//! largest inner product with `q`", best first, as `(id, similarity)`. [`FlatIndex`] is the
+//! exact reference (a linear scan). [`HnswIndex`] is the approximate backend on `hnsw_rs`.
+//!
+//! # Inner product on an angular index
+//!
+//! `hnsw_rs`'s `DistDot` computes `1 − a·b` and asserts `a·b ≤ 1`, so it needs unit vectors.
+//! An anchor `[√λ_S·Ŝ, √λ_D·D̂]` has norm ≤ 1, but not always 1 (a zero sensory or drive
+//! part makes it shorter), and ranking by cosine is not ranking by inner product when norms
+//! differ. Rather than normalising the anchor (which would change the order), the backend
+//! uses the standard MIPS-to-cosine reduction: a stored vector `x` (`|x| ≤ 1`) becomes
+//! `[x, √(1 − |x|²)]`, which has norm 1, and a query `q` becomes `[q/|q|, 0]`. Then
+//! `x′·q′ = x·q / |q|`, so the index orders exactly by the inner product, and the similarity
+//! it reports is rescaled by `|q|` back to `x·q` (up to f32 rounding). The core re-scores every
+//! returned id exactly anyway; the NAI also recomputes each returned similarity from the
+//! database before it uses it for certification.
+
+use hnsw_rs::prelude::{DistDot, Hnsw};
+use xmmm_core::association::dot;
+
+/// A store of vectors searched by inner product.
+pub trait VectorIndex {
+    /// Store `v` under `id`. Ids are unique; a vector is never changed once stored.
+    fn insert(&mut self, id: u32, v: &[f32]);
+
+    /// Insert many at once (the default inserts one by one).
+    fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
+        for &(id, v) in items {
+            self.insert(id, v);
+        }
+    }
+
+    /// Hide `id` from later searches (the default does nothing: anchors are never deleted in
+    /// this version of the core).
+    fn tombstone(&mut self, _id: u32) {}
+
+    /// The (up to) `k` stored vectors with the largest inner product with `q`, as
+    /// `(id, similarity)`, best first.
+    fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)>;
+
+    /// Number of stored vectors (tombstoned ones included).
+    fn len(&self) -> usize;
+
+    /// Whether nothing is stored.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether a search is exact (returns the true top-k).
+    fn is_exact(&self) -> bool;
+}
+
+/// The exact reference: a flat matrix scanned in full.
+#[derive(Debug, Clone, Default)]
+pub struct FlatIndex {
+    dim: usize,
+    ids: Vec<u32>,
+    data: Vec<f32>,
+    dead: Vec<bool>,
+}
+
+impl FlatIndex {
+    /// An empty index of vectors of width `dim`.
+    pub fn new(dim: usize) -> Self {
+        Self { dim, ..Self::default() }
+    }
+
+    /// Remove everything.
+    pub fn clear(&mut self) {
+        self.ids.clear();
+        self.data.clear();
+        self.dead.clear();
+    }
+
+    /// The stored `(id, vector)` pairs, oldest first.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, &[f32])> + '_ {
+        self.ids.iter().copied().zip(self.data.chunks_exact(self.dim.max(1)))
+    }
+}
+
+/// Sort `(id, sim)` best first (ties: lower id first) and keep `k`.
+fn top_k(mut v: Vec<(u32, f32)>, k: usize) -> Vec<(u32, f32)> {
+    let by = |a: &(u32, f32), b: &(u32, f32)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
+    if v.len() > k && k > 0 {
+        v.select_nth_unstable_by(k - 1, by);
+        v.truncate(k);
+    }
+    v.sort_by(by);
+    v.truncate(k);
+    v
+}
+
+impl VectorIndex for FlatIndex {
+    fn insert(&mut self, id: u32, v: &[f32]) {
+        assert_eq!(v.len(), self.dim, "vector width");
+        self.ids.push(id);
+        self.data.extend_from_slice(v);
+        self.dead.push(false);
+    }
+
+    fn tombstone(&mut self, id: u32) {
+        if let Some(i) = self.ids.iter().position(|&j| j == id) {
+            self.dead[i] = true;
+        }
+    }
+
+    fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {
+        let all = self
+            .iter()
+            .zip(&self.dead)
+            .filter(|(_, dead)| !**dead)
+            .map(|((id, row), _)| (id, dot(q, row)))
+            .collect();
+        top_k(all, k)
+    }
+
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    fn is_exact(&self) -> bool {
+        true
+    }
+}
+
+/// HNSW construction and search parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct HnswParams {
+    /// M: neighbours per node (level 0 holds 2M).
+    pub max_connections: usize,
+    /// ef at construction.
+    pub ef_construction: usize,
+    /// ef at search (raised to k when k is larger).
+    pub ef_search: usize,
+    /// A capacity hint.
+    pub capacity: usize,
+    /// Batches at least this large are inserted with `parallel_insert_slice` (rayon), which
+    /// makes the graph depend on thread timing; smaller ones are inserted sequentially, which
+    /// is deterministic.
+    pub parallel_batch: usize,
+}
+
+impl Default for HnswParams {
+    fn default() -> Self {
+        Self {
+            max_connections: 16,
+            ef_construction: 100,
+            ef_search: 64,
+            capacity: 100_000,
+            parallel_batch: 4096,
+        }
+    }
+}
+
+/// The approximate backend: `hnsw_rs` with `DistDot` on augmented unit vectors (see the
+/// module doc).
+pub struct HnswIndex {
+    dim: usize,
+    params: HnswParams,
+    hnsw: Hnsw<'static, f32, DistDot>,
+    len: usize,
+    dead: Vec<bool>,
+}
+
+impl std::fmt::Debug for HnswIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HnswIndex")
+            .field("dim", &self.dim)
+            .field("len", &self.len)
+            .field("params", &self.params)
+            .finish()
+    }
+}
+
+/// Scale so that rounding can never push a unit dot product above 1 (DistDot asserts it).
+const UNIT: f64 = 1.0 - 1e-6;
+
+impl HnswIndex {
+    /// An empty index of vectors of width `dim` (norm ≤ 1).
+    pub fn new(dim: usize, params: HnswParams) -> Self {
+        let max_layer = 16;
+        let hnsw = Hnsw::new(
+            params.max_connections,
+            params.capacity.max(1),
+            max_layer,
+            params.ef_construction,
+            DistDot {},
+        );
+        Self {
+            dim,
+            params,
+            hnsw,
+            len: 0,
+            dead: Vec::new(),
+        }
+    }
+
+    /// `[x, √(1 − |x|²)]`, normalised (norm `UNIT`).
+    fn augment(&self, x: &[f32]) -> Vec<f32> {
+        assert_eq!(x.len(), self.dim, "vector width");
+        let n2: f64 = x.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
+        let mut out: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
+        out.push((1.0 - n2).max(0.0).sqrt());
+        let norm = out.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-30);
+        out.into_iter().map(|v| (v / norm * UNIT) as f32).collect()
+    }
+
+    fn mark_alive(&mut self, id: u32) {
+        let i = id as usize;
+        if self.dead.len() <= i {
+            self.dead.resize(i + 1, false);
+        }
+        self.len += 1;
+    }
+}
+
+impl VectorIndex for HnswIndex {
+    fn insert(&mut self, id: u32, v: &[f32]) {
+        let a = self.augment(v);
+        self.hnsw.insert_slice((&a, id as usize));
+        self.mark_alive(id);
+    }
+
+    fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
+        if items.len() < self.params.parallel_batch {
+            for &(id, v) in items {
+                self.insert(id, v);
+            }
+            return;
+        }
+        let aug: Vec<Vec<f32>> = items.iter().map(|&(_, v)| self.augment(v)).collect();
+        let refs: Vec<(&[f32], usize)> = aug
+            .iter()
+            .zip(items)
+            .map(|(a, &(id, _))| (&a[..], id as usize))
+            .collect();
+        self.hnsw.parallel_insert_slice(&refs);
+        for &(id, _) in items {
+            self.mark_alive(id);
+        }
+    }
+
+    fn tombstone(&mut self, id: u32) {
+        if let Some(d) = self.dead.get_mut(id as usize) {
+            *d = true;
+        }
+    }
+
+    fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {
+        if self.len == 0 || k == 0 {
+            return Vec::new();
+        }
+        let qn = q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
+        if qn <= 0.0 {
+            // Every inner product is 0: any k ids are a correct answer.
+            return Vec::new();
+        }
+        let mut qa: Vec<f32> = q.iter().map(|&v| (f64::from(v) / qn * UNIT) as f32).collect();
+        qa.push(0.0);
+        let ef = self.params.ef_search.max(k);
+        let scale = qn / (UNIT * UNIT);
+        let res = self.hnsw.search(&qa, k, ef);
+        let mut out: Vec<(u32, f32)> = res
+            .into_iter()
+            .filter(|n| !self.dead.get(n.d_id).copied().unwrap_or(false))
+            .map(|n| (n.d_id as u32, ((1.0 - f64::from(n.distance)) * scale) as f32))
+            .collect();
+        out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        out
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn is_exact(&self) -> bool {
+        false
+    }
+}

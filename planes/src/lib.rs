@@ -1,0 +1,16 @@
+//! Accelerator planes for the XMMM core (S4). This crate holds Plane 1, the Neural
+//! Association Index ([`nai::Nai`]): a [`xmmm_core::seams::CandidateRetrieval`] that serves
+//! the Linking Algorithm's candidate sets from a vector index instead of an exact scan.
+//!
+//! A plane is a search engine, never a decision-maker: it sees the database only through the
+//! read-only `AssociationView` and returns ids; the core re-scores every id by the exact
+//! IF · sim of S0 Eq. 16 under CS_eff. See `docs/planes.md` for the design, figures and gaps.
+
+pub mod encoder;
+pub mod index;
+pub mod nai;
+pub mod synth;
+
+pub use encoder::{AnchorEncoder, Encoder};
+pub use index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+pub use nai::{Nai, NaiConfig, NaiStats};

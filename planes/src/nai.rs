@@ -1,0 +1,405 @@
+//! Plane 1, the Neural Association Index (NAI): candidate retrieval from a vector index.
+//!
+//! # Segments
+//!
+//! The NAI keeps itself in sync with the database through the read-only view: when
+//! `view.len()` exceeds what it has indexed, it encodes the new anchors (anchors never change
+//! once stored) into a small *mutable segment* searched exactly; when that segment exceeds
+//! [`NaiConfig::segment_cap`], it is flushed into the *index segment* (HNSW by default). A
+//! large backlog (a loaded checkpoint) goes straight to the index in one batch. A query
+//! searches both segments: every entry of the mutable segment, and the top `k′` of the index.
+//! A database that is shorter than what was indexed, or of another width, is re-indexed.
+//!
+//! # Filters and the certified superset
+//!
+//! The index knows nothing of prime drives, Impact Factors or Correlation Sensitivities, so
+//! [`Nai::candidates`] over-fetches (`k′ = max(initial_fetch, over_fetch·k)`), recomputes each
+//! returned similarity exactly from the database, and keeps those that pass the query's
+//! filters (prime drive, IF ≥ min_impact, sim ≥ CS_j · cs_scale). Since every IF is at most
+//! `view.db().impact_bound()`, an association not returned, whose similarity is at most the
+//! similarity `s_last` of the last index result, scores at most `bound · s_last`. When that is
+//! below the k-th best exact score found (the query's `k`; for k = 1 this is "below the best
+//! IF · sim found"), the returned set contains the exact top-k: the result is *certified*.
+//! Otherwise `k′` doubles, up to [`NaiConfig::max_fetch`]; past that the NAI falls back to the
+//! core's exact scan (or, with `exact_fallback` off, returns what it has, *uncertified*).
+//!
+//! The certificate is exact for an exact index ([`crate::FlatIndex`]). For HNSW it is
+//! conditional on the index having returned the true top-k′ by similarity (its recall, which
+//! `tests/recall.rs` measures); a point HNSW cannot reach is never returned at any ef. An
+//! index answer shorter than `k′` that does not cover the whole index is never certified.
+//!
+//! Per-query outcomes are counted in [`NaiStats`], readable through a shared handle
+//! ([`Nai::stats_handle`]) after the NAI has been boxed into the agent's `Planes`.
+//!
+//! `nearest` (store-or-update) uses the same index and widening: certified when the last
+//! index similarity is below both the best match found and the merge threshold; otherwise the
+//! exact scan.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use xmmm_core::association::{AssociationId, dot};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
+
+use crate::encoder::{AnchorEncoder, Encoder};
+use crate::index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+
+/// NAI parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct NaiConfig {
+    /// The mutable segment is flushed into the index when it holds more than this.
+    pub segment_cap: usize,
+    /// The smallest first fetch k′.
+    pub initial_fetch: usize,
+    /// The first fetch is `over_fetch · k` (at least `initial_fetch`).
+    pub over_fetch: usize,
+    /// The widening limit: k′ doubles up to this.
+    pub max_fetch: usize,
+    /// At the limit without a certificate, fall back to the exact scan (else return what was
+    /// found, counted as uncertified).
+    pub exact_fallback: bool,
+    /// Margin added to the last similarity before the certificate comparison (f32 rounding
+    /// in the index's distances).
+    pub epsilon: f32,
+    /// HNSW parameters (for [`Nai::hnsw`]).
+    pub hnsw: HnswParams,
+}
+
+impl Default for NaiConfig {
+    fn default() -> Self {
+        Self {
+            segment_cap: 1024,
+            initial_fetch: 32,
+            over_fetch: 4,
+            max_fetch: 1024,
+            exact_fallback: true,
+            epsilon: 1e-5,
+            hnsw: HnswParams::default(),
+        }
+    }
+}
+
+/// Per-query outcome counters (a snapshot).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NaiStats {
+    /// `candidates` calls.
+    pub queries: u64,
+    /// … whose result was certified (or complete).
+    pub certified: u64,
+    /// … that fell back to the exact scan.
+    pub fallbacks: u64,
+    /// … returned uncertified (only with `exact_fallback` off).
+    pub uncertified: u64,
+    /// Index searches in all (each widening is one more).
+    pub searches: u64,
+    /// `nearest` calls.
+    pub nearest_queries: u64,
+    /// … certified.
+    pub nearest_certified: u64,
+    /// … that fell back to the exact scan.
+    pub nearest_fallbacks: u64,
+}
+
+impl NaiStats {
+    /// Fraction of `candidates` queries that were certified.
+    pub fn certified_fraction(&self) -> f64 {
+        if self.queries == 0 {
+            1.0
+        } else {
+            self.certified as f64 / self.queries as f64
+        }
+    }
+}
+
+/// Shared counters behind [`NaiStats`].
+#[derive(Debug, Default)]
+pub struct NaiCounters {
+    c: [AtomicU64; 8],
+}
+
+impl NaiCounters {
+    fn bump(&self, i: usize) {
+        self.c[i].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// A snapshot.
+    pub fn get(&self) -> NaiStats {
+        let g = |i: usize| self.c[i].load(Ordering::Relaxed);
+        NaiStats {
+            queries: g(0),
+            certified: g(1),
+            fallbacks: g(2),
+            uncertified: g(3),
+            searches: g(4),
+            nearest_queries: g(5),
+            nearest_certified: g(6),
+            nearest_fallbacks: g(7),
+        }
+    }
+}
+
+const QUERIES: usize = 0;
+const CERTIFIED: usize = 1;
+const FALLBACKS: usize = 2;
+const UNCERTIFIED: usize = 3;
+const SEARCHES: usize = 4;
+const N_QUERIES: usize = 5;
+const N_CERTIFIED: usize = 6;
+const N_FALLBACKS: usize = 7;
+
+/// Builds an index segment for vectors of a given width.
+type IndexFactory<I> = Box<dyn Fn(usize) -> I + Send>;
+
+/// The Neural Association Index over index backend `I`.
+pub struct Nai<I: VectorIndex = HnswIndex> {
+    config: NaiConfig,
+    encoder: AnchorEncoder,
+    factory: IndexFactory<I>,
+    index: Option<I>,
+    segment: FlatIndex,
+    width: usize,
+    indexed: usize,
+    counters: Arc<NaiCounters>,
+    serial: SerialScan,
+    code: Vec<f32>,
+    found: Vec<(u32, f32)>,
+}
+
+/// What one widened search found.
+struct Found {
+    /// Upper bound on the similarity of any indexed association not in `found`
+    /// (`-∞`: none left; `+∞`: unknown).
+    unseen: f32,
+}
+
+impl Nai<HnswIndex> {
+    /// An NAI on `hnsw_rs`.
+    pub fn hnsw(config: NaiConfig) -> Self {
+        let p = config.hnsw;
+        Self::with_index(config, Box::new(move |d| HnswIndex::new(d, p)))
+    }
+}
+
+impl Nai<FlatIndex> {
+    /// An NAI on the exact flat index (the reference: every certificate is a proof).
+    pub fn flat(config: NaiConfig) -> Self {
+        Self::with_index(config, Box::new(FlatIndex::new))
+    }
+}
+
+impl<I: VectorIndex> Nai<I> {
+    /// An NAI whose index segment is built by `factory(width)`.
+    pub fn with_index(config: NaiConfig, factory: IndexFactory<I>) -> Self {
+        Self {
+            config,
+            encoder: AnchorEncoder,
+            factory,
+            index: None,
+            segment: FlatIndex::new(0),
+            width: 0,
+            indexed: 0,
+            counters: Arc::new(NaiCounters::default()),
+            serial: SerialScan::new(),
+            code: Vec::new(),
+            found: Vec::new(),
+        }
+    }
+
+    /// The counters, shared: still readable after the NAI is boxed into `Planes`.
+    pub fn stats_handle(&self) -> Arc<NaiCounters> {
+        Arc::clone(&self.counters)
+    }
+
+    /// A snapshot of the counters.
+    pub fn stats(&self) -> NaiStats {
+        self.counters.get()
+    }
+
+    /// Associations indexed so far (both segments).
+    pub fn indexed(&self) -> usize {
+        self.indexed
+    }
+
+    /// Entries in the mutable segment.
+    pub fn segment_len(&self) -> usize {
+        self.segment.len()
+    }
+
+    /// Bring the segments up to date with the database.
+    pub fn sync(&mut self, view: &AssociationView<'_>) {
+        let db = view.db();
+        let w = db.width();
+        if w != self.width || db.len() < self.indexed || self.index.is_none() {
+            self.width = w;
+            self.indexed = 0;
+            self.index = Some((self.factory)(self.encoder.dim(w)));
+            self.segment = FlatIndex::new(self.encoder.dim(w));
+        }
+        let n = db.len();
+        if n == self.indexed {
+            return;
+        }
+        let index = self.index.as_mut().expect("index built above");
+        // A large backlog goes straight to the index, keeping at most `segment_cap` recent ones.
+        if n - self.indexed > self.config.segment_cap {
+            let upto = n - self.config.segment_cap / 2;
+            let mut codes: Vec<Vec<f32>> = Vec::with_capacity(upto - self.indexed + self.segment.len());
+            let mut ids: Vec<u32> = Vec::with_capacity(codes.capacity());
+            for (id, v) in self.segment.iter() {
+                ids.push(id);
+                codes.push(v.to_vec());
+            }
+            self.segment.clear();
+            for j in self.indexed..upto {
+                let mut c = Vec::new();
+                self.encoder.encode(db.anchor(AssociationId(j as u32)), &mut c);
+                ids.push(j as u32);
+                codes.push(c);
+            }
+            let items: Vec<(u32, &[f32])> = ids.iter().copied().zip(codes.iter().map(Vec::as_slice)).collect();
+            index.insert_batch(&items);
+            self.indexed = upto;
+        }
+        for j in self.indexed..n {
+            self.encoder.encode(db.anchor(AssociationId(j as u32)), &mut self.code);
+            self.segment.insert(j as u32, &self.code);
+        }
+        self.indexed = n;
+        if self.segment.len() > self.config.segment_cap {
+            let items: Vec<(u32, &[f32])> = self.segment.iter().collect();
+            index.insert_batch(&items);
+            self.segment.clear();
+        }
+    }
+
+    /// Search both segments for `anchor` with `fetch` from the index; fills `self.found`
+    /// with `(id, exact similarity)` (unclipped inner product).
+    fn search(&mut self, view: &AssociationView<'_>, anchor: &[f32], fetch: usize) -> Found {
+        self.counters.bump(SEARCHES);
+        let db = view.db();
+        self.found.clear();
+        self.encoder.encode(anchor, &mut self.code);
+        for (id, _) in self.segment.iter() {
+            self.found.push((id, 0.0));
+        }
+        let index = self.index.as_ref().expect("synced");
+        let res = index.search(&self.code, fetch);
+        let unseen = if res.len() >= fetch {
+            res.last().map_or(f32::NEG_INFINITY, |r| r.1 + self.config.epsilon)
+        } else if res.len() >= index.len() {
+            f32::NEG_INFINITY
+        } else if index.is_exact() {
+            // An exact index returns fewer only when the rest are tombstoned.
+            f32::NEG_INFINITY
+        } else {
+            f32::INFINITY
+        };
+        self.found.extend(res.iter().map(|r| (r.0, 0.0)));
+        for f in &mut self.found {
+            f.1 = dot(anchor, db.anchor(AssociationId(f.0)));
+        }
+        Found { unseen }
+    }
+
+    fn first_fetch(&self, k: usize) -> usize {
+        (self.config.over_fetch * k).max(self.config.initial_fetch).max(1)
+    }
+}
+
+impl<I: VectorIndex + Send> CandidateRetrieval for Nai<I> {
+    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+        self.counters.bump(QUERIES);
+        self.sync(view);
+        let db = view.db();
+        let k = query.k.max(1);
+        let bound = db.impact_bound();
+        let mut fetch = self.first_fetch(k);
+        let mut scores: Vec<f32> = Vec::new();
+        loop {
+            let found = self.search(view, query.anchor, fetch);
+            scores.clear();
+            let before = out.len();
+            for &(id, sim) in &self.found {
+                let a = AssociationId(id);
+                if query.prime_drive.is_some_and(|pd| db.prime_drive(a) != pd) {
+                    continue;
+                }
+                let f = view.impact(a);
+                let s = sim.clamp(0.0, 1.0);
+                if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
+                    continue;
+                }
+                out.push(a);
+                scores.push(f * s);
+            }
+            let kth = if scores.len() >= k {
+                scores.select_nth_unstable_by(k - 1, |a, b| b.total_cmp(a));
+                scores[k - 1]
+            } else {
+                f32::NEG_INFINITY
+            };
+            let certified =
+                found.unseen == f32::NEG_INFINITY || (found.unseen.is_finite() && bound * found.unseen.max(0.0) < kth);
+            if certified {
+                self.counters.bump(CERTIFIED);
+                return;
+            }
+            let total = self.index.as_ref().map_or(0, VectorIndex::len);
+            if fetch >= self.config.max_fetch || fetch >= total || found.unseen == f32::INFINITY {
+                if self.config.exact_fallback {
+                    out.truncate(before);
+                    self.counters.bump(FALLBACKS);
+                    self.serial.candidates(view, query, out);
+                } else {
+                    self.counters.bump(UNCERTIFIED);
+                }
+                return;
+            }
+            out.truncate(before);
+            fetch = (fetch * 2).min(self.config.max_fetch);
+        }
+    }
+
+    fn nearest(
+        &mut self,
+        view: &AssociationView<'_>,
+        anchor: &[f32],
+        prime_drive: u8,
+        action: u8,
+        min_similarity: f32,
+    ) -> Option<AssociationId> {
+        self.counters.bump(N_QUERIES);
+        self.sync(view);
+        let db = view.db();
+        let (pds, acts) = (db.prime_drives_raw(), db.actions_raw());
+        let mut fetch = self.config.initial_fetch.max(1);
+        loop {
+            let found = self.search(view, anchor, fetch);
+            let mut best: Option<(f32, u32)> = None;
+            for &(id, s) in &self.found {
+                let j = id as usize;
+                if pds[j] != prime_drive || acts[j] != action || !db.is_modifiable(AssociationId(id)) {
+                    continue;
+                }
+                if s >= min_similarity && best.is_none_or(|(b, bj)| s > b || (s == b && id < bj)) {
+                    best = Some((s, id));
+                }
+            }
+            let bar = best.map_or(min_similarity, |b| b.0.max(min_similarity));
+            if found.unseen == f32::NEG_INFINITY || (found.unseen.is_finite() && found.unseen < bar) {
+                self.counters.bump(N_CERTIFIED);
+                return best.map(|(_, j)| AssociationId(j));
+            }
+            let total = self.index.as_ref().map_or(0, VectorIndex::len);
+            if fetch >= self.config.max_fetch || fetch >= total || found.unseen == f32::INFINITY {
+                self.counters.bump(N_FALLBACKS);
+                return exact_nearest(view, anchor, prime_drive, action, min_similarity);
+            }
+            fetch = (fetch * 2).min(self.config.max_fetch);
+        }
+    }
+
+    fn name(&self) -> &'static str {
+        "nai"
+    }
+}

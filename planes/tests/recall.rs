@@ -1,0 +1,86 @@
+//! Recall@10 of the HNSW backend against the exact flat index on clustered synthetic anchors
+//! at 10⁴, and self-reachability (an inserted vector found as its own nearest neighbour).
+
+use std::time::Instant;
+
+use xmmm_core::association::AssociationId;
+use xmmm_planes::synth::{Synth, SynthSpec};
+use xmmm_planes::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+
+#[test]
+fn hnsw_recall_and_self_reachability_at_1e4() {
+    let n = 10_000;
+    let mut synth = Synth::new(SynthSpec::default(), 11);
+    let mut db = synth.empty_db();
+    synth.fill(&mut db, n);
+    let w = db.width();
+    let mut flat = FlatIndex::new(w);
+    let mut hnsw = HnswIndex::new(w, HnswParams::default());
+    let t = Instant::now();
+    let items: Vec<(u32, &[f32])> = (0..n as u32).map(|j| (j, db.anchor(AssociationId(j)))).collect();
+    hnsw.insert_batch(&items);
+    let build = t.elapsed();
+    flat.insert_batch(&items);
+    assert_eq!(hnsw.len(), n);
+
+    let (queries, k) = (200, 10);
+    let mut hits = 0usize;
+    let mut max_sim_err = 0.0f32;
+    for _ in 0..queries {
+        let q = synth.anchor(&db);
+        let exact = flat.search(&q, k);
+        let approx = hnsw.search(&q, k);
+        // Ties at the k-th similarity count as hits.
+        let kth = exact.last().map_or(f32::NEG_INFINITY, |e| e.1);
+        hits += approx.iter().filter(|a| a.1 >= kth - 1e-6).count().min(k);
+        for a in &approx {
+            let s = xmmm_core::association::dot(&q, db.anchor(AssociationId(a.0)));
+            max_sim_err = max_sim_err.max((s - a.1).abs());
+        }
+        for pair in approx.windows(2) {
+            assert!(pair[0].1 >= pair[1].1, "sorted by similarity");
+        }
+    }
+    let recall = hits as f64 / (queries * k) as f64;
+
+    let probes = 1000;
+    let mut self_found = 0usize;
+    for j in (0..n as u32).step_by(n / probes) {
+        let a = db.anchor(AssociationId(j));
+        let own = xmmm_core::association::dot(a, a);
+        let r = hnsw.search(a, 1);
+        if r.first().is_some_and(|&(id, s)| id == j || s >= own - 1e-6) {
+            self_found += 1;
+        }
+    }
+    let reach = self_found as f64 / probes as f64;
+    eprintln!(
+        "hnsw 10^4 (d={w}, M=16, ef_c=100, ef=64): build {:.2} s, recall@10 {recall:.4}, \
+         self-reachability {reach:.4}, max |sim error| {max_sim_err:.2e}",
+        build.as_secs_f64()
+    );
+    assert!(recall >= 0.9, "recall@10 {recall}");
+    assert!(reach >= 0.97, "self-reachability {reach}");
+    assert!(max_sim_err < 1e-4, "rescaled similarity is the inner product");
+}
+
+/// The flat index is exact and the tombstone hides an id.
+#[test]
+fn flat_index_is_exact_and_tombstones() {
+    let mut synth = Synth::new(SynthSpec::default(), 3);
+    let mut db = synth.empty_db();
+    synth.fill(&mut db, 500);
+    let mut flat = FlatIndex::new(db.width());
+    for j in 0..500u32 {
+        flat.insert(j, db.anchor(AssociationId(j)));
+    }
+    let q = synth.anchor(&db);
+    let mut all: Vec<(u32, f32)> = (0..500u32)
+        .map(|j| (j, xmmm_core::association::dot(&q, db.anchor(AssociationId(j)))))
+        .collect();
+    all.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let got = flat.search(&q, 10);
+    assert_eq!(got, all[..10].to_vec());
+    flat.tombstone(got[0].0);
+    assert!(!flat.search(&q, 10).iter().any(|r| r.0 == got[0].0));
+}
