@@ -35,10 +35,12 @@
 //! index similarity is below both the best match found and the merge threshold; otherwise the
 //! exact scan.
 
+use std::collections::HashMap;
+use std::hash::{DefaultHasher, Hash, Hasher};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use xmmm_core::association::{AssociationId, dot};
+use xmmm_core::association::{AssociationDb, AssociationId, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
@@ -163,6 +165,18 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     serial: SerialScan,
     code: Vec<f32>,
     found: Vec<(u32, f32)>,
+    /// Representatives in the index segment, by a hash of their code's bits.
+    reps: HashMap<u64, Vec<u32>>,
+    /// Ids whose code equals a representative's, by representative (kept out of the index).
+    aliases: HashMap<u32, Vec<u32>>,
+}
+
+fn code_hash(code: &[f32]) -> u64 {
+    let mut h = DefaultHasher::new();
+    for v in code {
+        v.to_bits().hash(&mut h);
+    }
+    h.finish()
 }
 
 /// What one widened search found.
@@ -202,6 +216,8 @@ impl<I: VectorIndex> Nai<I> {
             serial: SerialScan::new(),
             code: Vec::new(),
             found: Vec::new(),
+            reps: HashMap::new(),
+            aliases: HashMap::new(),
         }
     }
 
@@ -234,6 +250,8 @@ impl<I: VectorIndex> Nai<I> {
             self.indexed = 0;
             self.index = Some((self.factory)(self.encoder.dim(w)));
             self.segment = FlatIndex::new(self.encoder.dim(w));
+            self.reps.clear();
+            self.aliases.clear();
         }
         let n = db.len();
         if n == self.indexed {
@@ -257,7 +275,7 @@ impl<I: VectorIndex> Nai<I> {
                 codes.push(c);
             }
             let items: Vec<(u32, &[f32])> = ids.iter().copied().zip(codes.iter().map(Vec::as_slice)).collect();
-            index.insert_batch(&items);
+            Self::add_to_index(index, &mut self.reps, &mut self.aliases, db, &self.encoder, &items);
             self.indexed = upto;
         }
         for j in self.indexed..n {
@@ -267,9 +285,38 @@ impl<I: VectorIndex> Nai<I> {
         self.indexed = n;
         if self.segment.len() > self.config.segment_cap {
             let items: Vec<(u32, &[f32])> = self.segment.iter().collect();
-            index.insert_batch(&items);
+            Self::add_to_index(index, &mut self.reps, &mut self.aliases, db, &self.encoder, &items);
             self.segment.clear();
         }
+    }
+
+    /// Insert into the index segment, keeping exact duplicates of an indexed code out of it
+    /// (as aliases of the first, returned with it): an HNSW graph with many identical points
+    /// forms islands that a search cannot reach (hnsw_rs keeps the nearest 2M back-edges,
+    /// which are then all duplicates of each other).
+    fn add_to_index(
+        index: &mut I,
+        reps: &mut HashMap<u64, Vec<u32>>,
+        aliases: &mut HashMap<u32, Vec<u32>>,
+        db: &AssociationDb,
+        encoder: &AnchorEncoder,
+        items: &[(u32, &[f32])],
+    ) {
+        let mut fresh: Vec<(u32, &[f32])> = Vec::with_capacity(items.len());
+        let mut rep_code = Vec::new();
+        'items: for &(id, code) in items {
+            let list = reps.entry(code_hash(code)).or_default();
+            for &rep in list.iter() {
+                encoder.encode(db.anchor(AssociationId(rep)), &mut rep_code);
+                if rep_code[..] == code[..] {
+                    aliases.entry(rep).or_default().push(id);
+                    continue 'items;
+                }
+            }
+            list.push(id);
+            fresh.push((id, code));
+        }
+        index.insert_batch(&fresh);
     }
 
     /// Search both segments for `anchor` with `fetch` from the index; fills `self.found`
@@ -294,7 +341,12 @@ impl<I: VectorIndex> Nai<I> {
         } else {
             f32::INFINITY
         };
-        self.found.extend(res.iter().map(|r| (r.0, 0.0)));
+        for r in &res {
+            self.found.push((r.0, 0.0));
+            if let Some(al) = self.aliases.get(&r.0) {
+                self.found.extend(al.iter().map(|&j| (j, 0.0)));
+            }
+        }
         for f in &mut self.found {
             f.1 = dot(anchor, db.anchor(AssociationId(f.0)));
         }

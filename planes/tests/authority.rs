@@ -1,0 +1,140 @@
+//! The authority property (DESIGN "The authority seam"): whatever ids a plane returns —
+//! garbage ids past the end of the database, ids stored under another prime drive, a random
+//! subset — the agent's chosen learned candidate satisfies the filters and has the exact best
+//! IF · sim among the valid ids returned. A malicious `CandidateRetrieval` logs what it
+//! returned and the exact scores, computed from the read-only view at query time.
+
+#[path = "../../core/tests/common/mod.rs"]
+mod common;
+
+use std::sync::{Arc, Mutex};
+
+use common::{LineTutor, LineWorld, agent};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use xmmm_core::Params;
+use xmmm_core::agent::Planes;
+use xmmm_core::association::{AssociationId, dot};
+use xmmm_core::motion::ActionSource;
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan};
+
+/// One call: the prime-drive filter, the ids returned, and (id, exact score, passes filters).
+type Call = (Option<u8>, f32, Vec<(u32, f32, bool)>);
+
+struct Malicious {
+    rng: ChaCha8Rng,
+    serial: SerialScan,
+    log: Arc<Mutex<Vec<Call>>>,
+}
+
+impl CandidateRetrieval for Malicious {
+    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+        let n = view.len() as u32;
+        if self.rng.random::<f32>() < 0.5 {
+            self.serial.candidates(view, query, out);
+            out.truncate(self.rng.random_range(0..=out.len()));
+        }
+        for _ in 0..20 {
+            out.push(AssociationId(self.rng.random_range(0..2 * n + 2)));
+        }
+        out.extend([AssociationId(u32::MAX), AssociationId(n), AssociationId(n + 7)]);
+        if let Some(pd) = query.prime_drive {
+            let db = view.db();
+            out.extend((0..n).map(AssociationId).filter(|&a| db.prime_drive(a) != pd).take(10));
+        }
+        let db = view.db();
+        let scored = out
+            .iter()
+            .map(|&a| {
+                if a.index() >= db.len() {
+                    return (a.0, f32::NAN, false);
+                }
+                let sim = dot(query.anchor, db.anchor(a)).clamp(0.0, 1.0);
+                let f = view.impact(a);
+                let ok = query.prime_drive.is_none_or(|pd| db.prime_drive(a) == pd)
+                    && f >= query.min_impact
+                    && sim >= db.correlation_sensitivity(a) * query.cs_scale;
+                (a.0, f * sim, ok)
+            })
+            .collect();
+        self.log
+            .lock()
+            .expect("log")
+            .push((query.prime_drive, query.cs_scale, scored));
+    }
+
+    fn name(&self) -> &'static str {
+        "malicious"
+    }
+}
+
+#[test]
+fn chosen_candidate_obeys_filters_whatever_the_plane_returns() {
+    let mut world = LineWorld::new(10, 5, Some(8), Some(1));
+    let mut a = agent(Params::default(), &world, 0.6, 0.4, 3);
+    let log = Arc::new(Mutex::new(Vec::new()));
+    a.set_planes(Planes {
+        retrieval: Some(Box::new(Malicious {
+            rng: ChaCha8Rng::seed_from_u64(5),
+            serial: SerialScan::new(),
+            log: Arc::clone(&log),
+        })),
+        ..Planes::default()
+    });
+    let cycles = 1500;
+    let (mut learned, mut from_plane) = (0, 0);
+    for t in 0..cycles {
+        let percept = world.percept();
+        let mut tutor = LineTutor {
+            pos: world.pos,
+            food: world.food,
+            water: world.water,
+            enabled: t < cycles / 2,
+        };
+        log.lock().expect("log").clear();
+        let rejected_before: Vec<u32> = a.state().threading.rejected.iter().map(|r| r.0.0).collect();
+        let rec = a.step(&percept, &mut tutor).expect("step").clone();
+        world.act(rec.action);
+        let ActionSource::Learned { association, score } = rec.source else {
+            continue;
+        };
+        learned += 1;
+        let db = &a.state().db;
+        assert!(association.index() < db.len(), "t={t}: a garbage id was chosen");
+        assert_eq!(
+            db.prime_drive(association) as usize,
+            rec.prime_drive,
+            "t={t}: wrong prime drive"
+        );
+        let calls = log.lock().expect("log");
+        // The decision's query: directed, under the cycle's prime drive, with CS_eff.
+        let Some(call) = calls.iter().find(|c| c.0 == Some(rec.prime_drive as u8) && c.1 > 0.0) else {
+            panic!("t={t}: a learned action without a directed query");
+        };
+        let rejected: Vec<u32> = rejected_before
+            .iter()
+            .copied()
+            .chain(a.state().threading.rejected.iter().map(|r| r.0.0))
+            .collect();
+        let best_valid = call
+            .2
+            .iter()
+            .filter(|c| c.2 && !rejected.contains(&c.0))
+            .map(|c| c.1)
+            .fold(f32::NEG_INFINITY, f32::max);
+        if let Some(mine) = call.2.iter().find(|c| c.0 == association.0) {
+            from_plane += 1;
+            assert!(mine.2, "t={t}: the chosen candidate fails the filters");
+            assert!(
+                (mine.1 - score).abs() < 1e-6,
+                "t={t}: the score is not the exact IF·sim"
+            );
+        }
+        assert!(
+            score >= best_valid - 1e-6,
+            "t={t}: a valid returned candidate scores {best_valid} > chosen {score}"
+        );
+    }
+    eprintln!("authority: {learned} learned decisions in {cycles} cycles, {from_plane} from the plane's ids");
+    assert!(learned > 20, "the test must exercise learned decisions ({learned})");
+}

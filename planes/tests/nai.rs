@@ -1,0 +1,75 @@
+//! The NAI on synthetic clustered databases: its candidates contain the exact top-k of
+//! S0 Eq. 16 under the filters (the serial scan's answer), for the flat and HNSW backends,
+//! while the database grows through both segments; `nearest` matches the exact scan.
+
+use xmmm_core::Params;
+use xmmm_core::association::DecayTable;
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
+use xmmm_planes::synth::{Synth, SynthSpec};
+use xmmm_planes::{Nai, NaiConfig, VectorIndex};
+
+fn check<I: VectorIndex + Send>(mut nai: Nai<I>, label: &str) {
+    let mut synth = Synth::new(SynthSpec::default(), 21);
+    let mut db = synth.empty_db();
+    let decay = DecayTable::new(&Params::default());
+    let mut serial = SerialScan::new();
+    let mut misses = 0;
+    for round in 0..12 {
+        synth.fill(&mut db, 250);
+        let view = AssociationView::new(&db, &decay, 0, 0);
+        for qn in 0..20 {
+            let q = synth.anchor(&db);
+            for pd in [None, Some((qn % 4) as u8)] {
+                let query = ContextQuery {
+                    anchor: &q,
+                    prime_drive: pd,
+                    cs_scale: 0.5,
+                    min_impact: 0.05,
+                    k: 10,
+                };
+                let (mut want, mut got) = (Vec::new(), Vec::new());
+                serial.candidates(&view, &query, &mut want);
+                nai.candidates(&view, &query, &mut got);
+                if !want.iter().all(|w| got.contains(w)) {
+                    misses += 1;
+                }
+            }
+            let (pd, act) = ((qn % 4) as u8, (qn % 3) as u8);
+            // A low merge bar so that `nearest` has something to find.
+            let got = nai.nearest(&view, &q, pd, act, 0.5);
+            assert_eq!(
+                got,
+                exact_nearest(&view, &q, pd, act, 0.5),
+                "{label} round {round}: nearest"
+            );
+        }
+        assert!(
+            nai.indexed() == db.len() && nai.segment_len() <= 64,
+            "{label}: segments synced"
+        );
+    }
+    let s = nai.stats();
+    eprintln!(
+        "{label}: {s:?}, certified fraction {:.3}, top-k misses {misses}",
+        s.certified_fraction()
+    );
+    assert_eq!(misses, 0, "{label}: the exact top-k is in the candidate set");
+    assert_eq!(s.queries, s.certified + s.fallbacks);
+}
+
+fn config() -> NaiConfig {
+    NaiConfig {
+        segment_cap: 64,
+        ..NaiConfig::default()
+    }
+}
+
+#[test]
+fn flat_nai_contains_the_exact_top_k() {
+    check(Nai::flat(config()), "flat");
+}
+
+#[test]
+fn hnsw_nai_contains_the_exact_top_k() {
+    check(Nai::hnsw(config()), "hnsw");
+}
