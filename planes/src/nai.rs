@@ -5,14 +5,17 @@
 //! The NAI keeps itself in sync with the database through the read-only view: when
 //! `view.len()` exceeds what it has indexed, it encodes the new anchors (anchors never change
 //! once stored) into a small *mutable segment* searched exactly; when that segment exceeds
-//! [`NaiConfig::segment_cap`], it is flushed into the *index segment* (HNSW by default). A
-//! large backlog (a loaded checkpoint) goes straight to the index in one batch. A query
-//! searches both segments: every entry of the mutable segment, and the top `k′` of the index.
+//! [`NaiConfig::segment_cap`], it is flushed into the *index segment* (HNSW by default),
+//! which is partitioned by prime drive (one index per prime drive, so the directed queries'
+//! prime-drive filter costs nothing; an undirected query searches every part). A large
+//! backlog (a loaded checkpoint) goes straight to the index in one batch. A query searches
+//! both segments: every entry of the mutable segment, and the top `k′` of each index part.
+//! Exact duplicates of an indexed code are kept out of the graph as aliases of the first.
 //! A database that is shorter than what was indexed, or of another width, is re-indexed.
 //!
 //! # Filters and the certified superset
 //!
-//! The index knows nothing of prime drives, Impact Factors or Correlation Sensitivities, so
+//! The index knows nothing of Impact Factors or Correlation Sensitivities, so
 //! [`Nai::candidates`] over-fetches (`k′ = max(initial_fetch, over_fetch·k)`), recomputes each
 //! returned similarity exactly from the database, and keeps those that pass the query's
 //! filters (prime drive, IF ≥ min_impact, sim ≥ CS_j · cs_scale). Since every IF is at most
@@ -157,7 +160,9 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     config: NaiConfig,
     encoder: AnchorEncoder,
     factory: IndexFactory<I>,
-    index: Option<I>,
+    /// One index segment per prime drive (built on first use).
+    parts: Vec<Option<I>>,
+    built: bool,
     segment: FlatIndex,
     width: usize,
     indexed: usize,
@@ -184,6 +189,8 @@ struct Found {
     /// Upper bound on the similarity of any indexed association not in `found`
     /// (`-∞`: none left; `+∞`: unknown).
     unseen: f32,
+    /// The size of the largest index part searched.
+    largest: usize,
 }
 
 impl Nai<HnswIndex> {
@@ -208,7 +215,8 @@ impl<I: VectorIndex> Nai<I> {
             config,
             encoder: AnchorEncoder,
             factory,
-            index: None,
+            parts: Vec::new(),
+            built: false,
             segment: FlatIndex::new(0),
             width: 0,
             indexed: 0,
@@ -245,10 +253,11 @@ impl<I: VectorIndex> Nai<I> {
     pub fn sync(&mut self, view: &AssociationView<'_>) {
         let db = view.db();
         let w = db.width();
-        if w != self.width || db.len() < self.indexed || self.index.is_none() {
+        if w != self.width || db.len() < self.indexed || !self.built {
             self.width = w;
             self.indexed = 0;
-            self.index = Some((self.factory)(self.encoder.dim(w)));
+            self.built = true;
+            self.parts.clear();
             self.segment = FlatIndex::new(self.encoder.dim(w));
             self.reps.clear();
             self.aliases.clear();
@@ -257,7 +266,6 @@ impl<I: VectorIndex> Nai<I> {
         if n == self.indexed {
             return;
         }
-        let index = self.index.as_mut().expect("index built above");
         // A large backlog goes straight to the index, keeping at most `segment_cap` recent ones.
         if n - self.indexed > self.config.segment_cap {
             let upto = n - self.config.segment_cap / 2;
@@ -275,7 +283,7 @@ impl<I: VectorIndex> Nai<I> {
                 codes.push(c);
             }
             let items: Vec<(u32, &[f32])> = ids.iter().copied().zip(codes.iter().map(Vec::as_slice)).collect();
-            Self::add_to_index(index, &mut self.reps, &mut self.aliases, db, &self.encoder, &items);
+            self.add_to_index(db, &items);
             self.indexed = upto;
         }
         for j in self.indexed..n {
@@ -284,8 +292,10 @@ impl<I: VectorIndex> Nai<I> {
         }
         self.indexed = n;
         if self.segment.len() > self.config.segment_cap {
-            let items: Vec<(u32, &[f32])> = self.segment.iter().collect();
-            Self::add_to_index(index, &mut self.reps, &mut self.aliases, db, &self.encoder, &items);
+            let segment = std::mem::take(&mut self.segment);
+            let items: Vec<(u32, &[f32])> = segment.iter().collect();
+            self.add_to_index(db, &items);
+            self.segment = segment;
             self.segment.clear();
         }
     }
@@ -294,34 +304,45 @@ impl<I: VectorIndex> Nai<I> {
     /// (as aliases of the first, returned with it): an HNSW graph with many identical points
     /// forms islands that a search cannot reach (hnsw_rs keeps the nearest 2M back-edges,
     /// which are then all duplicates of each other).
-    fn add_to_index(
-        index: &mut I,
-        reps: &mut HashMap<u64, Vec<u32>>,
-        aliases: &mut HashMap<u32, Vec<u32>>,
-        db: &AssociationDb,
-        encoder: &AnchorEncoder,
-        items: &[(u32, &[f32])],
-    ) {
-        let mut fresh: Vec<(u32, &[f32])> = Vec::with_capacity(items.len());
+    fn add_to_index(&mut self, db: &AssociationDb, items: &[(u32, &[f32])]) {
+        let pds = db.prime_drives_raw();
+        let mut fresh: Vec<Vec<(u32, &[f32])>> = Vec::new();
         let mut rep_code = Vec::new();
         'items: for &(id, code) in items {
-            let list = reps.entry(code_hash(code)).or_default();
+            let pd = pds[id as usize];
+            let list = self.reps.entry(code_hash(code) ^ u64::from(pd)).or_default();
             for &rep in list.iter() {
-                encoder.encode(db.anchor(AssociationId(rep)), &mut rep_code);
-                if rep_code[..] == code[..] {
-                    aliases.entry(rep).or_default().push(id);
+                self.encoder.encode(db.anchor(AssociationId(rep)), &mut rep_code);
+                if pds[rep as usize] == pd && rep_code[..] == code[..] {
+                    self.aliases.entry(rep).or_default().push(id);
                     continue 'items;
                 }
             }
             list.push(id);
-            fresh.push((id, code));
+            let pd = pd as usize;
+            if fresh.len() <= pd {
+                fresh.resize_with(pd + 1, Vec::new);
+            }
+            fresh[pd].push((id, code));
         }
-        index.insert_batch(&fresh);
+        if self.parts.len() < fresh.len() {
+            self.parts.resize_with(fresh.len(), || None);
+        }
+        let dim = self.encoder.dim(self.width);
+        for (pd, batch) in fresh.iter().enumerate() {
+            if batch.is_empty() {
+                continue;
+            }
+            self.parts[pd]
+                .get_or_insert_with(|| (self.factory)(dim))
+                .insert_batch(batch);
+        }
     }
 
-    /// Search both segments for `anchor` with `fetch` from the index; fills `self.found`
-    /// with `(id, exact similarity)` (unclipped inner product).
-    fn search(&mut self, view: &AssociationView<'_>, anchor: &[f32], fetch: usize) -> Found {
+    /// Search both segments for `anchor` with `fetch` from each searched index part (only the
+    /// prime drive's own part when `prime` is set); fills `self.found` with
+    /// `(id, exact similarity)` (unclipped inner product).
+    fn search(&mut self, view: &AssociationView<'_>, anchor: &[f32], fetch: usize, prime: Option<u8>) -> Found {
         self.counters.bump(SEARCHES);
         let db = view.db();
         self.found.clear();
@@ -329,28 +350,35 @@ impl<I: VectorIndex> Nai<I> {
         for (id, _) in self.segment.iter() {
             self.found.push((id, 0.0));
         }
-        let index = self.index.as_ref().expect("synced");
-        let res = index.search(&self.code, fetch);
-        let unseen = if res.len() >= fetch {
-            res.last().map_or(f32::NEG_INFINITY, |r| r.1 + self.config.epsilon)
-        } else if res.len() >= index.len() {
-            f32::NEG_INFINITY
-        } else if index.is_exact() {
-            // An exact index returns fewer only when the rest are tombstoned.
-            f32::NEG_INFINITY
-        } else {
-            f32::INFINITY
-        };
-        for r in &res {
-            self.found.push((r.0, 0.0));
-            if let Some(al) = self.aliases.get(&r.0) {
-                self.found.extend(al.iter().map(|&j| (j, 0.0)));
+        let mut unseen = f32::NEG_INFINITY;
+        let mut largest = 0;
+        for (pd, part) in self.parts.iter().enumerate() {
+            let Some(index) = part else { continue };
+            if prime.is_some_and(|p| p as usize != pd) {
+                continue;
+            }
+            largest = largest.max(index.len());
+            let res = index.search(&self.code, fetch);
+            let u = if res.len() >= fetch {
+                res.last().map_or(f32::NEG_INFINITY, |r| r.1 + self.config.epsilon)
+            } else if res.len() >= index.len() || index.is_exact() {
+                // Everything (an exact index returns fewer only when the rest are tombstoned).
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            };
+            unseen = unseen.max(u);
+            for r in &res {
+                self.found.push((r.0, 0.0));
+                if let Some(al) = self.aliases.get(&r.0) {
+                    self.found.extend(al.iter().map(|&j| (j, 0.0)));
+                }
             }
         }
         for f in &mut self.found {
             f.1 = dot(anchor, db.anchor(AssociationId(f.0)));
         }
-        Found { unseen }
+        Found { unseen, largest }
     }
 
     fn first_fetch(&self, k: usize) -> usize {
@@ -368,7 +396,7 @@ impl<I: VectorIndex + Send> CandidateRetrieval for Nai<I> {
         let mut fetch = self.first_fetch(k);
         let mut scores: Vec<f32> = Vec::new();
         loop {
-            let found = self.search(view, query.anchor, fetch);
+            let found = self.search(view, query.anchor, fetch, query.prime_drive);
             scores.clear();
             let before = out.len();
             for &(id, sim) in &self.found {
@@ -396,8 +424,7 @@ impl<I: VectorIndex + Send> CandidateRetrieval for Nai<I> {
                 self.counters.bump(CERTIFIED);
                 return;
             }
-            let total = self.index.as_ref().map_or(0, VectorIndex::len);
-            if fetch >= self.config.max_fetch || fetch >= total || found.unseen == f32::INFINITY {
+            if fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY {
                 if self.config.exact_fallback {
                     out.truncate(before);
                     self.counters.bump(FALLBACKS);
@@ -426,7 +453,7 @@ impl<I: VectorIndex + Send> CandidateRetrieval for Nai<I> {
         let (pds, acts) = (db.prime_drives_raw(), db.actions_raw());
         let mut fetch = self.config.initial_fetch.max(1);
         loop {
-            let found = self.search(view, anchor, fetch);
+            let found = self.search(view, anchor, fetch, Some(prime_drive));
             let mut best: Option<(f32, u32)> = None;
             for &(id, s) in &self.found {
                 let j = id as usize;
@@ -442,8 +469,7 @@ impl<I: VectorIndex + Send> CandidateRetrieval for Nai<I> {
                 self.counters.bump(N_CERTIFIED);
                 return best.map(|(_, j)| AssociationId(j));
             }
-            let total = self.index.as_ref().map_or(0, VectorIndex::len);
-            if fetch >= self.config.max_fetch || fetch >= total || found.unseen == f32::INFINITY {
+            if fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY {
                 self.counters.bump(N_FALLBACKS);
                 return exact_nearest(view, anchor, prime_drive, action, min_similarity);
             }

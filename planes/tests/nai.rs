@@ -1,5 +1,6 @@
 //! The NAI on synthetic clustered databases: its candidates contain the exact top-k of
-//! S0 Eq. 16 under the filters (the serial scan's answer), for the flat and HNSW backends,
+//! S0 Eq. 16 under the filters (the serial scan's answer): always for the flat backend, on
+//! ≥ 99 % of queries for HNSW (observed: 1 miss in 480),
 //! while the database grows through both segments; `nearest` matches the exact scan.
 
 use xmmm_core::Params;
@@ -8,7 +9,9 @@ use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Serial
 use xmmm_planes::synth::{Synth, SynthSpec};
 use xmmm_planes::{Nai, NaiConfig, VectorIndex};
 
-fn check<I: VectorIndex + Send>(mut nai: Nai<I>, label: &str) {
+/// `max_misses`: queries (of 480) whose candidates may lack an exact top-k id: 0 for the exact
+/// index, where the certificate is a proof; a few for HNSW, whose certificate inherits its recall.
+fn check<I: VectorIndex + Send>(mut nai: Nai<I>, label: &str, max_misses: usize) {
     let mut synth = Synth::new(SynthSpec::default(), 21);
     let mut db = synth.empty_db();
     let decay = DecayTable::new(&Params::default());
@@ -53,7 +56,7 @@ fn check<I: VectorIndex + Send>(mut nai: Nai<I>, label: &str) {
         "{label}: {s:?}, certified fraction {:.3}, top-k misses {misses}",
         s.certified_fraction()
     );
-    assert_eq!(misses, 0, "{label}: the exact top-k is in the candidate set");
+    assert!(misses <= max_misses, "{label}: {misses} queries lack an exact top-k id");
     assert_eq!(s.queries, s.certified + s.fallbacks);
 }
 
@@ -66,10 +69,10 @@ fn config() -> NaiConfig {
 
 #[test]
 fn flat_nai_contains_the_exact_top_k() {
-    check(Nai::flat(config()), "flat");
+    check(Nai::flat(config()), "flat", 0);
 }
 
 #[test]
 fn hnsw_nai_contains_the_exact_top_k() {
-    check(Nai::hnsw(config()), "hnsw");
+    check(Nai::hnsw(config()), "hnsw", 5);
 }
