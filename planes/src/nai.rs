@@ -11,7 +11,8 @@
 //! backlog (a loaded checkpoint) goes straight to the index in one batch. A query searches
 //! both segments: every entry of the mutable segment, and the top `k′` of each index part.
 //! Exact duplicates of an indexed code are kept out of the graph as aliases of the first.
-//! A database that is shorter than what was indexed, or of another width, is re-indexed.
+//! A database that is shorter than what was indexed, of another width, or whose first or
+//! last indexed anchor differs (a different database), is re-indexed.
 //!
 //! # Filters and the certified superset
 //!
@@ -163,6 +164,8 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     /// One index segment per prime drive (built on first use).
     parts: Vec<Option<I>>,
     built: bool,
+    /// The first and last indexed anchors, to detect a different database of the same width.
+    ends: Vec<f32>,
     segment: FlatIndex,
     width: usize,
     indexed: usize,
@@ -217,6 +220,7 @@ impl<I: VectorIndex> Nai<I> {
             factory,
             parts: Vec::new(),
             built: false,
+            ends: Vec::new(),
             segment: FlatIndex::new(0),
             width: 0,
             indexed: 0,
@@ -253,7 +257,11 @@ impl<I: VectorIndex> Nai<I> {
     pub fn sync(&mut self, view: &AssociationView<'_>) {
         let db = view.db();
         let w = db.width();
-        if w != self.width || db.len() < self.indexed || !self.built {
+        let moved = self.indexed > 0
+            && db.len() >= self.indexed
+            && (db.anchor(AssociationId(0)) != &self.ends[..w.min(self.ends.len())]
+                || db.anchor(AssociationId(self.indexed as u32 - 1)) != &self.ends[w.min(self.ends.len())..]);
+        if w != self.width || db.len() < self.indexed || !self.built || moved {
             self.width = w;
             self.indexed = 0;
             self.built = true;
@@ -291,6 +299,9 @@ impl<I: VectorIndex> Nai<I> {
             self.segment.insert(j as u32, &self.code);
         }
         self.indexed = n;
+        self.ends.clear();
+        self.ends.extend_from_slice(db.anchor(AssociationId(0)));
+        self.ends.extend_from_slice(db.anchor(AssociationId(n as u32 - 1)));
         if self.segment.len() > self.config.segment_cap {
             let segment = std::mem::take(&mut self.segment);
             let items: Vec<(u32, &[f32])> = segment.iter().collect();

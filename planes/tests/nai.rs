@@ -76,3 +76,30 @@ fn flat_nai_contains_the_exact_top_k() {
 fn hnsw_nai_contains_the_exact_top_k() {
     check(Nai::hnsw(config()), "hnsw", 5);
 }
+
+/// A different database of the same width, longer than the first, is re-indexed.
+#[test]
+fn a_swapped_database_is_reindexed() {
+    let decay = DecayTable::new(&Params::default());
+    let mut nai = Nai::flat(config());
+    let mut serial = SerialScan::new();
+    for seed in [1, 2] {
+        let mut synth = Synth::new(SynthSpec::default(), seed);
+        let mut db = synth.empty_db();
+        synth.fill(&mut db, 200 * seed as usize);
+        let view = AssociationView::new(&db, &decay, 0, 0);
+        let q = synth.anchor(&db);
+        let query = ContextQuery {
+            anchor: &q,
+            prime_drive: None,
+            cs_scale: 0.0,
+            min_impact: 0.0,
+            k: 5,
+        };
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        serial.candidates(&view, &query, &mut want);
+        nai.candidates(&view, &query, &mut got);
+        assert!(want.iter().all(|w| got.contains(w)), "seed {seed}");
+        assert_eq!(nai.indexed(), db.len());
+    }
+}
