@@ -5,7 +5,8 @@
 //! `cargo run --release -p xmmm-planes --example latency [-- N...]`
 //!
 //! Each query is a directed recall (prime-drive filter, CS floor at cs_scale 0.5, IF floor
-//! 0.05, k = 10) with a fresh anchor, so the serial scan cannot reuse a cycle's cached
+//! 0.05, k = 10), then the same without the prime-drive filter (undirected), with a fresh
+//! anchor, so the serial scan cannot reuse a cycle's cached
 //! sensory products: this is the cost of one query, not of a cycle.
 
 use std::time::Instant;
@@ -25,7 +26,7 @@ fn main() {
     let sizes: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let sizes = if sizes.is_empty() { vec![10_000, 100_000] } else { sizes };
     let decay = DecayTable::new(&Params::default());
-    for n in sizes {
+    for (n, directed) in sizes.iter().flat_map(|&n| [(n, true), (n, false)]) {
         let mut synth = Synth::new(SynthSpec::default(), 1);
         let mut db = synth.empty_db();
         synth.fill(&mut db, n);
@@ -42,7 +43,7 @@ fn main() {
             let q = synth.anchor(&db);
             let query = ContextQuery {
                 anchor: &q,
-                prime_drive: Some((i % 4) as u8),
+                prime_drive: directed.then_some((i % 4) as u8),
                 cs_scale: 0.5,
                 min_impact: 0.05,
                 k: 10,
@@ -58,9 +59,10 @@ fn main() {
         }
         let s = nai.stats();
         println!(
-            "n={n} d={}: NAI build {build:.2} s; serial p50 {:.0} µs p99 {:.0} µs; NAI p50 {:.0} µs p99 {:.0} µs; \
+            "n={n} d={} {}: NAI build {build:.2} s; serial p50 {:.0} µs p99 {:.0} µs; NAI p50 {:.0} µs p99 {:.0} µs; \
              certified {:.3}, fallbacks {}, searches/query {:.2}, exact top-10 contained {agree}/{queries}",
             db.width(),
+            if directed { "directed" } else { "undirected" },
             pct(&mut ts, 0.5),
             pct(&mut ts, 0.99),
             pct(&mut tn, 0.5),
