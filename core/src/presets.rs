@@ -123,6 +123,26 @@ fn thirst() -> DriveSpec {
     }
 }
 
+/// Cold: skin temperature below the set-point 0.5.
+fn cold() -> DriveSpec {
+    drive(
+        "cold",
+        DriveClass::Homeostatic,
+        "skin",
+        level("body.temperature", 0.5, 0.5, Side::Below),
+    )
+}
+
+/// Warm: skin temperature above the set-point 0.5.
+fn warm() -> DriveSpec {
+    drive(
+        "warm",
+        DriveClass::Homeostatic,
+        "skin",
+        level("body.temperature", 0.5, 0.5, Side::Above),
+    )
+}
+
 /// Nausea: integrates the toxin channel and decays at 0.02/s.
 fn nausea() -> DriveSpec {
     drive(
@@ -236,18 +256,8 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
         thirst(),
         pain("pain_front", "body.nociception.front", "front"),
         pain("pain_rear", "body.nociception.rear", "rear"),
-        drive(
-            "cold",
-            DriveClass::Homeostatic,
-            "skin",
-            level("body.temperature", 0.5, 0.5, Side::Below),
-        ),
-        drive(
-            "warm",
-            DriveClass::Homeostatic,
-            "skin",
-            level("body.temperature", 0.5, 0.5, Side::Above),
-        ),
+        cold(),
+        warm(),
         nausea(),
         fatigue("wheels"),
         drive(
@@ -313,18 +323,8 @@ pub fn simmy() -> AgentSpec {
     let mut drives = vec![
         hunger(),
         thirst(),
-        drive(
-            "cold",
-            DriveClass::Homeostatic,
-            "skin",
-            level("body.temperature", 0.5, 0.5, Side::Below),
-        ),
-        drive(
-            "warm",
-            DriveClass::Homeostatic,
-            "skin",
-            level("body.temperature", 0.5, 0.5, Side::Above),
-        ),
+        cold(),
+        warm(),
         pain("pain_hand", "body.nociception.hand", "hand"),
         pain("pain_foot", "body.nociception.foot", "foot"),
         nausea(),
