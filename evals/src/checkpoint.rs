@@ -651,10 +651,36 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
         what: "reading",
         source,
     })?;
+    decode(&bytes, path)
+}
+
+/// A complete checkpoint file around a readable part `json` and a binary part `bin`: the
+/// header with both lengths and the checksum, then the two parts. [`save`] streams the same
+/// layout to disk; this in-memory form serves tests and the fuzz targets, which need files
+/// whose checksum holds so that mutations reach the parsers behind it.
+pub fn frame(json: &[u8], bin: &[u8]) -> Vec<u8> {
+    let mut h = Fnv1a::default();
+    h.update(json);
+    h.update(bin);
+    let mut out = Vec::with_capacity(HEADER_LEN + json.len() + bin.len());
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&0u32.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&(bin.len() as u64).to_le_bytes());
+    out.extend_from_slice(&h.finish().to_le_bytes());
+    out.extend_from_slice(json);
+    out.extend_from_slice(bin);
+    out
+}
+
+/// Verify and decode checkpoint `bytes` read from `path` (named in errors): magic, version,
+/// length, checksum, then content. Never panics.
+pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> {
     let p = || path.to_path_buf();
     let actual = bytes.len() as u64;
     if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
-        if MAGIC.starts_with(&bytes) && !bytes.is_empty() {
+        if MAGIC.starts_with(bytes) && !bytes.is_empty() {
             return Err(CheckpointError::Truncated {
                 path: p(),
                 expected: HEADER_LEN as u64,
@@ -683,7 +709,7 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
             supported: FORMAT_VERSION,
         });
     }
-    let (json_len, bin_len, stored) = (u64_at(&bytes, 16), u64_at(&bytes, 24), u64_at(&bytes, 32));
+    let (json_len, bin_len, stored) = (u64_at(bytes, 16), u64_at(bytes, 24), u64_at(bytes, 32));
     let expected = (HEADER_LEN as u64).saturating_add(json_len).saturating_add(bin_len);
     if actual < expected {
         return Err(CheckpointError::Truncated {

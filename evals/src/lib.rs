@@ -12,11 +12,13 @@
 //! | [`output`] | the run directory and the `xmmm run` job |
 //! | [`replay`] | a readable per-cycle account from a trace |
 //! | [`checkpoint`] | save, load and inspect a complete agent |
+//! | [`fuzzing`] | fuzz target bodies (the `fuzz/` targets and the bounded test run) |
 //!
 //! Architecture invariant: `evals` is the only crate that prints, draws, or reads the command
 //! line; it never changes an Impact Factor or chooses an action (only `core` does).
 
 pub mod checkpoint;
+pub mod fuzzing;
 pub mod error;
 pub mod metrics;
 pub mod navigation;
