@@ -1,6 +1,9 @@
 //! Accelerator planes for the XMMM core (S4). This crate holds Plane 1, the Neural
 //! Association Index ([`nai::Nai`]): a [`xmmm_core::seams::CandidateRetrieval`] that serves
-//! the Linking Algorithm's candidate sets from a vector index instead of an exact scan.
+//! the Linking Algorithm's candidate sets from a vector index instead of an exact scan;
+//! Plane 2, the Neural Gut-Feel Aggregator ([`nga::Nga`], a [`xmmm_core::seams::GutFeel`]: one
+//! fused attention pass over f16 keys); and Plane 3, the Neural Threading Accelerator
+//! ([`nta::Nta`], a [`xmmm_core::seams::Threading`]: K parallel ANN threads).
 //!
 //! A plane is a search engine, never a decision-maker: it sees the database only through the
 //! read-only `AssociationView` and returns ids; the core re-scores every id by the exact
@@ -9,8 +12,12 @@
 pub mod encoder;
 pub mod index;
 pub mod nai;
+pub mod nga;
+pub mod nta;
 pub mod synth;
 
 pub use encoder::{AnchorEncoder, Encoder};
 pub use index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
 pub use nai::{Nai, NaiConfig, NaiStats};
+pub use nga::{Gate, Nga, NgaConfig};
+pub use nta::{Nta, NtaConfig, NtaStats};
