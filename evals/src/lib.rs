@@ -10,6 +10,7 @@
 //! | [`metrics`] | trials (time-to-reward, tutor time), satiation counts, throughput |
 //! | [`plots`] | PNG plots: path, drives, trials |
 //! | [`output`] | the run directory and the `xmmm run` job |
+//! | [`planes`] | the scenario's `[planes]` table: serial or accelerator plane per seam |
 //! | [`replay`] | a readable per-cycle account from a trace |
 //! | [`checkpoint`] | save, load and inspect a complete agent |
 //! | [`fuzzing`] | fuzz target bodies (the `fuzz/` targets and the bounded test run) |
@@ -18,11 +19,12 @@
 //! line; it never changes an Impact Factor or chooses an action (only `core` does).
 
 pub mod checkpoint;
-pub mod fuzzing;
 pub mod error;
+pub mod fuzzing;
 pub mod metrics;
 pub mod navigation;
 pub mod output;
+pub mod planes;
 pub mod plots;
 pub mod replay;
 pub mod run;

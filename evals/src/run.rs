@@ -9,6 +9,9 @@
 //!    percept;
 //! 3. every [`Observer`] sees the agent's [`CycleRecord`] and the world's [`Step`].
 //!
+//! The agent gets the accelerator planes of the scenario's `[planes]` table
+//! ([`crate::planes::build_planes`]).
+//!
 //! The loop is deterministic for a given resolved scenario: all randomness comes from the
 //! scenario's seed (the agent's generator and the world's reset).
 
@@ -17,6 +20,7 @@ use xmmm_core::{Agent, CycleRecord};
 use xmmm_sim::{SimWorld, SimmyTutor, Step, TroopyTutor, World, WorldKind};
 
 use crate::error::EvalError;
+use crate::planes::{PlanesSection, build_planes};
 use crate::scenario::ResolvedScenario;
 
 /// The world's tutor, chosen by the world kind.
@@ -78,6 +82,8 @@ pub struct Run {
     tutor: WorldTutor,
     percept: Percept,
     last_step: Step,
+    /// The scenario's planes, built again for a replacement agent.
+    planes: PlanesSection,
 }
 
 impl std::fmt::Debug for Run {
@@ -100,12 +106,13 @@ impl Run {
                 source,
             })?;
         let percept = world.reset(s.seed);
-        let agent = Agent::new(
+        let mut agent = Agent::new(
             s.params.clone(),
             resolved.spec.clone(),
             world.percept_spec().clone(),
             s.seed,
         )?;
+        agent.set_planes(build_planes(&s.planes));
         let tutor = match world.kind() {
             WorldKind::Troopy => TroopyTutor::new(&world, resolved.tutor.clone()).map(WorldTutor::Troopy),
             WorldKind::Simmy => SimmyTutor::new(&world, resolved.tutor.clone()).map(WorldTutor::Simmy),
@@ -125,6 +132,7 @@ impl Run {
             tutor,
             percept,
             last_step,
+            planes: s.planes.clone(),
         })
     }
 
@@ -139,13 +147,15 @@ impl Run {
     }
 
     /// Replace the agent (a checkpoint loaded to continue in this world); the new agent must
-    /// have been built for this world's channels. Returns the agent it replaced.
-    pub fn replace_agent(&mut self, agent: Agent) -> Result<Agent, EvalError> {
+    /// have been built for this world's channels. It gets the scenario's planes (fresh: they
+    /// index its database on first use). Returns the agent it replaced.
+    pub fn replace_agent(&mut self, mut agent: Agent) -> Result<Agent, EvalError> {
         if agent.percept_spec() != self.world.percept_spec() {
             return Err(EvalError::Protocol(
                 "the replacement agent was built for different channels than this world's".into(),
             ));
         }
+        agent.set_planes(build_planes(&self.planes));
         Ok(std::mem::replace(&mut self.agent, agent))
     }
 

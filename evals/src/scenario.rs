@@ -4,7 +4,8 @@
 //! layout file, a generated layout, or one written inline), the agent's body plan (Troopy's
 //! Social Bonding configuration, S1 §5.4), the model parameters (`[params]`, every key of
 //! [`Params`]), the virtual tutor (`[tutor]`, sim's [`TutorConfig`] fields), the physics
-//! settings, the run length and seed, trace options and which drive's trials to measure.
+//! settings, the run length and seed, trace options, which drive's trials to measure, and
+//! which accelerator planes serve the agent's seams (`[planes]`, [`crate::planes`]).
 //! Every table rejects unknown keys; errors name the file, the line and the problem.
 //!
 //! [`Scenario::resolve`] turns a scenario into a [`ResolvedScenario`]: the layout loaded and
@@ -19,6 +20,7 @@ use xmmm_core::{AgentSpec, Params};
 use xmmm_sim::{GeneratorConfig, Layout, TutorConfig, WorldConfig, WorldKind, generate};
 
 use crate::error::{EvalError, line_of};
+use crate::planes::PlanesSection;
 
 /// The embedded default scenario (`evals/scenarios/default.toml`).
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../scenarios/default.toml");
@@ -226,6 +228,10 @@ pub struct Scenario {
     /// Trials.
     #[serde(default)]
     pub trials: TrialSection,
+    /// Which accelerator plane serves each seam, and the planes' parameters
+    /// ([`crate::planes`]; every seam serial when absent).
+    #[serde(default)]
+    pub planes: PlanesSection,
 }
 
 /// A scenario with everything loaded, validated and filled in.
@@ -268,6 +274,33 @@ fn param_line(text: &str, key: &str) -> usize {
     0
 }
 
+/// The line of `key` (e.g. `nta.threads`) inside the `[planes]` tables, 0 if not found.
+fn planes_line(text: &str, key: &str) -> usize {
+    let (table, leaf) = match key.rsplit_once('.') {
+        Some((t, l)) => (format!("planes.{t}"), l),
+        None => ("planes".to_string(), key),
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            current = t.trim_start_matches('[').trim_end_matches(']').trim().to_string();
+            continue;
+        }
+        let rest = if current == table {
+            t.strip_prefix(leaf)
+        } else {
+            t.strip_prefix(table.as_str())
+                .and_then(|r| r.strip_prefix('.'))
+                .and_then(|r| r.strip_prefix(leaf))
+        };
+        if rest.is_some_and(|r| r.trim_start().starts_with('=')) {
+            return i + 1;
+        }
+    }
+    0
+}
+
 impl Scenario {
     /// The embedded default scenario.
     pub fn default_scenario() -> Result<Self, EvalError> {
@@ -293,6 +326,14 @@ impl Scenario {
                 source,
             }
         })?;
+        scenario
+            .planes
+            .validate()
+            .map_err(|(key, message)| EvalError::Scenario {
+                file: file.to_string(),
+                line: planes_line(text, &key),
+                message,
+            })?;
         if scenario.cycles == 0 {
             let line = text
                 .lines()

@@ -140,3 +140,79 @@ fn existing_output_directory_is_refused_unless_forced() {
     execute(&r, &forced, &mut |_, _| Ok(())).unwrap();
     assert!(dir.join("summary.json").is_file());
 }
+
+/// A hybrid scenario (every seam a plane, the NAI on the exact flat index so the test is
+/// quick) runs, its run directory's resolved scenario holds the `[planes]` table with every
+/// key, and it parses back to the same planes.
+#[test]
+fn hybrid_planes_scenario_runs_and_resolves() {
+    let text = "world = \"troopy\"\ncycles = 60\nseed = 2\n\n[planes]\nretrieval = \"nai\"\nnai_backend = \"flat\"\n\
+                gut_feel = \"nga\"\nthreading = \"nta\"\n\n[planes.nga]\ngate = \"threshold\"\n\n\
+                [planes.nta]\nthreads = 12\nbackend = \"flat\"\n";
+    let s = Scenario::from_toml_str(text, "hybrid.toml").unwrap();
+    assert_eq!(s.planes.describe(), "retrieval=nai(flat) gut_feel=nga threading=nta");
+    assert_eq!(s.planes.nta.threads, 12);
+    let r = s.resolve("hybrid.toml").unwrap();
+    let dir = temp_dir("hybrid");
+    let options = RunOptions {
+        out: dir.clone(),
+        no_plots: true,
+        force: true,
+        ..Default::default()
+    };
+    execute(&r, &options, &mut |_, _| Ok(())).unwrap();
+    let written = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    for key in [
+        "[planes]",
+        "retrieval = \"nai\"",
+        "gut_feel = \"nga\"",
+        "threading = \"nta\"",
+        "[planes.nga]",
+        "sharpness = ",
+        "[planes.nta]",
+        "threads = 12",
+        "[planes.nai]",
+        "ef_search = ",
+    ] {
+        assert!(written.contains(key), "resolved scenario lacks {key}:\n{written}");
+    }
+    let again = Scenario::from_toml_str(&written, "resolved.toml").unwrap();
+    assert_eq!(again.planes, s.planes);
+    // The default scenario is serial on every seam.
+    let d = Scenario::default_scenario().unwrap();
+    assert_eq!(d.planes.describe(), "retrieval=serial gut_feel=serial threading=serial");
+}
+
+/// A bad `[planes]` value names the key, the allowed values and the line; a bad number names
+/// its key; an unknown key is refused.
+#[test]
+fn bad_planes_value_names_the_key() {
+    let text = "world = \"troopy\"\ncycles = 10\n[planes]\ngut_feel = \"attention\"\n";
+    let err = Scenario::from_toml_str(text, "p.toml").unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, EvalError::Scenario { line: 4, .. }), "{msg}");
+    assert!(
+        msg.contains("planes.gut_feel") && msg.contains("\"serial\", \"nga\"") && msg.contains("attention"),
+        "{msg}"
+    );
+    let text = "world = \"troopy\"\ncycles = 10\n[planes]\nnai_backend = \"faiss\"\n";
+    let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
+    assert!(
+        msg.contains("planes.nai_backend") && msg.contains("\"hnsw\", \"flat\""),
+        "{msg}"
+    );
+    let text = "world = \"troopy\"\ncycles = 10\n[planes.nta]\nper_thread = 4\nthreads = 0\n";
+    let err = Scenario::from_toml_str(text, "p.toml").unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, EvalError::Scenario { line: 5, .. }), "{msg}");
+    assert!(msg.contains("planes.nta.threads"), "{msg}");
+    let text = "world = \"troopy\"\ncycles = 10\n[planes.nga]\ngate = \"sigmoid\"\nsharpness = -1.0\n";
+    let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
+    assert!(
+        msg.contains("planes.nga.sharpness") && msg.contains("p.toml:5:"),
+        "{msg}"
+    );
+    let text = "world = \"troopy\"\ncycles = 10\n[planes]\nthreads = 4\n";
+    let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
+    assert!(msg.contains("threads") && msg.contains("p.toml:4:"), "{msg}");
+}

@@ -71,7 +71,11 @@ fn gut_feel(n: usize) {
         pct(&mut ts, 0.5),
         pct(&mut ts, 0.99)
     );
-    for gate in [Gate::Threshold, Gate::default()] {
+    let softmax = Gate::Softmax {
+        temperature: 0.05,
+        sink: 1e-4,
+    };
+    for gate in [Gate::Threshold, Gate::default(), softmax] {
         let mut nga = Nga::new(NgaConfig {
             gate,
             ..NgaConfig::default()

@@ -44,7 +44,8 @@
 //! by block (`BLOCK` rows, so the block's scratch stays in L1), only the columns of the
 //! query's non-zero channels, converting f16 → f32 with the `half` slice conversions (SIMD)
 //! and accumulating every query's dot products with vectorised axpy loops; then each block's
-//! gate, current IF (lazy decay, read from the database's raw arrays) and weighted sums. A
+//! gate, and for the rows the gate lets through (a soft gate's weights below e⁻²⁰ are dropped)
+//! the current IF (lazy decay, read from the database's raw arrays) and the weighted sums. A
 //! batch of queries shares each converted key block. Rows are split into fixed chunks run as
 //! rayon tasks; the chunk partials are merged in order, so the result does not depend on the
 //! number of threads. Nothing here writes to the database.
@@ -106,6 +107,10 @@ impl Default for NgaConfig {
         }
     }
 }
+
+/// Gate logits below this (a weight below e⁻²⁰ ≈ 2·10⁻⁹ of the largest possible) are
+/// dropped: the soft gates get compact support, so the far tail costs no IF read.
+const CUTOFF: f32 = -20.0;
 
 /// Rows per block: the block's f32 scratch (a few queries × `BLOCK`) stays in L1.
 const BLOCK: usize = 512;
@@ -331,8 +336,6 @@ impl Pass<'_> {
         let mut out = vec![Partial::EMPTY; nq];
         let mut keys = vec![0.0f32; BLOCK];
         let mut dots = vec![0.0f32; nq * BLOCK];
-        let mut f = vec![0.0f32; BLOCK];
-        let mut v = vec![0.0f32; BLOCK];
         let mut b0 = start;
         while b0 < end {
             let b1 = (b0 + BLOCK).min(end);
@@ -351,37 +354,42 @@ impl Pass<'_> {
                     }
                 }
             }
-            // Current IF (S0 Eq. 15, lazily, as `AssociationView::impact`) and the value IF·AS.
-            for i in 0..m {
-                let j = b0 + i;
+            // Current IF (S0 Eq. 15, lazily, as `AssociationView::impact`) and the value IF·AS,
+            // read only for rows the gate lets through (most rows match nothing).
+            let iv = |j: usize| {
                 let fj = if modifiable[j] {
                     impact[j] * decay.factor(period.saturating_sub(written[j]))
                 } else {
                     impact[j]
                 };
-                f[i] = fj;
-                v[i] = fj * autonomic[j];
-            }
+                (fj, fj * autonomic[j])
+            };
             for (qi, o) in out.iter_mut().enumerate() {
                 let d = &dots[qi * BLOCK..qi * BLOCK + m];
                 let (acc, weight) = match self.gate {
                     Gate::Threshold => {
                         let cut = self.cut;
                         let (mut a, mut w) = (0.0f32, 0.0f32);
-                        for i in 0..m {
-                            let g = if d[i] >= cut { f[i] } else { 0.0 };
-                            a += g * v[i];
-                            w += g;
+                        for (i, &c) in d.iter().enumerate() {
+                            if c >= cut {
+                                let (f, v) = iv(b0 + i);
+                                a += f * v;
+                                w += f;
+                            }
                         }
                         (a, w)
                     }
                     Gate::Sigmoid { sharpness, .. } => {
                         let (beta, il, s) = (sharpness, self.inv_lambda, self.threshold);
                         let (mut a, mut w) = (0.0f32, 0.0f32);
-                        for i in 0..m {
-                            let g = f[i] / (1.0 + fast_exp(-beta * (d[i] * il - s)));
-                            a += g * v[i];
-                            w += g;
+                        for (i, &c) in d.iter().enumerate() {
+                            let x = beta * (c * il - s);
+                            if x > CUTOFF {
+                                let g = 1.0 / (1.0 + fast_exp(-x));
+                                let (f, v) = iv(b0 + i);
+                                a += g * f * v;
+                                w += g * f;
+                            }
                         }
                         (a, w)
                     }
@@ -389,10 +397,14 @@ impl Pass<'_> {
                         let scale = self.inv_lambda / temperature.max(1e-6);
                         let bmax = d.iter().fold(f32::NEG_INFINITY, |a, &x| a.max(x * scale));
                         let (mut a, mut w) = (0.0f32, 0.0f32);
-                        for i in 0..m {
-                            let g = f[i] * fast_exp(d[i] * scale - bmax);
-                            a += g * v[i];
-                            w += g;
+                        for (i, &c) in d.iter().enumerate() {
+                            let x = c * scale - bmax;
+                            if x > CUTOFF {
+                                let g = fast_exp(x);
+                                let (f, v) = iv(b0 + i);
+                                a += g * f * v;
+                                w += g * f;
+                            }
                         }
                         o.merge(Partial {
                             acc: f64::from(a),

@@ -65,7 +65,11 @@ impl Default for NtaConfig {
             keep: 0,
             recency_cycles: 36_000.0,
             segment_cap: 1024,
-            hnsw: HnswParams::default(),
+            // A thread needs only m approximate neighbours: a smaller beam than the NAI's.
+            hnsw: HnswParams {
+                ef_search: 32,
+                ..HnswParams::default()
+            },
         }
     }
 }

@@ -1,0 +1,416 @@
+//! The scenario's `[planes]` table: which accelerator plane serves each of the core's seams,
+//! and the planes' parameters, per agent. Every seam defaults to the serial reference, so a
+//! scenario without `[planes]` runs the serial agent; any mixture is allowed.
+//!
+//! ```toml
+//! [planes]
+//! retrieval = "nai"        # "serial" | "nai"          (Plane 1)
+//! nai_backend = "hnsw"     # "hnsw" | "flat"
+//! gut_feel = "nga"         # "serial" | "nga"          (Plane 2)
+//! threading = "nta"        # "serial" | "nta"          (Plane 3)
+//!
+//! [planes.nai]             # NaiConfig and HnswParams
+//! segment_cap = 1024
+//! ef_search = 64
+//!
+//! [planes.nga]             # NgaConfig
+//! gate = "sigmoid"         # "threshold" | "sigmoid" | "softmax"
+//! sharpness = 500.0
+//!
+//! [planes.nta]             # NtaConfig
+//! threads = 100
+//! per_thread = 10
+//! backend = "hnsw"         # "hnsw" | "flat"
+//! ```
+//!
+//! A value outside the allowed set is an error naming the key and the allowed values; the
+//! resolved scenario a run directory holds lists every key with the value the run used.
+//! [`build_planes`] constructs the planes for one agent (see `docs/planes.md`).
+
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use xmmm_core::agent::Planes;
+use xmmm_core::seams::{CandidateRetrieval, GutFeel, Threading};
+use xmmm_planes::{Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+
+/// A string-valued choice whose parse error names its key and the allowed values.
+macro_rules! choice {
+    ($(#[$m:meta])* $name:ident, $key:literal, default $def:ident, { $($(#[$vm:meta])* $var:ident = $s:literal),+ $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum $name {
+            $($(#[$vm])* $var),+
+        }
+
+        impl $name {
+            /// The allowed values, as written in the scenario.
+            pub const ALLOWED: &'static [&'static str] = &[$($s),+];
+
+            /// The value as written in the scenario.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $(Self::$var => $s),+
+                }
+            }
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self::$def
+            }
+        }
+
+        impl Serialize for $name {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.as_str())
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let v = String::deserialize(d)?;
+                match v.as_str() {
+                    $($s => Ok(Self::$var),)+
+                    _ => Err(D::Error::custom(format!(
+                        "`{}` = {:?} is not allowed; expected one of {}",
+                        $key,
+                        v,
+                        Self::ALLOWED.iter().map(|a| format!("\"{a}\"")).collect::<Vec<_>>().join(", ")
+                    ))),
+                }
+            }
+        }
+    };
+}
+
+choice!(
+    /// Candidate retrieval (S0 Eq. 16 candidates).
+    RetrievalArm, "planes.retrieval", default Serial, {
+        /// The core's exact scan.
+        Serial = "serial",
+        /// Plane 1, the Neural Association Index.
+        Nai = "nai",
+    }
+);
+
+choice!(
+    /// The NAI's index backend. (The usearch backend and the trained encoder join here.)
+    NaiBackend, "planes.nai_backend", default Hnsw, {
+        /// `hnsw_rs`.
+        Hnsw = "hnsw",
+        /// The exact flat index (every certificate a proof).
+        Flat = "flat",
+    }
+);
+
+choice!(
+    /// Gut feel (S3.3).
+    GutFeelArm, "planes.gut_feel", default Serial, {
+        /// The core's S-match sum.
+        Serial = "serial",
+        /// Plane 2, the Neural Gut-Feel Aggregator.
+        Nga = "nga",
+    }
+);
+
+choice!(
+    /// Threading (S0 M8.3).
+    ThreadingArm, "planes.threading", default Serial, {
+        /// The core's one-association step.
+        Serial = "serial",
+        /// Plane 3, the Neural Threading Accelerator.
+        Nta = "nta",
+    }
+);
+
+choice!(
+    /// The NGA's attention gate (`xmmm_planes::Gate`).
+    GateKind, "planes.nga.gate", default Sigmoid, {
+        /// The hard S-match.
+        Threshold = "threshold",
+        /// A soft threshold σ(β·(c − s)).
+        Sigmoid = "sigmoid",
+        /// The literal softmax of H2.4.
+        Softmax = "softmax",
+    }
+);
+
+choice!(
+    /// The NTA's index backend.
+    NtaBackend, "planes.nta.backend", default Hnsw, {
+        /// `hnsw_rs`.
+        Hnsw = "hnsw",
+        /// The exact flat index.
+        Flat = "flat",
+    }
+);
+
+/// `[planes.nai]`: the NAI's parameters (`xmmm_planes::NaiConfig`, `HnswParams`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NaiSection {
+    /// The mutable segment is flushed into the index beyond this many entries.
+    pub segment_cap: usize,
+    /// The smallest first fetch k′.
+    pub initial_fetch: usize,
+    /// The first fetch is `over_fetch · k`.
+    pub over_fetch: usize,
+    /// The widening limit.
+    pub max_fetch: usize,
+    /// Fall back to the exact scan when not certified at the limit.
+    pub exact_fallback: bool,
+    /// HNSW M.
+    pub max_connections: usize,
+    /// HNSW ef at construction.
+    pub ef_construction: usize,
+    /// HNSW ef at search.
+    pub ef_search: usize,
+}
+
+impl Default for NaiSection {
+    fn default() -> Self {
+        let (c, h) = (NaiConfig::default(), HnswParams::default());
+        Self {
+            segment_cap: c.segment_cap,
+            initial_fetch: c.initial_fetch,
+            over_fetch: c.over_fetch,
+            max_fetch: c.max_fetch,
+            exact_fallback: c.exact_fallback,
+            max_connections: h.max_connections,
+            ef_construction: h.ef_construction,
+            ef_search: h.ef_search,
+        }
+    }
+}
+
+impl NaiSection {
+    fn hnsw(&self) -> HnswParams {
+        HnswParams {
+            max_connections: self.max_connections,
+            ef_construction: self.ef_construction,
+            ef_search: self.ef_search,
+            ..HnswParams::default()
+        }
+    }
+
+    /// The NAI configuration.
+    pub fn config(&self) -> NaiConfig {
+        NaiConfig {
+            segment_cap: self.segment_cap,
+            initial_fetch: self.initial_fetch,
+            over_fetch: self.over_fetch,
+            max_fetch: self.max_fetch,
+            exact_fallback: self.exact_fallback,
+            hnsw: self.hnsw(),
+            ..NaiConfig::default()
+        }
+    }
+}
+
+/// `[planes.nga]`: the NGA's parameters (`xmmm_planes::NgaConfig`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NgaSection {
+    /// The attention gate.
+    pub gate: GateKind,
+    /// β of the sigmoid gate, per unit of cosine.
+    pub sharpness: f32,
+    /// T of the softmax gate.
+    pub temperature: f32,
+    /// ε, the sink's weight (sigmoid and softmax gates).
+    pub sink: f32,
+    /// Rows per rayon task.
+    pub chunk_rows: usize,
+}
+
+impl Default for NgaSection {
+    fn default() -> Self {
+        let c = NgaConfig::default();
+        let (sharpness, sink) = match c.gate {
+            Gate::Sigmoid { sharpness, sink } => (sharpness, sink),
+            _ => (500.0, 1e-4),
+        };
+        Self {
+            gate: GateKind::Sigmoid,
+            sharpness,
+            temperature: 0.05,
+            sink,
+            chunk_rows: c.chunk_rows,
+        }
+    }
+}
+
+impl NgaSection {
+    /// The NGA configuration.
+    pub fn config(&self) -> NgaConfig {
+        let gate = match self.gate {
+            GateKind::Threshold => Gate::Threshold,
+            GateKind::Sigmoid => Gate::Sigmoid {
+                sharpness: self.sharpness,
+                sink: self.sink,
+            },
+            GateKind::Softmax => Gate::Softmax {
+                temperature: self.temperature,
+                sink: self.sink,
+            },
+        };
+        NgaConfig {
+            gate,
+            chunk_rows: self.chunk_rows,
+            ..NgaConfig::default()
+        }
+    }
+}
+
+/// `[planes.nta]`: the NTA's parameters (`xmmm_planes::NtaConfig`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NtaSection {
+    /// K: threads (ANN queries) per call.
+    pub threads: usize,
+    /// m: results per thread.
+    pub per_thread: usize,
+    /// Candidates returned (0: the Threading Cache depth).
+    pub keep: usize,
+    /// τ of the recency term, cycles.
+    pub recency_cycles: f32,
+    /// Associations searched exactly before they are indexed.
+    pub segment_cap: usize,
+    /// The index backend.
+    pub backend: NtaBackend,
+    /// HNSW ef at search (the NTA's own index; M and ef_construction from `[planes.nai]`).
+    pub ef_search: usize,
+}
+
+impl Default for NtaSection {
+    fn default() -> Self {
+        let c = NtaConfig::default();
+        Self {
+            threads: c.threads,
+            per_thread: c.per_thread,
+            keep: c.keep,
+            recency_cycles: c.recency_cycles,
+            segment_cap: c.segment_cap,
+            backend: NtaBackend::Hnsw,
+            ef_search: c.hnsw.ef_search,
+        }
+    }
+}
+
+/// The `[planes]` table.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanesSection {
+    /// Candidate retrieval.
+    pub retrieval: RetrievalArm,
+    /// The NAI's backend.
+    pub nai_backend: NaiBackend,
+    /// Gut feel.
+    pub gut_feel: GutFeelArm,
+    /// Threading.
+    pub threading: ThreadingArm,
+    /// NAI parameters.
+    pub nai: NaiSection,
+    /// NGA parameters.
+    pub nga: NgaSection,
+    /// NTA parameters.
+    pub nta: NtaSection,
+}
+
+impl PlanesSection {
+    /// Check the numeric parameters; on failure, the offending key (as in the file, e.g.
+    /// `nta.threads`) and what is wrong.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let positive = |key: &str, v: usize| {
+            if v == 0 {
+                Err((key.to_string(), format!("`planes.{key}` must be at least 1")))
+            } else {
+                Ok(())
+            }
+        };
+        let pos_f = |key: &str, v: f32| {
+            if !(v.is_finite() && v > 0.0) {
+                Err((key.to_string(), format!("`planes.{key}` = {v} must be finite and > 0")))
+            } else {
+                Ok(())
+            }
+        };
+        positive("nai.segment_cap", self.nai.segment_cap)?;
+        positive("nai.initial_fetch", self.nai.initial_fetch)?;
+        positive("nai.over_fetch", self.nai.over_fetch)?;
+        positive("nai.max_fetch", self.nai.max_fetch)?;
+        positive("nai.max_connections", self.nai.max_connections)?;
+        positive("nai.ef_construction", self.nai.ef_construction)?;
+        positive("nai.ef_search", self.nai.ef_search)?;
+        pos_f("nga.sharpness", self.nga.sharpness)?;
+        pos_f("nga.temperature", self.nga.temperature)?;
+        if !(self.nga.sink.is_finite() && self.nga.sink >= 0.0) {
+            return Err((
+                "nga.sink".into(),
+                format!("`planes.nga.sink` = {} must be finite and ≥ 0", self.nga.sink),
+            ));
+        }
+        positive("nga.chunk_rows", self.nga.chunk_rows)?;
+        positive("nta.threads", self.nta.threads)?;
+        positive("nta.per_thread", self.nta.per_thread)?;
+        pos_f("nta.recency_cycles", self.nta.recency_cycles)?;
+        positive("nta.segment_cap", self.nta.segment_cap)?;
+        positive("nta.ef_search", self.nta.ef_search)?;
+        Ok(())
+    }
+
+    /// The NTA configuration.
+    pub fn nta_config(&self) -> NtaConfig {
+        NtaConfig {
+            threads: self.nta.threads,
+            per_thread: self.nta.per_thread,
+            keep: self.nta.keep,
+            recency_cycles: self.nta.recency_cycles,
+            segment_cap: self.nta.segment_cap,
+            hnsw: HnswParams {
+                ef_search: self.nta.ef_search,
+                ..self.nai.hnsw()
+            },
+        }
+    }
+
+    /// A short description, e.g. `retrieval=nai(hnsw) gut_feel=nga threading=serial`.
+    pub fn describe(&self) -> String {
+        let retrieval = match self.retrieval {
+            RetrievalArm::Serial => "serial".to_string(),
+            RetrievalArm::Nai => format!("nai({})", self.nai_backend.as_str()),
+        };
+        format!(
+            "retrieval={retrieval} gut_feel={} threading={}",
+            self.gut_feel.as_str(),
+            self.threading.as_str()
+        )
+    }
+}
+
+/// The planes of one agent, as `[planes]` says (`None` for each serial seam).
+pub fn build_planes(section: &PlanesSection) -> Planes {
+    let retrieval = match section.retrieval {
+        RetrievalArm::Serial => None,
+        RetrievalArm::Nai => Some(match section.nai_backend {
+            NaiBackend::Hnsw => Box::new(Nai::hnsw(section.nai.config())) as Box<dyn CandidateRetrieval + Send>,
+            NaiBackend::Flat => Box::new(Nai::flat(section.nai.config())),
+        }),
+    };
+    let gut_feel = match section.gut_feel {
+        GutFeelArm::Serial => None,
+        GutFeelArm::Nga => Some(Box::new(Nga::new(section.nga.config())) as Box<dyn GutFeel + Send>),
+    };
+    let threading = match section.threading {
+        ThreadingArm::Serial => None,
+        ThreadingArm::Nta => Some(match section.nta.backend {
+            NtaBackend::Hnsw => Box::new(Nta::hnsw(section.nta_config())) as Box<dyn Threading + Send>,
+            NtaBackend::Flat => Box::new(Nta::flat(section.nta_config())),
+        }),
+    };
+    Planes {
+        retrieval,
+        gut_feel,
+        threading,
+    }
+}
