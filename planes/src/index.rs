@@ -50,6 +50,27 @@ pub trait VectorIndex {
 
     /// Whether a search is exact (returns the true top-k).
     fn is_exact(&self) -> bool;
+
+    /// The (up to) `k` stored vectors with the largest inner product with `q` among those whose
+    /// id passes `keep`, best first. The default searches for `k` and drops what fails `keep`
+    /// (so it may return fewer than `k` although more pass); backends that can apply the
+    /// filter during the search override it.
+    fn search_filtered(&self, q: &[f32], k: usize, keep: &(dyn Fn(u32) -> bool + Sync)) -> Vec<(u32, f32)> {
+        let mut v = self.search(q, k);
+        v.retain(|r| keep(r.0));
+        v
+    }
+
+    /// How far a reported similarity may be from the exact inner product (storage rounding:
+    /// f16 storage reports ≈ 10⁻³; f32 storage 0). The NAI adds it to its certificate margin.
+    fn similarity_tolerance(&self) -> f32 {
+        0.0
+    }
+
+    /// Bytes held by the index, where the backend can tell (`None`: measure the process).
+    fn memory_bytes(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// The exact reference: a flat matrix scanned in full.
@@ -123,10 +144,24 @@ impl VectorIndex for FlatIndex {
     fn is_exact(&self) -> bool {
         true
     }
+
+    fn search_filtered(&self, q: &[f32], k: usize, keep: &(dyn Fn(u32) -> bool + Sync)) -> Vec<(u32, f32)> {
+        let all = self
+            .iter()
+            .zip(&self.dead)
+            .filter(|((id, _), dead)| !**dead && keep(*id))
+            .map(|((id, row), _)| (id, dot(q, row)))
+            .collect();
+        top_k(all, k)
+    }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.ids.capacity() * 4 + self.data.capacity() * 4 + self.dead.capacity())
+    }
 }
 
 /// HNSW construction and search parameters.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HnswParams {
     /// M: neighbours per node (level 0 holds 2M).
     pub max_connections: usize,
@@ -265,6 +300,29 @@ impl VectorIndex for HnswIndex {
         let mut out: Vec<(u32, f32)> = res
             .into_iter()
             .filter(|n| !self.dead.get(n.d_id).copied().unwrap_or(false))
+            .map(|n| (n.d_id as u32, ((1.0 - f64::from(n.distance)) * scale) as f32))
+            .collect();
+        out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        out
+    }
+
+    fn search_filtered(&self, q: &[f32], k: usize, keep: &(dyn Fn(u32) -> bool + Sync)) -> Vec<(u32, f32)> {
+        if self.len == 0 || k == 0 {
+            return Vec::new();
+        }
+        let qn = q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
+        if qn <= 0.0 {
+            return Vec::new();
+        }
+        let mut qa: Vec<f32> = q.iter().map(|&v| (f64::from(v) / qn * UNIT) as f32).collect();
+        qa.push(0.0);
+        let ef = self.params.ef_search.max(k);
+        let scale = qn / (UNIT * UNIT);
+        // hnsw_rs applies the filter during the level-0 walk (with its early exit off).
+        let filter = |id: &usize| !self.dead.get(*id).copied().unwrap_or(false) && keep(*id as u32);
+        let res = self.hnsw.search_filter(&qa, k, ef, Some(&filter));
+        let mut out: Vec<(u32, f32)> = res
+            .into_iter()
             .map(|n| (n.d_id as u32, ((1.0 - f64::from(n.distance)) * scale) as f32))
             .collect();
         out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));

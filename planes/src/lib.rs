@@ -15,9 +15,13 @@ pub mod nai;
 pub mod nga;
 pub mod nta;
 pub mod synth;
+pub mod trained;
+pub mod usearch_index;
 
 pub use encoder::{AnchorEncoder, Encoder};
 pub use index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
 pub use nai::{Nai, NaiConfig, NaiStats};
+pub use trained::{TrainedConfig, TrainedNai, TrainedStats};
+pub use usearch_index::{Storage, UsearchIndex, UsearchParams};
 pub use nga::{Gate, Nga, NgaConfig};
 pub use nta::{Nta, NtaConfig, NtaStats};

@@ -49,6 +49,7 @@ use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Serial
 
 use crate::encoder::{AnchorEncoder, Encoder};
 use crate::index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+use crate::usearch_index::{UsearchIndex, UsearchParams};
 
 /// NAI parameters.
 #[derive(Debug, Clone, Copy)]
@@ -69,6 +70,8 @@ pub struct NaiConfig {
     pub epsilon: f32,
     /// HNSW parameters (for [`Nai::hnsw`]).
     pub hnsw: HnswParams,
+    /// USearch parameters (for [`Nai::usearch`]).
+    pub usearch: UsearchParams,
 }
 
 impl Default for NaiConfig {
@@ -81,6 +84,7 @@ impl Default for NaiConfig {
             exact_fallback: true,
             epsilon: 1e-5,
             hnsw: HnswParams::default(),
+            usearch: UsearchParams::default(),
         }
     }
 }
@@ -201,6 +205,18 @@ impl Nai<HnswIndex> {
     pub fn hnsw(config: NaiConfig) -> Self {
         let p = config.hnsw;
         Self::with_index(config, Box::new(move |d| HnswIndex::new(d, p)))
+    }
+}
+
+impl Nai<UsearchIndex> {
+    /// An NAI on USearch (f16 storage by default). Panics if USearch cannot create an index
+    /// (it fails only on allocation).
+    pub fn usearch(config: NaiConfig) -> Self {
+        let p = config.usearch;
+        Self::with_index(
+            config,
+            Box::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
+        )
     }
 }
 
@@ -371,7 +387,9 @@ impl<I: VectorIndex> Nai<I> {
             largest = largest.max(index.len());
             let res = index.search(&self.code, fetch);
             let u = if res.len() >= fetch {
-                res.last().map_or(f32::NEG_INFINITY, |r| r.1 + self.config.epsilon)
+                // The index's similarity can be off by its storage rounding (f16: ≈ 10⁻³).
+                let margin = self.config.epsilon + index.similarity_tolerance();
+                res.last().map_or(f32::NEG_INFINITY, |r| r.1 + margin)
             } else if res.len() >= index.len() || index.is_exact() {
                 // Everything (an exact index returns fewer only when the rest are tombstoned).
                 f32::NEG_INFINITY

@@ -77,6 +77,11 @@ fn hnsw_nai_contains_the_exact_top_k() {
     check(Nai::hnsw(config()), "hnsw", 5);
 }
 
+#[test]
+fn usearch_nai_contains_the_exact_top_k() {
+    check(Nai::usearch(config()), "usearch", 5);
+}
+
 /// A different database of the same width, longer than the first, is re-indexed.
 #[test]
 fn a_swapped_database_is_reindexed() {

@@ -84,3 +84,83 @@ fn flat_index_is_exact_and_tombstones() {
     flat.tombstone(got[0].0);
     assert!(!flat.search(&q, 10).iter().any(|r| r.0 == got[0].0));
 }
+
+/// The usearch backend (f16 and f32 storage) at 10⁴: recall@10 against the exact index,
+/// self-reachability, a tombstone hides its id, and a filtered search returns only ids that
+/// pass the filter.
+#[test]
+fn usearch_recall_self_reachability_tombstone_and_filter_at_1e4() {
+    use xmmm_planes::{Storage, UsearchIndex, UsearchParams};
+    let n = 10_000;
+    let mut synth = Synth::new(SynthSpec::default(), 11);
+    let mut db = synth.empty_db();
+    synth.fill(&mut db, n);
+    let w = db.width();
+    let items: Vec<(u32, &[f32])> = (0..n as u32).map(|j| (j, db.anchor(AssociationId(j)))).collect();
+    let mut flat = FlatIndex::new(w);
+    flat.insert_batch(&items);
+    let queries: Vec<Vec<f32>> = (0..200).map(|_| synth.anchor(&db)).collect();
+    for storage in [Storage::F16, Storage::F32] {
+        let mut index = UsearchIndex::new(
+            w,
+            UsearchParams {
+                storage,
+                ..UsearchParams::default()
+            },
+        )
+        .expect("usearch");
+        index.insert_batch(&items);
+        assert_eq!(index.len(), n);
+        let k = 10;
+        let tol = index.similarity_tolerance();
+        let (mut hits, mut max_err) = (0usize, 0.0f32);
+        for q in &queries {
+            let kth = flat.search(q, k).last().map_or(f32::NEG_INFINITY, |e| e.1);
+            let got = index.search(q, k);
+            for pair in got.windows(2) {
+                assert!(pair[0].1 >= pair[1].1, "sorted by similarity");
+            }
+            for a in &got {
+                let s = xmmm_core::association::dot(q, db.anchor(AssociationId(a.0)));
+                max_err = max_err.max((s - a.1).abs());
+                hits += usize::from(s >= kth - 1e-6);
+            }
+        }
+        let recall = hits as f64 / (queries.len() * k) as f64;
+        let mut self_found = 0;
+        for j in (0..n as u32).step_by(10) {
+            let a = db.anchor(AssociationId(j));
+            let own = xmmm_core::association::dot(a, a);
+            let r = index.search(a, 1);
+            let s = r.first().map_or(f32::NEG_INFINITY, |&(id, _)| {
+                xmmm_core::association::dot(a, db.anchor(AssociationId(id)))
+            });
+            self_found += usize::from(r.first().is_some_and(|&(id, _)| id == j) || s >= own - 1e-6);
+        }
+        let reach = self_found as f64 / 1000.0;
+        eprintln!(
+            "usearch {storage:?} 10^4: recall@10 {recall:.4}, self-reachability {reach:.4}, max |sim error| {max_err:.2e}"
+        );
+        assert!(recall >= 0.95, "{storage:?}: recall@10 {recall}");
+        assert!(reach >= 0.99, "{storage:?}: self-reachability {reach}");
+        assert!(
+            max_err <= tol,
+            "{storage:?}: similarity error {max_err} within the stated tolerance {tol}"
+        );
+
+        let q = &queries[0];
+        let top = index.search(q, 10);
+        index.tombstone(top[0].0);
+        assert!(
+            !index.search(q, 10).iter().any(|r| r.0 == top[0].0),
+            "tombstoned id hidden"
+        );
+        let even = index.search_filtered(q, 10, &|id| id % 2 == 0);
+        assert_eq!(even.len(), 10);
+        assert!(even.iter().all(|r| r.0 % 2 == 0), "filtered search obeys the filter");
+        let exact_even = flat.search_filtered(q, 10, &|id| id % 2 == 0 && id != top[0].0);
+        let kth = exact_even.last().map_or(f32::NEG_INFINITY, |e| e.1);
+        let good = even.iter().filter(|r| r.1 >= kth - tol).count();
+        assert!(good >= 8, "{storage:?}: filtered recall {good}/10");
+    }
+}

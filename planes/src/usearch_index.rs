@@ -1,0 +1,291 @@
+//! The `usearch` backend of [`VectorIndex`]: the Rust crate over the C++ USearch library
+//! (an HNSW graph in flat arrays), with f16 vector storage by default.
+//!
+//! Vectors are stored with the same MIPS-to-cosine reduction as [`crate::HnswIndex`] (a
+//! stored `x`, `|x| ≤ 1`, becomes the unit `[x, √(1 − |x|²)]`; a query `q` becomes
+//! `[q/|q|, 0]`), searched with USearch's inner-product metric (distance `1 − a·b`), and the
+//! reported similarity is rescaled by `|q|` back to `x·q`. With f16 storage each coordinate
+//! carries a relative rounding error of at most 2⁻¹¹, so a reported similarity can be off by
+//! about `|q| · 10⁻³`; [`VectorIndex::similarity_tolerance`] says so, and the NAI widens its
+//! certificate by it.
+//!
+//! Tombstones are USearch's own `remove` (the node stays in the graph as a routing point and
+//! is never returned). Filtered search is USearch's `filtered_search`: the predicate is applied
+//! during the graph walk, not after it. Capacity is reserved ahead (USearch refuses an add past
+//! its reserved capacity) by doubling. Batches of at least [`UsearchParams::parallel_batch`]
+//! are added from rayon tasks (USearch's adds are thread-safe); the graph then depends on
+//! thread timing. Smaller batches are added in order, which is deterministic.
+
+use rayon::prelude::*;
+use thiserror::Error;
+use usearch::{Index, IndexOptions, MetricKind, ScalarKind};
+
+use crate::index::VectorIndex;
+
+/// Failures of the USearch library (a C++ exception carried through `cxx`).
+#[derive(Debug, Error)]
+pub enum UsearchError {
+    /// Creating the index failed.
+    #[error("usearch: creating an index of {dimensions} dimensions: {message}")]
+    Create {
+        /// Vector width (after augmentation).
+        dimensions: usize,
+        /// The library's message.
+        message: String,
+    },
+    /// Reserving capacity failed (out of memory).
+    #[error("usearch: reserving capacity for {capacity} vectors: {message}")]
+    Reserve {
+        /// The capacity asked for.
+        capacity: usize,
+        /// The library's message.
+        message: String,
+    },
+}
+
+/// How vectors are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Storage {
+    /// Half precision (2 bytes a coordinate): half the memory, similarity error ≈ 10⁻³.
+    #[default]
+    F16,
+    /// Single precision.
+    F32,
+}
+
+/// USearch construction and search parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UsearchParams {
+    /// M: neighbours per node (level 0 holds 2M).
+    pub connectivity: usize,
+    /// ef at construction.
+    pub expansion_add: usize,
+    /// ef at search (USearch raises it to k when k is larger).
+    pub expansion_search: usize,
+    /// Vector storage.
+    pub storage: Storage,
+    /// Capacity reserved at creation.
+    pub capacity: usize,
+    /// Batches at least this large are added from rayon tasks (not deterministic).
+    pub parallel_batch: usize,
+}
+
+impl Default for UsearchParams {
+    fn default() -> Self {
+        Self {
+            connectivity: 16,
+            expansion_add: 128,
+            expansion_search: 64,
+            storage: Storage::F16,
+            capacity: 1024,
+            parallel_batch: 4096,
+        }
+    }
+}
+
+/// The approximate backend on USearch (see the module doc).
+pub struct UsearchIndex {
+    dim: usize,
+    params: UsearchParams,
+    index: Index,
+    len: usize,
+}
+
+impl std::fmt::Debug for UsearchIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("UsearchIndex")
+            .field("dim", &self.dim)
+            .field("len", &self.len)
+            .field("params", &self.params)
+            .finish()
+    }
+}
+
+/// Keep the augmented vectors' norm a hair under 1 (as for hnsw_rs), so rounding never makes
+/// an inner product exceed 1.
+const UNIT: f64 = 1.0 - 1e-6;
+
+impl UsearchIndex {
+    /// An empty index of vectors of width `dim` (norm ≤ 1).
+    pub fn new(dim: usize, params: UsearchParams) -> Result<Self, UsearchError> {
+        let options = IndexOptions {
+            dimensions: dim + 1,
+            metric: MetricKind::IP,
+            quantization: match params.storage {
+                Storage::F16 => ScalarKind::F16,
+                Storage::F32 => ScalarKind::F32,
+            },
+            connectivity: params.connectivity,
+            expansion_add: params.expansion_add,
+            expansion_search: params.expansion_search,
+            multi: false,
+        };
+        let index = Index::new(&options).map_err(|e| UsearchError::Create {
+            dimensions: dim + 1,
+            message: e.to_string(),
+        })?;
+        let this = Self {
+            dim,
+            params,
+            index,
+            len: 0,
+        };
+        this.reserve(params.capacity.max(16))?;
+        Ok(this)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> UsearchParams {
+        self.params
+    }
+
+    /// Bytes the library holds for this index (graph, vectors, key map).
+    pub fn memory_usage(&self) -> usize {
+        self.index.memory_usage()
+    }
+
+    fn reserve(&self, capacity: usize) -> Result<(), UsearchError> {
+        let threads = rayon::current_num_threads().max(1);
+        self.index
+            .reserve_capacity_and_threads(capacity, threads)
+            .map_err(|e| UsearchError::Reserve {
+                capacity,
+                message: e.to_string(),
+            })
+    }
+
+    /// Make room for `more` vectors (doubling).
+    fn grow(&mut self, more: usize) {
+        let need = self.index.size() + more;
+        if need > self.index.capacity() {
+            let cap = need.max(2 * self.index.capacity());
+            // An allocation failure here is out-of-memory: there is no way to store the vector.
+            if let Err(e) = self.reserve(cap) {
+                panic!("{e}");
+            }
+        }
+    }
+
+    /// `[x, √(1 − |x|²)]`, normalised (norm `UNIT`).
+    fn augment(&self, x: &[f32], out: &mut Vec<f32>) {
+        assert_eq!(x.len(), self.dim, "vector width");
+        let n2: f64 = x.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
+        let tail = (1.0 - n2).max(0.0).sqrt();
+        let norm = (n2 + tail * tail).sqrt().max(1e-30);
+        out.clear();
+        out.extend(x.iter().map(|&v| (f64::from(v) / norm * UNIT) as f32));
+        out.push((tail / norm * UNIT) as f32);
+    }
+
+    /// The query `[q/|q|, 0]` and `|q|` (`None` for a zero query).
+    fn query(&self, q: &[f32]) -> Option<(Vec<f32>, f64)> {
+        let qn = q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
+        if qn <= 0.0 {
+            return None;
+        }
+        let mut qa: Vec<f32> = q.iter().map(|&v| (f64::from(v) / qn * UNIT) as f32).collect();
+        qa.push(0.0);
+        Some((qa, qn))
+    }
+
+    fn results(&self, m: usearch::ffi::Matches, qn: f64) -> Vec<(u32, f32)> {
+        let scale = qn / (UNIT * UNIT);
+        let mut out: Vec<(u32, f32)> = m
+            .keys
+            .iter()
+            .zip(&m.distances)
+            .map(|(&key, &d)| (key as u32, ((1.0 - f64::from(d)) * scale) as f32))
+            .collect();
+        out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        out
+    }
+
+    fn add_one(&self, id: u32, a: &[f32]) {
+        // The capacity was reserved and the width checked, so an error is a broken invariant
+        // (a duplicate key in a non-multi index).
+        if let Err(e) = self.index.add(u64::from(id), a) {
+            panic!("usearch add {id}: {e}");
+        }
+    }
+}
+
+impl VectorIndex for UsearchIndex {
+    fn insert(&mut self, id: u32, v: &[f32]) {
+        self.grow(1);
+        let mut a = Vec::with_capacity(self.dim + 1);
+        self.augment(v, &mut a);
+        self.add_one(id, &a);
+        self.len += 1;
+    }
+
+    fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
+        self.grow(items.len());
+        if items.len() < self.params.parallel_batch {
+            let mut a = Vec::with_capacity(self.dim + 1);
+            for &(id, v) in items {
+                self.augment(v, &mut a);
+                self.add_one(id, &a);
+            }
+        } else {
+            let this = &*self;
+            items.par_iter().for_each_init(Vec::new, |a, &(id, v)| {
+                this.augment(v, a);
+                this.add_one(id, a);
+            });
+        }
+        self.len += items.len();
+    }
+
+    fn tombstone(&mut self, id: u32) {
+        // Removing an absent key is not an error worth surfacing: the id is not returned either way.
+        let _ = self.index.remove(u64::from(id));
+    }
+
+    fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {
+        if self.len == 0 || k == 0 {
+            return Vec::new();
+        }
+        let Some((qa, qn)) = self.query(q) else {
+            return Vec::new();
+        };
+        match self.index.search(&qa, k) {
+            Ok(m) => self.results(m, qn),
+            // The width is checked by `query`'s construction; USearch fails only on allocation.
+            Err(e) => panic!("usearch search: {e}"),
+        }
+    }
+
+    fn search_filtered(&self, q: &[f32], k: usize, keep: &(dyn Fn(u32) -> bool + Sync)) -> Vec<(u32, f32)> {
+        if self.len == 0 || k == 0 {
+            return Vec::new();
+        }
+        let Some((qa, qn)) = self.query(q) else {
+            return Vec::new();
+        };
+        match self.index.filtered_search(&qa, k, |key| keep(key as u32)) {
+            Ok(m) => self.results(m, qn),
+            Err(e) => panic!("usearch filtered search: {e}"),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn is_exact(&self) -> bool {
+        false
+    }
+
+    fn similarity_tolerance(&self) -> f32 {
+        match self.params.storage {
+            // Both operands rounded to f16 (relative 2⁻¹¹ each) on unit vectors: ≤ 2·2⁻¹¹ ≈ 9.8e-4,
+            // doubled for the accumulation; times |q| ≤ 1.
+            Storage::F16 => 2e-3,
+            Storage::F32 => 1e-5,
+        }
+    }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.memory_usage())
+    }
+}
