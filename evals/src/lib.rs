@@ -13,6 +13,8 @@
 //! | [`planes`] | the scenario's `[planes]` table: serial or accelerator plane per seam |
 //! | [`replay`] | a readable per-cycle account from a trace |
 //! | [`checkpoint`] | save, load and inspect a complete agent |
+//! | [`stats`] | mean, IQM, bootstrap CIs, trend slopes, probability of improvement |
+//! | [`experiments`] | the paper's experiments (`xmmm experiment`) |
 //! | [`fuzzing`] | fuzz target bodies (the `fuzz/` targets and the bounded test run) |
 //!
 //! Architecture invariant: `evals` is the only crate that prints, draws, or reads the command
@@ -20,6 +22,7 @@
 
 pub mod checkpoint;
 pub mod error;
+pub mod experiments;
 pub mod fuzzing;
 pub mod metrics;
 pub mod navigation;
@@ -29,6 +32,7 @@ pub mod plots;
 pub mod replay;
 pub mod run;
 pub mod scenario;
+pub mod stats;
 pub mod trace;
 
 pub use error::EvalError;

@@ -84,6 +84,8 @@ enum Command {
     },
     /// Print every model parameter with its default, range and source in the paper.
     Params,
+    /// Run one of the paper's experiments over seeds, with statistics (`--list` lists them).
+    Experiment(xmmm_evals::experiments::cli::ExperimentArgs),
 }
 
 fn main() -> ExitCode {
@@ -144,6 +146,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             print_params();
             Ok(())
         }
+        Command::Experiment(args) => Ok(xmmm_evals::experiments::cli::run(&args, &mut std::io::stdout().lock())?),
     }
 }
 

@@ -11,7 +11,7 @@ use serde::Serialize;
 use xmmm_core::motion::ActionSource;
 
 use crate::error::EvalError;
-use crate::run::{CycleView, Run};
+use crate::run::{CycleView, Observer, Run};
 
 /// How the trials are run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -64,6 +64,16 @@ pub struct NavTrial {
 
 /// Run the protocol on `run` (which keeps its agent and world between trials).
 pub fn navigation_trials(run: &mut Run, protocol: &Protocol) -> Result<Vec<NavTrial>, EvalError> {
+    navigation_trials_observed(run, protocol, &mut |_: &CycleView<'_>| Ok(()))
+}
+
+/// [`navigation_trials`], with `extra` seeing every cycle of the trials and meals (an
+/// experiment's own measurements).
+pub fn navigation_trials_observed(
+    run: &mut Run,
+    protocol: &Protocol,
+    extra: &mut dyn Observer,
+) -> Result<Vec<NavTrial>, EvalError> {
     let hunger = run
         .agent()
         .drive_index("hunger")
@@ -102,13 +112,13 @@ pub fn navigation_trials(run: &mut Run, protocol: &Protocol) -> Result<Vec<NavTr
                 if v.record.rbp.is_some_and(|e| e.drive == hunger) || v.record.drives[hunger].satiation_event {
                     done = true;
                 }
-                Ok(())
+                extra.on_cycle(v)
             })?;
         }
         run.tutor_mut().set_enabled(true);
         trial.success = done;
         if done {
-            run.run(protocol.meal_cycles, &mut |_: &CycleView<'_>| Ok(()))?;
+            run.run(protocol.meal_cycles, extra)?;
         }
         out.push(trial);
     }

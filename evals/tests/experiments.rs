@@ -1,0 +1,142 @@
+//! Every implemented experiment of `xmmm experiment` at reduced size (`Size::Quick`, few
+//! seeds): it runs, writes its outputs, computes each pass criterion, and each verdict is the
+//! one pinned here. A criterion the model as implemented does not meet is pinned as failing
+//! with a FIXME naming the observed cause (docs/experiments.md has the figures), so that a
+//! change that makes it hold fails here and is noticed — then the pin becomes the real
+//! assertion. Nothing here is timed.
+
+use xmmm_evals::experiments::{Config, Report, Size, find, registry};
+
+fn quick(name: &str, seeds: usize) -> Report {
+    let info = find(name).unwrap_or_else(|| panic!("{name} is registered"));
+    assert!(info.implemented(), "{name} is implemented");
+    let dir = std::env::temp_dir().join(format!("xmmm-experiment-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut config = Config::new(seeds, Size::Quick);
+    config.out = Some(dir.clone());
+    let report = info.execute(&config).unwrap_or_else(|e| panic!("{name} runs: {e}"));
+    for f in ["summary.json", "summary.csv", "criteria.csv"] {
+        assert!(dir.join(f).is_file(), "{name} wrote {f}");
+    }
+    assert_eq!(
+        std::fs::read_dir(dir.join("seeds")).map(|d| d.count()).unwrap_or(0),
+        seeds,
+        "{name}: one JSON per seed"
+    );
+    assert!(!report.plots.is_empty(), "{name} drew plots");
+    assert!(!report.criteria.is_empty(), "{name} has criteria");
+    assert!(
+        !report.metrics.is_empty() && report.metrics.iter().all(|m| m.n > 0),
+        "{name}: metrics"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("{}", xmmm_evals::experiments::render(&report));
+    report
+}
+
+/// Assert each criterion's verdict (by position) and that `passed` follows from them.
+fn pin(report: &Report, verdicts: &[bool]) {
+    let got: Vec<bool> = report.criteria.iter().map(|c| c.held).collect();
+    assert_eq!(
+        got,
+        verdicts,
+        "{}: verdicts changed — update the pins and docs/experiments.md\n{}",
+        report.experiment,
+        xmmm_evals::experiments::render(report)
+    );
+    assert_eq!(report.passed, verdicts.iter().all(|v| *v));
+}
+
+#[test]
+fn the_registry_lists_every_issue_experiment_and_marks_the_missing_ones() {
+    let names: Vec<&str> = registry().iter().map(|e| e.name).collect();
+    for n in [
+        "navigation",
+        "problem-solving",
+        "fear",
+        "bonding-dominant",
+        "bonding-naturalistic",
+        "lesion",
+        "focus-clamp",
+        "generalisation-urgency",
+        "drive-constraints",
+        "rbp-delay",
+        "cycle-rate",
+    ] {
+        assert!(names.contains(&n), "{n} listed");
+    }
+    let mut out = Vec::new();
+    let args = xmmm_evals::experiments::cli::ExperimentArgs {
+        name: None,
+        list: true,
+        seeds: None,
+        first_seed: 1,
+        out: None,
+        force: false,
+        quick: false,
+        no_plots: false,
+    };
+    xmmm_evals::experiments::cli::run(&args, &mut out).expect("lists");
+    let text = String::from_utf8(out).expect("utf-8");
+    for e in registry() {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(e.name))
+            .expect("a line per experiment");
+        assert_eq!(line.contains("[not implemented]"), !e.implemented(), "{line}");
+    }
+}
+
+#[test]
+fn rbp_delay_is_a_step_not_an_exponential() {
+    let r = quick("rbp-delay", 3);
+    pin(&r, &[true, true, true]);
+}
+
+#[test]
+fn navigation_trends_and_if_gradient() {
+    let r = quick("navigation", 3);
+    // FIXME(core): tutor time does not fall (slope CI includes 0) and the free-running arm's
+    // hunger trials show no trend: RBP credits only the last K_TB = 5 cycles before eating
+    // (no secondary reinforcement by default), so the agent's own partial matches rarely
+    // carry it to food unaided and the tutor finishes most routes (see evals/tests/learning.rs
+    // and docs/experiments.md). Time-to-reward, path length and the IF gradient hold.
+    pin(&r, &[true, true, false, false, false, true]);
+}
+
+#[test]
+fn problem_solving_search_after_the_button_moves() {
+    let r = quick("problem-solving", 3);
+    // FIXME(core): after the switch the trained agent executes many stored candidates
+    // (directed threading runs) but rarely presses the new button within the limit: the
+    // stored candidates are route fragments toward the old button and no association couples
+    // "button panel" with "try another button" (docs/experiments.md).
+    pin(&r, &[false, false, false]);
+}
+
+#[test]
+fn fear_acquired_phobia_and_extinction() {
+    let r = quick("fear", 3);
+    // FIXME(core): conditioning leaves one merged pain-tagged association whose recall does
+    // not reach the sight pose (no S-match, AS on sight ≈ 0), so acquired fear shows neither
+    // elevated AS on sight nor avoidance, and its IF decays only passively (Eq. 15 per 600
+    // cycles). Phobia seeding and the phobia's resistance to extinction hold.
+    pin(&r, &[false, false, true, true, false]);
+}
+
+#[test]
+fn drive_constraints_gustatory_delay_and_inhibition() {
+    let r = quick("drive-constraints", 3);
+    // FIXME(core): with the 20 s gustatory delay the agent still returns to food about twice
+    // per window (the delay only postpones the rise; after it the tutor brings the agent back
+    // to an unfinished meal); without the delay it returns more often, but the CI over three
+    // seeds includes 0.5. The thirst→hunger inhibition holds.
+    pin(&r, &[false, true]);
+}
+
+#[test]
+fn cycle_rate_falls_with_database_size() {
+    let r = quick("cycle-rate", 1);
+    // Only the criteria's computation is asserted: the verdicts are wall-clock figures.
+    assert_eq!(r.criteria.len(), 2);
+}
