@@ -336,10 +336,10 @@ pub fn pairs_bootstrap_slope(x: &[f64], y: &[f64], bootstrap: &Bootstrap) -> Opt
     let (mut bx, mut by) = (vec![0.0; x.len()], vec![0.0; y.len()]);
     let stats = (0..bootstrap.reps)
         .filter_map(|_| {
-            for i in 0..x.len() {
+            for (a, b) in bx.iter_mut().zip(by.iter_mut()) {
                 let k = draw(&mut rng, x.len());
-                bx[i] = x[k];
-                by[i] = y[k];
+                *a = x[k];
+                *b = y[k];
             }
             ols(&bx, &by).map(|f| f.slope)
         })

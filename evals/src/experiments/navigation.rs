@@ -316,7 +316,11 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         }
         let cells: Vec<Vec<Option<f64>>> = sum
             .iter()
-            .map(|row| row.iter().map(|&(s, k)| (k > 0).then(|| s / k as f64)).collect())
+            .map(|row| {
+                row.iter()
+                    .map(|&(s, k)| (k > 0).then_some(s / k.max(1) as f64))
+                    .collect()
+            })
             .collect();
         figures::arena_heatmap(
             &out.join("if_over_arena.png"),

@@ -160,7 +160,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         means.push(m);
         if (lag as u64) <= k {
             let ci = b.ci(g, stats::mean);
-            let pos = ci.is_some_and(|i| i.above_zero() || (i.low > 0.0));
+            let pos = ci.is_some_and(|i| i.above_zero());
             inside_ok &= pos;
             inside_obs.push(format!("{lag}: {m:.4}"));
         } else {
