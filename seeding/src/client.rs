@@ -1,0 +1,165 @@
+//! FM clients behind one trait ([`FmClient`]): each answers a curriculum [`Query`] with
+//! triples. Implemented by the OpenAI-compatible HTTP client ([`crate::openai`]) and the local
+//! zero-shot source ([`ZeroShot`]); the file source ([`crate::triple::read_triple_file`])
+//! supplies triples without queries.
+
+use crate::curriculum::{Curriculum, Query};
+use crate::embed::{TextEmbedder, cosine};
+use crate::error::FmError;
+use crate::triple::Triple;
+
+/// Counters a client keeps: what was asked and what became of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ClientStats {
+    /// Queries asked.
+    pub queries: u64,
+    /// Queries answered with valid triples.
+    pub answered: u64,
+    /// HTTP attempts made (including retries).
+    pub attempts: u64,
+    /// Retries after a timeout, transport error, 429 or 5xx.
+    pub retries: u64,
+    /// Queries that failed by timeout.
+    pub timeouts: u64,
+    /// Queries that failed on transport or HTTP status.
+    pub http_errors: u64,
+    /// Responses rejected as invalid JSON.
+    pub invalid_json: u64,
+    /// Responses rejected as truncated.
+    pub truncated: u64,
+    /// Responses rejected as not matching the schema.
+    pub wrong_schema: u64,
+    /// Triples received.
+    pub triples: u64,
+}
+
+impl ClientStats {
+    /// Count a query's result.
+    pub fn count(&mut self, result: &Result<Vec<Triple>, FmError>) {
+        self.queries += 1;
+        match result {
+            Ok(t) => {
+                self.answered += 1;
+                self.triples += t.len() as u64;
+            }
+            Err(FmError::Timeout { .. }) => self.timeouts += 1,
+            Err(FmError::Transport { .. } | FmError::Http { .. }) => self.http_errors += 1,
+            Err(FmError::InvalidJson { .. } | FmError::TooLarge { .. }) => self.invalid_json += 1,
+            Err(FmError::Truncated { .. }) => self.truncated += 1,
+            Err(FmError::WrongSchema { .. }) => self.wrong_schema += 1,
+            Err(FmError::Config(_) | FmError::Model(_)) => {}
+        }
+    }
+}
+
+/// A foundation-model client: one required method.
+pub trait FmClient {
+    /// The triples the model gives for one query (all or nothing).
+    fn ask(&mut self, query: &Query, curriculum: &Curriculum) -> Result<Vec<Triple>, FmError>;
+
+    /// The source's name for provenance (`openai:http://…`, `minilm`).
+    fn source(&self) -> String;
+
+    /// The counters so far.
+    fn stats(&self) -> ClientStats {
+        ClientStats::default()
+    }
+}
+
+/// What querying a curriculum produced.
+#[derive(Debug, Default)]
+pub struct Collected {
+    /// Triples with the id of the query that produced them.
+    pub triples: Vec<(String, Triple)>,
+    /// Failed queries with their errors.
+    pub failures: Vec<(String, FmError)>,
+}
+
+/// Ask every query of `curriculum`; `progress(done, total)` after each.
+pub fn collect(
+    client: &mut dyn FmClient,
+    curriculum: &Curriculum,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Collected {
+    let queries: Vec<&Query> = curriculum.queries().collect();
+    let mut out = Collected::default();
+    for (i, q) in queries.iter().enumerate() {
+        match client.ask(q, curriculum) {
+            Ok(ts) => out.triples.extend(ts.into_iter().map(|t| (q.id.clone(), t))),
+            Err(e) => out.failures.push((q.id.clone(), e)),
+        }
+        progress(i + 1, queries.len());
+    }
+    out
+}
+
+/// The zero-shot source: for each query, rank the world's actions by the embedding similarity
+/// of their descriptions to the query's described outcome (its goal, read in its context)
+/// and answer with the best one. Confidence grows with the margin over the runner-up.
+pub struct ZeroShot {
+    embedder: Box<dyn TextEmbedder>,
+    stats: ClientStats,
+}
+
+impl ZeroShot {
+    /// Over an embedder (MiniLM).
+    pub fn new(embedder: Box<dyn TextEmbedder>) -> Self {
+        Self {
+            embedder,
+            stats: ClientStats::default(),
+        }
+    }
+
+    /// Every action with its score for a query, best first.
+    pub fn rank(
+        &mut self,
+        query: &Query,
+        curriculum: &Curriculum,
+    ) -> Result<Vec<(xmmm_core::world::MotorAction, f32)>, FmError> {
+        // "What would relieve this?" read as the goal in its context.
+        let goal = format!("to get {}, when {}", query.goal, query.context);
+        let descs: Vec<&str> = curriculum.actions.iter().map(|a| a.description.as_str()).collect();
+        let g = self.embedder.embed(&[goal.as_str()])?;
+        let a = self.embedder.embed(&descs)?;
+        let mut ranked: Vec<_> = curriculum
+            .actions
+            .iter()
+            .zip(&a)
+            .map(|(aw, e)| (aw.action, cosine(&g[0], e)))
+            .collect();
+        ranked.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+        Ok(ranked)
+    }
+}
+
+impl FmClient for ZeroShot {
+    fn ask(&mut self, query: &Query, curriculum: &Curriculum) -> Result<Vec<Triple>, FmError> {
+        let r = self.rank(query, curriculum).map(|ranked| {
+            let (best, s0) = ranked[0];
+            let s1 = ranked.get(1).map_or(0.0, |r| r.1);
+            let desc = curriculum
+                .actions
+                .iter()
+                .find(|a| a.action == best)
+                .map_or(best.description().to_string(), |a| a.description.clone());
+            vec![Triple {
+                context: query.context.clone(),
+                action: desc,
+                outcome: query.goal.clone(),
+                confidence: (0.3 + 5.0 * (s0 - s1)).clamp(0.3, 0.9),
+                valence: Some(1.0),
+                percepts: query.percepts.clone(),
+            }]
+        });
+        self.stats.count(&r);
+        r
+    }
+
+    fn source(&self) -> String {
+        format!("{}-zero-shot", self.embedder.name())
+    }
+
+    fn stats(&self) -> ClientStats {
+        self.stats
+    }
+}
