@@ -17,7 +17,6 @@
 //! slopes; ρ's CI lies below zero (IF rises toward the reward).
 
 use serde::Serialize;
-use serde_json::json;
 use xmmm_core::AssociationId;
 
 use super::figures::{self, Axes, Series};
@@ -257,7 +256,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     );
     report.per_seed = results
         .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_else(|_| json!(null))))
+        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
         .collect();
 
     if let (Some(out), true) = (&config.out, config.plots) {
