@@ -1,0 +1,611 @@
+//! The command-line side of the benchmarks: arguments, progress, and the files written
+//! (CSV, JSON, markdown summary, PNG plots) for `xmmm bench retrieval`, `xmmm bench loop`
+//! and `xmmm scale`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand};
+
+use super::cycle::{BUDGET_MS, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
+use super::data::{ExperienceModel, Recording, record_experience};
+use super::machine::{cpu_description, measure_bandwidth, total_memory_bytes};
+use super::peers::{PeerRatio, ratios, run_peers, setup};
+use super::report::{LogPlot, Series, draw, fmt, write_csv, write_json};
+use super::retrieval::{AnnRow, RetrievalConfig, RetrievalReport, run_retrieval};
+use super::scale::{Fit, ScaleConfig, ScaleRow, run_scale};
+use crate::error::EvalError;
+
+/// `xmmm bench …`.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Candidate retrieval per |A| and arm: latency, QPS, recall, certificates, agreement,
+    /// build and insert rates, bytes per association; optional peers (hnswlib, FAISS).
+    Retrieval(RetrievalArgs),
+    /// The full logic-loop cycle against |A| for the serial and the hybrid agent.
+    Loop(LoopArgs),
+}
+
+/// Shared settings.
+#[derive(Debug, Clone, Args)]
+pub struct Common {
+    /// Output directory (created; files in it are replaced).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Cycles of the default scenario recorded for the experience model.
+    #[arg(long, default_value_t = 3000)]
+    pub record_cycles: u64,
+    /// Seed of the recording and the generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `xmmm bench retrieval`.
+#[derive(Debug, Clone, Args)]
+pub struct RetrievalArgs {
+    /// Database sizes, comma-separated (1e3 notation allowed).
+    #[arg(long, default_value = "1e3,1e4,1e5,1e6")]
+    pub sizes: String,
+    /// Queries per size and arm.
+    #[arg(long, default_value_t = 300)]
+    pub queries: usize,
+    /// Arms (comma-separated; default all available).
+    #[arg(long)]
+    pub arms: Option<String>,
+    /// Associations inserted one by one with queries interleaved, per arm.
+    #[arg(long, default_value_t = 2000)]
+    pub inserts: usize,
+    /// The index-level ef sweep (and the peers) runs at sizes up to this.
+    #[arg(long, default_value = "1e6")]
+    pub ann_max: String,
+    /// Run hnswlib and FAISS on the same data (installs them into ~/.cache/xmmm-peers).
+    #[arg(long)]
+    pub peers: bool,
+    /// Shared settings.
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `xmmm bench loop`.
+#[derive(Debug, Clone, Args)]
+pub struct LoopArgs {
+    /// Database sizes, comma-separated.
+    #[arg(long, default_value = "1e3,1e4,1e5,1e6")]
+    pub sizes: String,
+    /// Timed cycles per size and agent.
+    #[arg(long, default_value_t = 300)]
+    pub cycles: usize,
+    /// Shared settings.
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `xmmm scale`.
+#[derive(Debug, Clone, Args)]
+pub struct ScaleArgs {
+    /// |A| at each stage, comma-separated.
+    #[arg(long, default_value = "3e3,1e4,3e4,1e5,3e5,1e6")]
+    pub stages: String,
+    /// Real cycles lived per stage.
+    #[arg(long, default_value_t = 200)]
+    pub cycles: u64,
+    /// Shared settings.
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// Parse "1e3,10000,2.5e5" into sizes.
+pub fn parse_sizes(s: &str) -> Result<Vec<usize>, EvalError> {
+    s.split(',')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && *v >= 1.0)
+                .map(|v| v.round() as usize)
+                .ok_or_else(|| EvalError::Scenario {
+                    file: "--sizes".into(),
+                    line: 0,
+                    message: format!("not a size: {p:?}"),
+                })
+        })
+        .collect()
+}
+
+fn out_dir(c: &Common, kind: &str) -> Result<PathBuf, EvalError> {
+    let dir = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("bench-{kind}")));
+    std::fs::create_dir_all(&dir).map_err(|source| EvalError::Write {
+        path: dir.clone(),
+        source,
+    })?;
+    Ok(dir)
+}
+
+fn record(c: &Common) -> Result<(Recording, ExperienceModel), EvalError> {
+    if !c.quiet {
+        eprintln!("recording {} cycles of the default scenario …", c.record_cycles);
+    }
+    let rec = record_experience(c.record_cycles, c.seed)?;
+    let model = ExperienceModel::fit(&rec.db)?;
+    if !c.quiet {
+        eprintln!(
+            "recorded |A| = {} (d = {}), duplicates {:.1} %, nearest-distinct distance {:.3}",
+            rec.db.len(),
+            rec.db.width(),
+            100.0 * model.duplicate_fraction,
+            model.nn_distance
+        );
+    }
+    Ok((rec, model))
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), EvalError> {
+    std::fs::write(path, text).map_err(|source| EvalError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Run `xmmm bench …`.
+pub fn bench(cmd: BenchCommand) -> Result<(), EvalError> {
+    match cmd {
+        BenchCommand::Retrieval(a) => retrieval(a),
+        BenchCommand::Loop(a) => bench_loop(a),
+    }
+}
+
+/// `xmmm bench retrieval`.
+pub fn retrieval(a: RetrievalArgs) -> Result<(), EvalError> {
+    let dir = out_dir(&a.common, "retrieval")?;
+    let cfg = RetrievalConfig {
+        sizes: parse_sizes(&a.sizes)?,
+        queries: a.queries.max(1),
+        inserts: a.inserts,
+        arms: a
+            .arms
+            .as_deref()
+            .map(|s| s.split(',').map(|x| x.trim().to_string()).collect())
+            .unwrap_or_default(),
+        ann_max: parse_sizes(&a.ann_max)?.first().copied().unwrap_or(0),
+        seed: a.common.seed,
+        progress: !a.common.quiet,
+        ..RetrievalConfig::default()
+    };
+    let python = if a.peers { Some(setup()?) } else { None };
+    let (_, model) = record(&a.common)?;
+    let bw = measure_bandwidth(1 << 30, 3);
+    if !a.common.quiet {
+        eprintln!(
+            "read bandwidth: {:.1} GB/s one thread, {:.1} GB/s all cores",
+            bw.one_thread_gbs, bw.all_cores_gbs
+        );
+    }
+    let peer_errors = std::cell::RefCell::new(Vec::new());
+    let export = |n: usize, base: &[Vec<f32>], q: &[Vec<f32>], t: &[Vec<(u32, f32)>], p: &[u32]| -> Vec<AnnRow> {
+        let Some(py) = &python else { return Vec::new() };
+        let d = dir.join("peers").join(format!("n{n}"));
+        match run_peers(
+            py,
+            &d,
+            base,
+            q,
+            t,
+            p,
+            &cfg.ef_sweep,
+            cfg.hnsw.max_connections,
+            cfg.hnsw.ef_construction,
+        ) {
+            Ok(rows) => {
+                // The exported arrays are large; keep only the results.
+                for f in [
+                    "base.npy",
+                    "queries.npy",
+                    "truth_ids.npy",
+                    "truth_sims.npy",
+                    "probes.npy",
+                ] {
+                    let _ = std::fs::remove_file(d.join(f));
+                }
+                rows
+            }
+            Err(e) => {
+                peer_errors.borrow_mut().push(format!("n={n}: {e}"));
+                Vec::new()
+            }
+        }
+    };
+    let report = run_retrieval(&cfg, &model, bw, Some(&export));
+    for e in peer_errors.borrow().iter() {
+        eprintln!("warning: peers: {e}");
+    }
+    let pr = ratios(&report.ann, &[0.9, 0.95, 0.99]);
+    write_retrieval(&dir, &report, &pr)?;
+    println!("{}", retrieval_markdown(&report, &pr));
+    println!("written to {}", dir.display());
+    Ok(())
+}
+
+/// Write the retrieval report's files into `dir`.
+pub fn write_retrieval(dir: &Path, r: &RetrievalReport, pr: &[PeerRatio]) -> Result<(), EvalError> {
+    write_json(&dir.join("retrieval.json"), &(r, pr))?;
+    write_csv(&dir.join("retrieval.csv"), &r.rows)?;
+    write_csv(&dir.join("scan.csv"), &r.scans)?;
+    write_csv(&dir.join("ann.csv"), &r.ann)?;
+    write_csv(&dir.join("peers_ratio.csv"), pr)?;
+    write_text(&dir.join("summary.md"), &retrieval_markdown(r, pr))?;
+    let text = crate::plots::fonts_available();
+    let mut arms: Vec<String> = r.rows.iter().map(|x| x.arm.clone()).collect();
+    arms.dedup();
+    arms.sort();
+    arms.dedup();
+    let series = arms
+        .iter()
+        .map(|a| Series {
+            label: a.clone(),
+            points: r
+                .rows
+                .iter()
+                .filter(|x| &x.arm == a)
+                .map(|x| (x.size as f64, x.p50_us))
+                .collect(),
+            dashed: false,
+        })
+        .collect();
+    draw(
+        &dir.join("retrieval_latency.png"),
+        &LogPlot {
+            title: "candidate retrieval p50 latency against |A| (directed, k = 10)",
+            x_label: "|A| (associations)",
+            y_label: "p50 latency (µs)",
+            series,
+            hlines: vec![("2 ms target (NAI p99 at 10^7)".into(), 2000.0)],
+            marks: Vec::new(),
+            log_x: true,
+        },
+        text,
+    )?;
+    let largest = r.ann.iter().map(|x| x.size).max();
+    if let Some(n) = largest {
+        let mut libs: Vec<String> = r.ann.iter().filter(|x| x.size == n).map(|x| x.lib.clone()).collect();
+        libs.dedup();
+        let series = libs
+            .iter()
+            .map(|l| Series {
+                label: format!("{l} (n = {n})"),
+                points: r
+                    .ann
+                    .iter()
+                    .filter(|x| x.size == n && &x.lib == l)
+                    .map(|x| (x.recall10.max(1e-3), x.p50_us))
+                    .collect(),
+                dashed: l != "xmmm hnsw_rs",
+            })
+            .collect();
+        draw(
+            &dir.join("recall_latency.png"),
+            &LogPlot {
+                title: "index level: p50 latency against recall@10 (ef sweep)",
+                x_label: "recall@10",
+                y_label: "p50 latency (µs, one thread)",
+                series,
+                hlines: Vec::new(),
+                marks: Vec::new(),
+                log_x: false,
+            },
+            text,
+        )?;
+    }
+    Ok(())
+}
+
+/// The retrieval report as markdown.
+pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "## Retrieval benchmark\n");
+    let _ = writeln!(
+        s,
+        "Machine: {} ({:.0} GiB). Read bandwidth in this run: {:.1} GB/s one thread, {:.1} GB/s all cores.",
+        r.machine,
+        total_memory_bytes() as f64 / (1u64 << 30) as f64,
+        r.bandwidth.one_thread_gbs,
+        r.bandwidth.all_cores_gbs
+    );
+    let _ = writeln!(
+        s,
+        "Data: {} recorded associations (d = {}, {:.1} % exact repeats), the rest generated from them. \
+         Intrinsic dimension of the recorded data: TwoNN {:.1}, PCA-95 % {} of {}.\n",
+        r.recorded,
+        r.width,
+        100.0 * r.recorded_duplicates,
+        r.id_recorded.two_nn,
+        r.id_recorded.pca95,
+        r.id_recorded.width
+    );
+    let _ = writeln!(s, "| \\|A\\| | TwoNN | PCA-95 % |\n|---|---|---|");
+    for (n, id) in &r.id_by_size {
+        let _ = writeln!(s, "| {n} | {:.1} | {} |", id.two_nn, id.pca95);
+    }
+    let _ = writeln!(
+        s,
+        "\nQueries: {} per size, directed (prime-drive filter), CS scale {}, IF floor {}, k = {}.\n",
+        r.config.queries, r.config.cs_scale, r.config.min_impact, r.config.k
+    );
+    let _ = writeln!(
+        s,
+        "| \\|A\\| | arm | p50 µs | p99 µs | q/s 1 thr | q/s all | recall@k | agree | self-reach | certified | fallback | build s | inserts/s | p99 µs under inserts | B/assoc (anch+emb+graph+meta) | fits in 20 GiB |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for x in &r.rows {
+        let b = x.bytes;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} ({}+{}+{}+{}) | {} |",
+            x.size,
+            x.arm,
+            fmt(Some(x.p50_us)),
+            fmt(Some(x.p99_us)),
+            fmt(Some(x.qps_one)),
+            fmt(x.qps_all),
+            x.recall,
+            x.agreement,
+            x.self_reach,
+            x.certified,
+            x.fallbacks,
+            fmt(Some(x.build_s)),
+            fmt(Some(x.insert_per_s)),
+            fmt(Some(x.insert_query_p99_us)),
+            fmt(Some(x.bytes_total)),
+            fmt(Some(b.anchors)),
+            fmt(Some(b.embeddings)),
+            fmt(Some(b.index_graph)),
+            fmt(Some(b.metadata)),
+            fmt(Some(x.max_fit)),
+        );
+    }
+    for (a, why) in &r.unavailable {
+        let _ = writeln!(s, "| all | {a} | not available: {why} |||||||||||||||");
+    }
+    let _ = writeln!(
+        s,
+        "\nFull undirected exact scan (every row: anchor, IF, decay period, CS):\n\n| \\|A\\| | MB/query | ms 1 thr | ms all | GB/s 1 thr | GB/s all | % of bandwidth 1 thr | % all |\n|---|---|---|---|---|---|---|---|"
+    );
+    for x in &r.scans {
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {} | {} | {:.1} | {:.1} | {:.0} % | {:.0} % |",
+            x.size,
+            x.bytes_per_query / 1e6,
+            fmt(Some(x.one_thread_ms)),
+            fmt(Some(x.all_cores_ms)),
+            x.one_thread_gbs,
+            x.all_cores_gbs,
+            x.one_thread_pct,
+            x.all_cores_pct
+        );
+    }
+    if !r.ann.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nIndex level (distinct anchors, inner product, k = 10, M = {}, ef_construction = {}):\n\n| n | library | ef | recall@10 | p50 µs | p99 µs | q/s 1 thr | q/s all | build s | B/point | self-reach |\n|---|---|---|---|---|---|---|---|---|---|---|",
+            r.config.hnsw.max_connections, r.config.hnsw.ef_construction
+        );
+        for x in &r.ann {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.4} | {} | {} | {} | {} | {} | {} | {:.3} |",
+                x.size,
+                x.lib,
+                x.ef,
+                x.recall10,
+                fmt(Some(x.p50_us)),
+                fmt(Some(x.p99_us)),
+                fmt(Some(x.qps_one)),
+                fmt(Some(x.qps_all)),
+                fmt(Some(x.build_s)),
+                fmt(Some(x.bytes_per_point)),
+                x.self_reach
+            );
+        }
+    }
+    if !pr.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nOurs against each peer at equal recall (fastest p50 reaching the recall):\n\n| n | peer | recall ≥ | ours p50 µs | peer p50 µs | ours / peer |\n|---|---|---|---|---|---|"
+        );
+        for x in pr {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                x.size,
+                x.peer,
+                x.recall,
+                fmt(x.ours_p50_us),
+                fmt(x.peer_p50_us),
+                fmt(x.ratio)
+            );
+        }
+    }
+    s
+}
+
+/// `xmmm bench loop`.
+pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
+    let dir = out_dir(&a.common, "loop")?;
+    let cfg = LoopConfig {
+        sizes: parse_sizes(&a.sizes)?,
+        cycles: a.cycles.max(1),
+        seed: a.common.seed,
+        ..LoopConfig::default()
+    };
+    let (rec, model) = record(&a.common)?;
+    let quiet = a.common.quiet;
+    let rows = run_loop(&cfg, &rec, &model, &mut |n| {
+        if !quiet {
+            eprintln!("loop at |A| = {n} …");
+        }
+    })?;
+    write_loop(&dir, &rows, rec.seconds_per_cycle)?;
+    println!("{}", loop_markdown(&rows, rec.seconds_per_cycle));
+    println!("written to {}", dir.display());
+    Ok(())
+}
+
+/// Write the loop benchmark's files.
+pub fn write_loop(dir: &Path, rows: &[LoopRow], world_s: f64) -> Result<(), EvalError> {
+    write_json(&dir.join("loop.json"), &rows)?;
+    write_csv(&dir.join("loop.csv"), rows)?;
+    write_text(&dir.join("summary.md"), &loop_markdown(rows, world_s))?;
+    let series = ["serial", "hybrid"]
+        .iter()
+        .map(|k| Series {
+            label: format!("{k} agent, p50"),
+            points: rows
+                .iter()
+                .filter(|r| r.agent == *k)
+                .map(|r| (r.size as f64, r.p50_ms))
+                .collect(),
+            dashed: false,
+        })
+        .collect();
+    draw(
+        &dir.join("loop.png"),
+        &LogPlot {
+            title: "full logic-loop cycle against |A|",
+            x_label: "|A| (associations)",
+            y_label: "cycle time (ms)",
+            series,
+            hlines: vec![
+                ("paper's 100 ms budget".into(), BUDGET_MS),
+                ("target: hybrid < 10 ms at 10^7".into(), 10.0),
+            ],
+            marks: vec![("paper: 8 ms at 10^4".into(), 1e4, PAPER_MS_AT_1E4)],
+            log_x: true,
+        },
+        crate::plots::fonts_available(),
+    )
+}
+
+/// The loop table as markdown.
+pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "## Logic-loop cycle against |A|\n\nMachine: {}. The world's physics and sensors (not in these figures) cost {:.0} µs per cycle in the recording run.\n",
+        cpu_description(),
+        world_s * 1e6
+    );
+    let _ = writeln!(
+        s,
+        "| \\|A\\| | agent | planes | p50 ms | p99 ms | cycles/s | drives / gut feel / emotion+Linking / retrieval / learning ms | warm-up s | agreement with serial | RSS MB |\n|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for r in rows {
+        let st: Vec<String> = r.stages_ms.iter().map(|v| format!("{v:.3}")).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {:.0} |",
+            r.size,
+            r.agent,
+            r.planes,
+            fmt(Some(r.p50_ms)),
+            fmt(Some(r.p99_ms)),
+            fmt(Some(r.cycles_per_s)),
+            st.join(" / "),
+            fmt(Some(r.warmup_s)),
+            r.agreement,
+            r.rss_mb
+        );
+    }
+    s
+}
+
+/// `xmmm scale`.
+pub fn scale(a: ScaleArgs) -> Result<(), EvalError> {
+    let dir = out_dir(&a.common, "scale")?;
+    let cfg = ScaleConfig {
+        stages: parse_sizes(&a.stages)?,
+        cycles: a.cycles.max(1),
+        seed: a.common.seed,
+        progress: !a.common.quiet,
+        ..ScaleConfig::default()
+    };
+    let (rec, model) = record(&a.common)?;
+    let (rows, fits) = run_scale(&cfg, &rec.resolved, &model)?;
+    write_scale(&dir, &rows, &fits)?;
+    println!("{}", scale_markdown(&rows, &fits));
+    println!("written to {}", dir.display());
+    Ok(())
+}
+
+/// Write the scale run's files.
+pub fn write_scale(dir: &Path, rows: &[ScaleRow], fits: &[Fit]) -> Result<(), EvalError> {
+    write_json(&dir.join("scale.json"), &(rows, fits))?;
+    write_csv(&dir.join("scale.csv"), rows)?;
+    write_text(&dir.join("summary.md"), &scale_markdown(rows, fits))?;
+    let series = ["serial", "hybrid"]
+        .iter()
+        .map(|k| Series {
+            label: format!("{k} agent, p50 step"),
+            points: rows
+                .iter()
+                .filter(|r| r.agent == *k)
+                .map(|r| (r.associations as f64, r.cycle_p50_ms))
+                .collect(),
+            dashed: false,
+        })
+        .collect();
+    draw(
+        &dir.join("scale.png"),
+        &LogPlot {
+            title: "one agent growing in the simulator: cycle time against |A|",
+            x_label: "|A| (associations)",
+            y_label: "agent step (ms)",
+            series,
+            hlines: vec![("paper's 100 ms budget".into(), BUDGET_MS)],
+            marks: vec![("paper: 8 ms at 10^4".into(), 1e4, PAPER_MS_AT_1E4)],
+            log_x: true,
+        },
+        crate::plots::fonts_available(),
+    )
+}
+
+/// The scale run as markdown.
+pub fn scale_markdown(rows: &[ScaleRow], fits: &[Fit]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "## One agent growing (`xmmm scale`)\n\n| agent | \\|A\\| | step p50 ms | loop p50 ms | RSS MB | growth absorbed /s | stored by the agent | simulated s |\n|---|---|---|---|---|---|---|---|"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.0} | {} | {} | {:.0} |",
+            r.agent,
+            r.associations,
+            fmt(Some(r.cycle_p50_ms)),
+            fmt(Some(r.loop_p50_ms)),
+            r.rss_mb,
+            fmt(Some(r.grow_per_s)),
+            r.stored_new,
+            r.simulated_s
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n| agent | fitted exponent of step time (|A| ≥ 10⁴) | |A| log |A| over the same range | log |A| |\n|---|---|---|---|"
+    );
+    for f in fits {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} | {:.3} | {:.3} |",
+            f.agent, f.exponent, f.n_log_n, f.log_n
+        );
+    }
+    s
+}

@@ -1,0 +1,185 @@
+//! `xmmm bench loop`: one full logic-loop cycle (`Agent::step`: sensing, drives, gut feel,
+//! emotions, BSOR, Body Map, Linking, recall and threading, motion, satiation, store) against
+//! |A|, for the serial agent and the hybrid agent (the same agent with the planes this build
+//! has), on the same recorded percepts.
+//!
+//! Both agents start from the recorded agent's end state holding the same benchmark database,
+//! and step through the recorded percept sequence with no tutor, so their decisions can be
+//! compared cycle by cycle (action and its source). The first cycle of each (the hybrid's
+//! index build) is timed apart as the warm-up.
+
+use std::time::Instant;
+
+use serde::Serialize;
+use xmmm_core::world::NoTutor;
+use xmmm_core::{Agent, Planes};
+use xmmm_planes::{HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+
+use super::data::{ExperienceModel, Recording};
+use super::machine::rss_bytes;
+use super::stats::{median, percentile};
+use crate::error::EvalError;
+
+/// The paper's logic-loop budget per cycle, ms.
+pub const BUDGET_MS: f64 = 100.0;
+/// The paper's measured cycle at |A| = 10⁴, ms.
+pub const PAPER_MS_AT_1E4: f64 = 8.0;
+
+/// Settings.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopConfig {
+    /// |A| values.
+    pub sizes: Vec<usize>,
+    /// Timed cycles per size and agent.
+    pub cycles: usize,
+    /// HNSW parameters of the hybrid's NAI.
+    #[serde(skip)]
+    pub hnsw: HnswParams,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        Self {
+            sizes: vec![1_000, 10_000, 100_000, 1_000_000],
+            cycles: 300,
+            hnsw: HnswParams::default(),
+            seed: 1,
+        }
+    }
+}
+
+/// One size × agent.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopRow {
+    /// |A| at the start.
+    pub size: usize,
+    /// "serial" or "hybrid".
+    pub agent: String,
+    /// The planes the agent has.
+    pub planes: String,
+    /// Cycle time p50, ms.
+    pub p50_ms: f64,
+    /// Cycle time p99, ms.
+    pub p99_ms: f64,
+    /// Mean cycle time, ms.
+    pub mean_ms: f64,
+    /// Cycles per second (1 / mean).
+    pub cycles_per_s: f64,
+    /// Median per-stage times, ms: drives, gut feel, emotion+Linking, retrieval, learning.
+    pub stages_ms: [f64; 5],
+    /// The first cycle (the hybrid builds its index here), s.
+    pub warmup_s: f64,
+    /// Fraction of cycles whose action and source equal the serial agent's (serial: 1).
+    pub agreement: f64,
+    /// Resident growth while the agent was built and warmed, MB.
+    pub rss_mb: f64,
+}
+
+/// The hybrid agent's planes, and their names.
+pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
+    let nai = Nai::hnsw(NaiConfig {
+        hnsw: HnswParams {
+            capacity: capacity.max(1),
+            ..hnsw
+        },
+        ..NaiConfig::default()
+    });
+    (
+        Planes {
+            retrieval: Some(Box::new(nai)),
+            gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
+            threading: Some(Box::new(Nta::hnsw(NtaConfig::default()))),
+        },
+        "nai-hnsw + nga + nta".into(),
+    )
+}
+
+/// Step `agent` through `percepts` (cycling) for `cycles` + 1 cycles; returns per-cycle ms,
+/// stage ms, the warm-up seconds and the decisions.
+fn drive(
+    agent: &mut Agent,
+    percepts: &[xmmm_core::Percept],
+    cycles: usize,
+) -> Result<(Vec<f64>, Vec<[f64; 5]>, f64, Vec<String>), EvalError> {
+    let mut times = Vec::with_capacity(cycles);
+    let mut stages = Vec::with_capacity(cycles);
+    let mut decisions = Vec::with_capacity(cycles);
+    let mut warm = 0.0;
+    for c in 0..=cycles {
+        let p = &percepts[c % percepts.len().max(1)];
+        let cycle = agent.state().cycle;
+        let t = Instant::now();
+        let r = agent
+            .step(p, &mut NoTutor)
+            .map_err(|source| EvalError::Step { cycle, source })?;
+        let dt = t.elapsed().as_secs_f64();
+        if c == 0 {
+            warm = dt;
+            continue;
+        }
+        let s = r.timings;
+        times.push(dt * 1e3);
+        stages.push([
+            s.drives_ns as f64 / 1e6,
+            s.gut_feel_ns as f64 / 1e6,
+            s.emotion_ns as f64 / 1e6,
+            s.retrieval_ns as f64 / 1e6,
+            s.learning_ns as f64 / 1e6,
+        ]);
+        decisions.push(format!("{:?}/{:?}", r.action, r.source));
+    }
+    Ok((times, stages, warm, decisions))
+}
+
+fn row(size: usize, agent: &str, planes: &str, t: &[f64], st: &[[f64; 5]], warm: f64, agree: f64, rss: f64) -> LoopRow {
+    let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
+    let mut stages_ms = [0.0; 5];
+    for (i, s) in stages_ms.iter_mut().enumerate() {
+        let col: Vec<f64> = st.iter().map(|x| x[i]).collect();
+        *s = median(&col);
+    }
+    LoopRow {
+        size,
+        agent: agent.into(),
+        planes: planes.into(),
+        p50_ms: median(t),
+        p99_ms: percentile(t, 0.99),
+        mean_ms: mean,
+        cycles_per_s: 1e3 / mean.max(1e-12),
+        stages_ms,
+        warmup_s: warm,
+        agreement: agree,
+        rss_mb: rss / 1e6,
+    }
+}
+
+/// Run the loop benchmark; `on_size` is told each size as it starts.
+pub fn run_loop(
+    cfg: &LoopConfig,
+    rec: &Recording,
+    model: &ExperienceModel,
+    on_size: &mut dyn FnMut(usize),
+) -> Result<Vec<LoopRow>, EvalError> {
+    let mut rows = Vec::new();
+    for &n in &cfg.sizes {
+        on_size(n);
+        let db = model.database(n, cfg.seed ^ n as u64);
+        let r0 = rss_bytes();
+        let mut serial = rec.agent_with(db.clone(), cfg.seed)?;
+        let (ts, ss, ws, ds) = drive(&mut serial, &rec.percepts, cfg.cycles)?;
+        let rs = rss_bytes().saturating_sub(r0) as f64;
+        drop(serial);
+        rows.push(row(n, "serial", "none", &ts, &ss, ws, 1.0, rs));
+        let r0 = rss_bytes();
+        let mut hybrid = rec.agent_with(db, cfg.seed)?;
+        let (planes, names) = hybrid_planes(cfg.hnsw, n + cfg.cycles + 16);
+        hybrid.set_planes(planes);
+        let (th, sh, wh, dh) = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
+        let rh = rss_bytes().saturating_sub(r0) as f64;
+        let agree = ds.iter().zip(&dh).filter(|(a, b)| a == b).count() as f64 / ds.len().max(1) as f64;
+        rows.push(row(n, "hybrid", &names, &th, &sh, wh, agree, rh));
+    }
+    Ok(rows)
+}

@@ -1,0 +1,812 @@
+//! `xmmm bench retrieval`: candidate retrieval per database size and arm.
+//!
+//! Arms (each a [`CandidateRetrieval`], so a new plane joins by adding one constructor to
+//! [`make_arm`]):
+//!
+//! - `exact-scan`: a row-major streaming scan computing the exact top-k by IF · sim under the
+//!   query's filters. It is also the reference every other arm is scored against.
+//! - `serial`: the core's [`SerialScan`] (column-major sensory copy, prime-drive lists), the
+//!   serial agent's own retrieval, with a fresh anchor per query so no cycle cache helps.
+//! - `nai-flat`: the NAI over the exact flat index (its certificates are proofs).
+//! - `nai-hnsw`: the NAI over `hnsw_rs`.
+//! - `nai-usearch`: the NAI over USearch (f16 storage).
+//!
+//! Per size × arm: per-query latency p50/p99 and queries/s on one thread; queries/s on all
+//! cores where the arm can be shared across threads; tie-aware recall@k of the arm's
+//! candidates re-scored exactly, against the exact top-k; decision agreement (the best
+//! candidate) with the exact reference; self-reachability (a stored anchor, queried under its
+//! own prime drive, is returned without the exact fallback); certified fraction; build time;
+//! the incremental insert rate with queries interleaved; bytes per association per part.
+//!
+//! A separate index-level section ([`AnnRow`]) sweeps HNSW's ef on the same vectors and
+//! queries for the recall-against-latency plot and the peers' comparison.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+use xmmm_core::Params;
+use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan};
+use xmmm_planes::nai::NaiCounters;
+use xmmm_planes::{HnswIndex, HnswParams, Nai, NaiConfig, VectorIndex};
+
+use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
+use super::machine::{Bandwidth, rss_bytes};
+use super::stats::{decision_agrees, median, percentile, recall_at_k, top_k};
+
+/// Memory the "largest size that fits" is computed against: 24 GiB less 4 GiB of room.
+pub const USABLE_BYTES: f64 = 20.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// Benchmark settings.
+#[derive(Debug, Clone, Serialize)]
+pub struct RetrievalConfig {
+    /// Database sizes |A|.
+    pub sizes: Vec<usize>,
+    /// Queries per size and arm.
+    pub queries: usize,
+    /// Candidates kept (the query's k).
+    pub k: usize,
+    /// CS_eff scale of the queries.
+    pub cs_scale: f32,
+    /// IF floor of the queries.
+    pub min_impact: f32,
+    /// Stored anchors probed for self-reachability.
+    pub self_probes: usize,
+    /// Associations inserted one by one (queries interleaved) for the insert rate.
+    pub inserts: usize,
+    /// Arms to run (names from [`ARMS`]); empty: all.
+    pub arms: Vec<String>,
+    /// Index-level ef sweep (and the peers) at sizes up to this.
+    pub ann_max: usize,
+    /// ef values of the sweep.
+    pub ef_sweep: Vec<usize>,
+    /// HNSW parameters.
+    #[serde(skip)]
+    pub hnsw: HnswParams,
+    /// Generator seed.
+    pub seed: u64,
+    /// Show progress bars.
+    pub progress: bool,
+}
+
+impl Default for RetrievalConfig {
+    fn default() -> Self {
+        Self {
+            sizes: vec![1_000, 10_000, 100_000, 1_000_000],
+            queries: 300,
+            k: 10,
+            cs_scale: 0.5,
+            min_impact: 0.0,
+            self_probes: 300,
+            inserts: 2_000,
+            arms: Vec::new(),
+            ann_max: 1_000_000,
+            ef_sweep: vec![10, 16, 32, 64, 128, 256],
+            hnsw: HnswParams {
+                max_connections: 16,
+                ef_construction: 100,
+                ef_search: 64,
+                capacity: 1_000_000,
+                parallel_batch: 4096,
+            },
+            seed: 1,
+            progress: true,
+        }
+    }
+}
+
+/// The retrieval arms this build has.
+pub const ARMS: [&str; 5] = ["exact-scan", "serial", "nai-flat", "nai-hnsw", "nai-usearch"];
+
+/// Bytes per association, per part.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Bytes {
+    /// The anchors in the database (|A| × d f32).
+    pub anchors: f64,
+    /// The arm's own copy of the vectors it searches.
+    pub embeddings: f64,
+    /// The index graph and the arm's other structures (measured resident growth of the build
+    /// less `embeddings`).
+    pub index_graph: f64,
+    /// The database's other columns (IF, decay period, CS, cycles, action, prime drive,
+    /// emotions, flags), from their types.
+    pub metadata: f64,
+}
+
+impl Bytes {
+    /// All parts.
+    pub fn total(&self) -> f64 {
+        self.anchors + self.embeddings + self.index_graph + self.metadata
+    }
+}
+
+/// One size × arm.
+#[derive(Debug, Clone, Serialize)]
+pub struct ArmRow {
+    /// |A|.
+    pub size: usize,
+    /// Arm name.
+    pub arm: String,
+    /// Latency p50, µs.
+    pub p50_us: f64,
+    /// Latency p99, µs.
+    pub p99_us: f64,
+    /// Queries per second, one thread.
+    pub qps_one: f64,
+    /// Queries per second on all cores (None where the arm is one mutable object per agent).
+    pub qps_all: Option<f64>,
+    /// Tie-aware recall@k against the exact top-k by IF · sim.
+    pub recall: f64,
+    /// Fraction of queries whose best candidate agrees with the exact best.
+    pub agreement: f64,
+    /// Fraction of probed stored anchors returned without the exact fallback.
+    pub self_reach: f64,
+    /// Fraction of queries answered with a certificate (exact arms: 1).
+    pub certified: f64,
+    /// Fraction of queries that fell back to the exact scan.
+    pub fallbacks: f64,
+    /// Build (first sync) seconds.
+    pub build_s: f64,
+    /// Associations inserted per second (database insert + the arm's sync), queries interleaved.
+    pub insert_per_s: f64,
+    /// Query latency p99 during the insert phase, µs.
+    pub insert_query_p99_us: f64,
+    /// Bytes per association.
+    pub bytes: Bytes,
+    /// Bytes per association, all parts.
+    pub bytes_total: f64,
+    /// The largest |A| whose parts fit in [`USABLE_BYTES`].
+    pub max_fit: f64,
+}
+
+/// A full undirected exact scan (every row, IF · sim top-k): its bandwidth.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScanRow {
+    /// |A|.
+    pub size: usize,
+    /// Bytes read per query (anchors, IF, decay period, CS).
+    pub bytes_per_query: f64,
+    /// Median ms per query, one thread.
+    pub one_thread_ms: f64,
+    /// Median ms per query split over every core.
+    pub all_cores_ms: f64,
+    /// GB/s one thread.
+    pub one_thread_gbs: f64,
+    /// GB/s all cores.
+    pub all_cores_gbs: f64,
+    /// % of the one-thread read bandwidth.
+    pub one_thread_pct: f64,
+    /// % of the all-core read bandwidth.
+    pub all_cores_pct: f64,
+}
+
+/// One point of the index-level sweep.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+pub struct AnnRow {
+    /// Points indexed.
+    pub size: usize,
+    /// Library.
+    pub lib: String,
+    /// ef at search.
+    pub ef: usize,
+    /// Tie-aware recall@10 by inner product.
+    pub recall10: f64,
+    /// p50 µs, one thread.
+    pub p50_us: f64,
+    /// p99 µs, one thread.
+    pub p99_us: f64,
+    /// Queries/s, one thread.
+    pub qps_one: f64,
+    /// Queries/s, all cores.
+    pub qps_all: f64,
+    /// Build seconds (all cores).
+    pub build_s: f64,
+    /// Resident bytes per point of the index.
+    pub bytes_per_point: f64,
+    /// Self-reachability at this ef (own vector in the top 10).
+    pub self_reach: f64,
+}
+
+/// Everything `xmmm bench retrieval` measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct RetrievalReport {
+    /// Settings.
+    pub config: RetrievalConfig,
+    /// The machine.
+    pub machine: String,
+    /// Memory bandwidth measured in this run.
+    pub bandwidth: Bandwidth,
+    /// Recorded associations (the rest of each database is generated).
+    pub recorded: usize,
+    /// Anchor width d.
+    pub width: usize,
+    /// Fraction of recorded anchors that repeat an earlier one exactly.
+    pub recorded_duplicates: f64,
+    /// Intrinsic dimension of the recorded data.
+    pub id_recorded: IntrinsicDimension,
+    /// Intrinsic dimension of each benchmark database (size, estimate).
+    pub id_by_size: Vec<(usize, IntrinsicDimension)>,
+    /// Size × arm rows.
+    pub rows: Vec<ArmRow>,
+    /// Full-scan bandwidth rows.
+    pub scans: Vec<ScanRow>,
+    /// Index-level sweep rows (ours; the peers append theirs).
+    pub ann: Vec<AnnRow>,
+    /// Arms asked for by the issue that this build lacks, with the reason.
+    pub unavailable: Vec<(String, String)>,
+}
+
+/// Bytes per association of the database's non-anchor columns (from their types).
+pub fn metadata_bytes(db: &AssociationDb) -> f64 {
+    // impact f32, written period u32, CS f32, cycle u64, created u64, action u8, prime drive
+    // u8, autonomic f32, modifiable bool, origin (1 byte), emotions 2·N f32.
+    (4 + 4 + 4 + 8 + 8 + 1 + 1 + 4 + 1 + 1 + 2 * db.drive_count() * 4) as f64
+}
+
+/// The exact top-k by IF · sim (clipped) under the query's filters, by a streaming scan of
+/// every row (the reference).
+pub fn exact_top_k(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<(u32, f32)> {
+    scan_range(view, q, 0, view.len())
+}
+
+fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to: usize) -> Vec<(u32, f32)> {
+    let db = view.db();
+    let w = db.width();
+    let (pds, cs) = (db.prime_drives_raw(), db.cs_raw());
+    let anchors = db.anchors();
+    let k = q.k.max(1);
+    let mut heap: Vec<(u32, f32)> = Vec::with_capacity(k + 1);
+    let mut worst = f32::NEG_INFINITY;
+    for j in from..to {
+        if q.prime_drive.is_some_and(|p| pds[j] != p) {
+            continue;
+        }
+        let f = view.impact(AssociationId(j as u32));
+        if f < q.min_impact {
+            continue;
+        }
+        let s = dot(q.anchor, &anchors[j * w..(j + 1) * w]).clamp(0.0, 1.0);
+        if s < cs[j] * q.cs_scale {
+            continue;
+        }
+        let score = f * s;
+        if heap.len() < k || score > worst {
+            heap.push((j as u32, score));
+            if heap.len() > k {
+                let at = heap
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(b.1.0.cmp(&a.1.0)))
+                    .map_or(0, |e| e.0);
+                heap.swap_remove(at);
+            }
+            if heap.len() == k {
+                worst = heap.iter().map(|e| e.1).fold(f32::INFINITY, f32::min);
+            }
+        }
+    }
+    top_k(&heap, k)
+}
+
+/// The same scan split over every core (chunks merged).
+pub fn exact_top_k_par(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<(u32, f32)> {
+    let n = view.len();
+    let parts = (rayon::current_num_threads() * 4).max(1);
+    let chunk = n.div_ceil(parts).max(1);
+    let all: Vec<(u32, f32)> = (0..n.div_ceil(chunk))
+        .into_par_iter()
+        .flat_map_iter(|c| scan_range(view, q, c * chunk, ((c + 1) * chunk).min(n)))
+        .collect();
+    top_k(&all, q.k.max(1))
+}
+
+/// The exact scan as a [`CandidateRetrieval`] arm.
+#[derive(Debug, Default)]
+pub struct ExactScan;
+
+impl CandidateRetrieval for ExactScan {
+    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+        out.extend(exact_top_k(view, query).into_iter().map(|(j, _)| AssociationId(j)));
+    }
+
+    fn name(&self) -> &'static str {
+        "exact-scan"
+    }
+}
+
+/// Re-score `ids` exactly (dropping any that fail the filters) and keep the top k.
+pub fn rescore(view: &AssociationView<'_>, q: &ContextQuery<'_>, ids: &[AssociationId]) -> Vec<(u32, f32)> {
+    let db = view.db();
+    let scored: Vec<(u32, f32)> = ids
+        .iter()
+        .filter(|&&a| a.index() < db.len())
+        .filter(|&&a| q.prime_drive.is_none_or(|p| db.prime_drive(a) == p))
+        .filter_map(|&a| {
+            let f = view.impact(a);
+            let s = dot(q.anchor, db.anchor(a)).clamp(0.0, 1.0);
+            (f >= q.min_impact && s >= db.correlation_sensitivity(a) * q.cs_scale).then_some((a.0, f * s))
+        })
+        .collect();
+    top_k(&scored, q.k.max(1))
+}
+
+/// An arm under test.
+pub struct Arm {
+    /// Name.
+    pub name: String,
+    /// The retrieval.
+    pub retrieval: Box<dyn CandidateRetrieval + Send>,
+    /// The NAI's counters, if it is one.
+    pub counters: Option<std::sync::Arc<NaiCounters>>,
+    /// Whether it syncs an index (timed as the build).
+    sync: Option<Box<dyn FnMut(&AssociationView<'_>) + Send>>,
+    /// Bytes per association of the vectors it copies (given its width).
+    embedding_bytes: fn(&AssociationDb) -> f64,
+}
+
+/// A shared NAI, so the bench can call `sync` and `candidates` on the same object.
+struct Shared<T>(std::sync::Arc<std::sync::Mutex<T>>);
+
+impl<T: CandidateRetrieval + Send> CandidateRetrieval for Shared<T> {
+    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+        if let Ok(mut g) = self.0.lock() {
+            g.candidates(view, query, out);
+        }
+    }
+}
+
+fn nai_arm<I: VectorIndex + Send + 'static>(name: &str, nai: Nai<I>, emb: fn(&AssociationDb) -> f64) -> Arm {
+    let counters = Some(nai.stats_handle());
+    let shared = std::sync::Arc::new(std::sync::Mutex::new(nai));
+    let s2 = std::sync::Arc::clone(&shared);
+    Arm {
+        name: name.into(),
+        retrieval: Box::new(Shared(shared)),
+        counters,
+        sync: Some(Box::new(move |v| {
+            if let Ok(mut g) = s2.lock() {
+                g.sync(v);
+            }
+        })),
+        embedding_bytes: emb,
+    }
+}
+
+/// Build the arm called `name` (None if this build has no such arm).
+pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Arm> {
+    let nai_cfg = NaiConfig {
+        hnsw: HnswParams {
+            capacity: capacity.max(1),
+            ..cfg.hnsw
+        },
+        ..NaiConfig::default()
+    };
+    match name {
+        "exact-scan" => Some(Arm {
+            name: name.into(),
+            retrieval: Box::new(ExactScan),
+            counters: None,
+            sync: None,
+            embedding_bytes: |_| 0.0,
+        }),
+        "serial" => Some(Arm {
+            name: name.into(),
+            retrieval: Box::new(SerialScan::new()),
+            counters: None,
+            sync: None,
+            // The column-major copy of the sensory part plus the prime-drive id lists.
+            embedding_bytes: |db| (db.sensory_width() * 4 + 4) as f64,
+        }),
+        "nai-flat" => Some(nai_arm(name, Nai::flat(nai_cfg), |db| (db.width() * 4 + 4 + 1) as f64)),
+        // hnsw_rs keeps its own copy of each (augmented, d + 1) vector.
+        "nai-hnsw" => Some(nai_arm(name, Nai::hnsw(nai_cfg), |db| ((db.width() + 1) * 4) as f64)),
+        // USearch with f16 storage (the default) of the augmented vector.
+        "nai-usearch" => Some(nai_arm(name, Nai::usearch(nai_cfg), |db| ((db.width() + 1) * 2) as f64)),
+        _ => None,
+    }
+}
+
+fn bar(progress: bool, len: u64, what: &str) -> ProgressBar {
+    if !progress {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template("{spinner} {msg:40} {bar:30.cyan/blue} {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b.set_message(what.to_string());
+    b
+}
+
+fn context<'a>(q: &'a BenchQuery, cfg: &RetrievalConfig) -> ContextQuery<'a> {
+    ContextQuery {
+        anchor: &q.anchor,
+        prime_drive: q.prime_drive,
+        cs_scale: cfg.cs_scale,
+        min_impact: cfg.min_impact,
+        k: cfg.k,
+    }
+}
+
+/// Measure one arm on `db` (the exact answers precomputed in `exact`).
+#[allow(clippy::too_many_arguments)]
+pub fn measure_arm(
+    mut arm: Arm,
+    db: &AssociationDb,
+    model: &ExperienceModel,
+    queries: &[BenchQuery],
+    exact: &[Vec<(u32, f32)>],
+    decay: &DecayTable,
+    cfg: &RetrievalConfig,
+) -> ArmRow {
+    let n = db.len();
+    let view = AssociationView::new(db, decay, 0, 0);
+    let pb = bar(cfg.progress, 1, &format!("|A|={n} {}: build", arm.name));
+    let rss0 = rss_bytes();
+    let t = Instant::now();
+    if let Some(sync) = arm.sync.as_mut() {
+        sync(&view);
+    } else if let Some(q) = queries.first() {
+        // The serial scan builds its column copy on its first query.
+        let mut out = Vec::new();
+        arm.retrieval.candidates(&view, &context(q, cfg), &mut out);
+    }
+    let build_s = t.elapsed().as_secs_f64();
+    let grown = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
+    pb.finish_and_clear();
+    let stats0 = arm.counters.as_ref().map(|c| c.get());
+    // Queries.
+    let pb = bar(
+        cfg.progress,
+        queries.len() as u64,
+        &format!("|A|={n} {}: queries", arm.name),
+    );
+    let mut lat = Vec::with_capacity(queries.len());
+    let (mut recall, mut agree) = (0.0, 0usize);
+    let mut out = Vec::new();
+    for (q, ex) in queries.iter().zip(exact) {
+        let cq = context(q, cfg);
+        out.clear();
+        let t = Instant::now();
+        arm.retrieval.candidates(&view, &cq, &mut out);
+        lat.push(t.elapsed().as_secs_f64() * 1e6);
+        let got = rescore(&view, &cq, &out);
+        recall += recall_at_k(&got, ex);
+        agree += usize::from(decision_agrees(got.first().copied(), ex.first().copied()));
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let m = queries.len().max(1) as f64;
+    let (certified, fallbacks) = match (&arm.counters, stats0) {
+        (Some(c), Some(s0)) => {
+            let s = c.get();
+            let qn = (s.queries - s0.queries).max(1) as f64;
+            (
+                (s.certified - s0.certified) as f64 / qn,
+                (s.fallbacks - s0.fallbacks) as f64 / qn,
+            )
+        }
+        _ => (1.0, 0.0),
+    };
+    // All cores: arms that are plain functions of the view can run one instance per thread.
+    let qps_all = match arm.name.as_str() {
+        "exact-scan" | "serial" => {
+            let t = Instant::now();
+            let serial = arm.name == "serial";
+            queries.par_iter().for_each_init(SerialScan::new, |scan, q| {
+                let mut out = Vec::new();
+                if serial {
+                    scan.candidates(&view, &context(q, cfg), &mut out);
+                } else {
+                    out.extend(
+                        exact_top_k(&view, &context(q, cfg))
+                            .into_iter()
+                            .map(|e| AssociationId(e.0)),
+                    );
+                }
+                std::hint::black_box(&out);
+            });
+            Some(m / t.elapsed().as_secs_f64())
+        }
+        _ => None,
+    };
+    // Self-reachability: a stored anchor under its own prime drive, no IF or CS floor.
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ n as u64);
+    let probes = cfg.self_probes.min(n);
+    let mut reached = 0usize;
+    for _ in 0..probes {
+        let j = rng.random_range(0..n) as u32;
+        let a = db.anchor(AssociationId(j));
+        let pd = db.prime_drive(AssociationId(j));
+        let cq = ContextQuery {
+            anchor: a,
+            prime_drive: Some(pd),
+            cs_scale: 0.0,
+            min_impact: 0.0,
+            k: cfg.k,
+        };
+        let before = arm.counters.as_ref().map(|c| c.get().fallbacks);
+        out.clear();
+        arm.retrieval.candidates(&view, &cq, &mut out);
+        let fell_back = match (&arm.counters, before) {
+            (Some(c), Some(b)) => c.get().fallbacks > b,
+            _ => false,
+        };
+        let found = out
+            .iter()
+            .any(|&i| i.0 == j || (db.prime_drive(i) == pd && db.anchor(i) == a));
+        reached += usize::from(found && !fell_back);
+    }
+    // Inserts with queries interleaved (on a copy of the database).
+    let mut db2 = db.clone();
+    let mut irng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xabc ^ n as u64);
+    let (mut insert_s, mut qlat) = (0.0, Vec::with_capacity(cfg.inserts));
+    let pb = bar(
+        cfg.progress,
+        cfg.inserts as u64,
+        &format!("|A|={n} {}: inserts", arm.name),
+    );
+    for i in 0..cfg.inserts {
+        let t = Instant::now();
+        model.extend(&mut db2, 1, &mut irng);
+        let v2 = AssociationView::new(&db2, decay, 0, 0);
+        if let Some(sync) = arm.sync.as_mut() {
+            sync(&v2);
+        }
+        insert_s += t.elapsed().as_secs_f64();
+        let q = &queries[i % queries.len().max(1)];
+        out.clear();
+        let t = Instant::now();
+        arm.retrieval.candidates(&v2, &context(q, cfg), &mut out);
+        qlat.push(t.elapsed().as_secs_f64() * 1e6);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    drop(db2);
+    let emb = (arm.embedding_bytes)(db);
+    let bytes = Bytes {
+        anchors: (db.width() * 4) as f64,
+        embeddings: emb,
+        index_graph: (grown - emb).max(0.0),
+        metadata: metadata_bytes(db),
+    };
+    let total = lat.iter().sum::<f64>() / 1e6;
+    ArmRow {
+        size: n,
+        arm: arm.name.clone(),
+        p50_us: median(&lat),
+        p99_us: percentile(&lat, 0.99),
+        qps_one: m / total.max(1e-12),
+        qps_all,
+        recall: recall / m,
+        agreement: agree as f64 / m,
+        self_reach: if probes == 0 {
+            1.0
+        } else {
+            reached as f64 / probes as f64
+        },
+        certified,
+        fallbacks,
+        build_s,
+        insert_per_s: cfg.inserts as f64 / insert_s.max(1e-12),
+        insert_query_p99_us: percentile(&qlat, 0.99),
+        bytes,
+        bytes_total: bytes.total(),
+        max_fit: USABLE_BYTES / bytes.total().max(1.0),
+    }
+}
+
+/// A full undirected exact scan of `db`: time and bandwidth.
+pub fn measure_scan(db: &AssociationDb, decay: &DecayTable, queries: &[BenchQuery], bw: &Bandwidth) -> ScanRow {
+    let view = AssociationView::new(db, decay, 0, 0);
+    let reps = queries.len().clamp(1, 20);
+    let (mut one, mut all) = (Vec::new(), Vec::new());
+    for q in queries.iter().take(reps) {
+        let cq = ContextQuery {
+            anchor: &q.anchor,
+            prime_drive: None,
+            cs_scale: 0.0,
+            min_impact: 0.0,
+            k: 10,
+        };
+        let t = Instant::now();
+        std::hint::black_box(exact_top_k(&view, &cq));
+        one.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        std::hint::black_box(exact_top_k_par(&view, &cq));
+        all.push(t.elapsed().as_secs_f64());
+    }
+    let bytes = (db.len() * (db.width() * 4 + 4 + 4 + 4)) as f64;
+    let (o, a) = (median(&one), median(&all));
+    let (ogbs, agbs) = (bytes / o / 1e9, bytes / a / 1e9);
+    ScanRow {
+        size: db.len(),
+        bytes_per_query: bytes,
+        one_thread_ms: o * 1e3,
+        all_cores_ms: a * 1e3,
+        one_thread_gbs: ogbs,
+        all_cores_gbs: agbs,
+        one_thread_pct: 100.0 * ogbs / bw.one_thread_gbs,
+        all_cores_pct: 100.0 * agbs / bw.all_cores_gbs,
+    }
+}
+
+/// The base vectors of the index-level sweep: every distinct anchor of `db`.
+pub fn distinct_vectors(db: &AssociationDb) -> Vec<Vec<f32>> {
+    let mut seen = std::collections::HashSet::new();
+    db.anchors()
+        .chunks_exact(db.width())
+        .filter(|r| seen.insert(r.iter().map(|v| v.to_bits()).collect::<Vec<u32>>()))
+        .map(<[f32]>::to_vec)
+        .collect()
+}
+
+/// The exact top-`k` by inner product of each query over `base` (ids, sims), all cores.
+pub fn exact_ip(base: &[Vec<f32>], queries: &[Vec<f32>], k: usize) -> Vec<Vec<(u32, f32)>> {
+    queries
+        .par_iter()
+        .map(|q| {
+            let all: Vec<(u32, f32)> = base.iter().enumerate().map(|(i, b)| (i as u32, dot(q, b))).collect();
+            top_k(&all, k)
+        })
+        .collect()
+}
+
+/// The index-level ef sweep of our HNSW backend on `base` with `queries` (and ground truth).
+pub fn ann_sweep(
+    base: &[Vec<f32>],
+    queries: &[Vec<f32>],
+    truth: &[Vec<(u32, f32)>],
+    probes: &[u32],
+    cfg: &RetrievalConfig,
+) -> Vec<AnnRow> {
+    let n = base.len();
+    let dim = base.first().map_or(0, Vec::len);
+    // ef_search = 1: a search for k′ results runs at ef = k′, so each sweep point asks for
+    // max(ef, 10) and keeps the best 10.
+    let params = HnswParams {
+        ef_search: 1,
+        capacity: n.max(1),
+        ..cfg.hnsw
+    };
+    let pb = bar(cfg.progress, 1, &format!("ann n={n}: hnsw_rs build"));
+    let rss0 = rss_bytes();
+    let t = Instant::now();
+    let mut index = HnswIndex::new(dim, params);
+    let items: Vec<(u32, &[f32])> = base.iter().enumerate().map(|(i, v)| (i as u32, &v[..])).collect();
+    for chunk in items.chunks(100_000) {
+        index.insert_batch(chunk);
+    }
+    let build_s = t.elapsed().as_secs_f64();
+    let bpp = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
+    pb.finish_and_clear();
+    let mut rows = Vec::new();
+    for &ef in &cfg.ef_sweep {
+        let kk = ef.max(10);
+        let mut lat = Vec::with_capacity(queries.len());
+        let mut recall = 0.0;
+        for (q, tr) in queries.iter().zip(truth) {
+            let t = Instant::now();
+            let r = index.search(q, kk);
+            lat.push(t.elapsed().as_secs_f64() * 1e6);
+            let got: Vec<(u32, f32)> = r
+                .iter()
+                .take(10)
+                .map(|&(i, _)| (i, dot(q, &base[i as usize])))
+                .collect();
+            recall += recall_at_k(&got, tr);
+        }
+        let t = Instant::now();
+        queries.par_iter().for_each(|q| {
+            std::hint::black_box(index.search(q, kk));
+        });
+        let qps_all = queries.len() as f64 / t.elapsed().as_secs_f64();
+        let reach = probes
+            .iter()
+            .filter(|&&j| {
+                let v = &base[j as usize];
+                let own = dot(v, v);
+                index
+                    .search(v, kk)
+                    .iter()
+                    .take(10)
+                    .any(|&(i, _)| i == j || dot(v, &base[i as usize]) >= own - 1e-6)
+            })
+            .count();
+        let m = queries.len().max(1) as f64;
+        rows.push(AnnRow {
+            size: n,
+            lib: "xmmm hnsw_rs".into(),
+            ef,
+            recall10: recall / m,
+            p50_us: median(&lat),
+            p99_us: percentile(&lat, 0.99),
+            qps_one: m / (lat.iter().sum::<f64>() / 1e6).max(1e-12),
+            qps_all,
+            build_s,
+            bytes_per_point: bpp,
+            self_reach: reach as f64 / probes.len().max(1) as f64,
+        });
+    }
+    rows
+}
+
+/// The whole benchmark. `peers` (if given) runs the Python peers on each sweep's exported
+/// data in `dir` and returns their rows.
+pub fn run_retrieval(
+    cfg: &RetrievalConfig,
+    model: &ExperienceModel,
+    bandwidth: Bandwidth,
+    export: Option<&dyn Fn(usize, &[Vec<f32>], &[Vec<f32>], &[Vec<(u32, f32)>], &[u32]) -> Vec<AnnRow>>,
+) -> RetrievalReport {
+    let decay = DecayTable::new(&Params::default());
+    let arms: Vec<String> = if cfg.arms.is_empty() {
+        ARMS.iter().map(|s| s.to_string()).collect()
+    } else {
+        cfg.arms.clone()
+    };
+    let mut rows = Vec::new();
+    let mut scans = Vec::new();
+    let mut ann = Vec::new();
+    let mut id_by_size = Vec::new();
+    let recorded_db = model.database(model.recorded_len(), cfg.seed);
+    let id_recorded = intrinsic_dimension(&recorded_db, 2000);
+    for &n in &cfg.sizes {
+        let db = model.database(n, cfg.seed ^ n as u64);
+        id_by_size.push((n, intrinsic_dimension(&db, 2000)));
+        let queries = model.queries(cfg.queries.max(1), cfg.seed ^ (n as u64).rotate_left(17));
+        let view = AssociationView::new(&db, &decay, 0, 0);
+        let exact: Vec<Vec<(u32, f32)>> = queries
+            .par_iter()
+            .map(|q| exact_top_k(&view, &context(q, cfg)))
+            .collect();
+        scans.push(measure_scan(&db, &decay, &queries, &bandwidth));
+        for name in &arms {
+            if let Some(arm) = make_arm(name, cfg, n) {
+                rows.push(measure_arm(arm, &db, model, &queries, &exact, &decay, cfg));
+            }
+        }
+        if n <= cfg.ann_max {
+            let base = distinct_vectors(&db);
+            let qv: Vec<Vec<f32>> = queries.iter().map(|q| q.anchor.clone()).collect();
+            let truth = exact_ip(&base, &qv, 10);
+            let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 77);
+            let probes: Vec<u32> = (0..cfg.self_probes.min(base.len()))
+                .map(|_| rng.random_range(0..base.len()) as u32)
+                .collect();
+            ann.extend(ann_sweep(&base, &qv, &truth, &probes, cfg));
+            if let Some(f) = export {
+                ann.extend(f(n, &base, &qv, &truth, &probes));
+            }
+        }
+    }
+    let (_, missing) = super::arm_availability();
+    RetrievalReport {
+        config: cfg.clone(),
+        machine: super::machine::cpu_description(),
+        bandwidth,
+        recorded: model.recorded_len(),
+        width: model.width(),
+        recorded_duplicates: model.duplicate_fraction,
+        id_recorded,
+        id_by_size,
+        rows,
+        scans,
+        ann,
+        unavailable: missing
+            .into_iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect(),
+    }
+}
+
+/// Where `xmmm bench retrieval` writes by default.
+pub fn default_out() -> PathBuf {
+    PathBuf::from("bench-out/retrieval")
+}
