@@ -275,6 +275,8 @@ pub struct Agent {
     body_map: BodyMap,
     scratch: Scratch,
     record: CycleRecord,
+    /// Learning frozen (evaluation switch, not state): see [`Agent::set_learning_frozen`].
+    learning_frozen: bool,
 }
 
 fn drive_index(names: &[String], owner: &str, key: &'static str, name: &str) -> Result<usize, SpecError> {
@@ -381,6 +383,7 @@ impl Agent {
             body_map: BodyMap::default(),
             scratch: Scratch::default(),
             record: CycleRecord::empty(),
+            learning_frozen: false,
         })
     }
 
@@ -389,9 +392,36 @@ impl Agent {
         self.state.db.reserve(additional);
     }
 
+    /// Freeze or unfreeze learning (an evaluation switch for the frozen test regime of the
+    /// generalisation eval, not part of the model): while frozen, the cycle stores no
+    /// association, updates none (no Eq. 13 merge, no Eq. 14 reinforcement, no Eq. 18–19
+    /// backpropagation, no CS tightening or relaxation) and pushes nothing into the temporal
+    /// buffer. Drives, emotions, recall, the Threading Cache/ECB working memory and motion run
+    /// as usual, and passive decay (Eq. 15) still follows simulated time. The record's
+    /// `stored` is then `AssociationId(u32::MAX)` with `stored_new` false. Not saved in
+    /// checkpoints; a new agent is unfrozen.
+    pub fn set_learning_frozen(&mut self, frozen: bool) {
+        self.learning_frozen = frozen;
+    }
+
+    /// Whether learning is frozen (see [`Agent::set_learning_frozen`]).
+    pub fn learning_frozen(&self) -> bool {
+        self.learning_frozen
+    }
+
     /// Plug accelerator planes into the seams.
     pub fn set_planes(&mut self, planes: Planes) {
         self.planes = planes;
+    }
+
+    /// The name of the plane serving each seam, `None` where the serial reference serves it:
+    /// `[("retrieval", …), ("gut_feel", …), ("threading", …)]` (for reports and checkpoints).
+    pub fn plane_names(&self) -> [(&'static str, Option<&'static str>); 3] {
+        [
+            ("retrieval", self.planes.retrieval.as_ref().map(|p| p.name())),
+            ("gut_feel", self.planes.gut_feel.as_ref().map(|p| p.name())),
+            ("threading", self.planes.threading.as_ref().map(|p| p.name())),
+        ]
     }
 
     /// The parameters.
@@ -727,11 +757,13 @@ impl Agent {
         let view = AssociationView::new(db, &self.decay, period, self.state.cycle);
         let q = &self.scratch.sensory_anchor;
         let thr = self.params.s_match_threshold;
-        match &mut self.planes.gut_feel {
-            Some(plane) => plane.gut_feel(&view, q, thr),
-            None => self.serial.gut_feel(&view, q, thr),
-        }
-        .clamp(-1.0, 1.0)
+        let gf = match &mut self.planes.gut_feel {
+            // A plane's value is only an estimate of the serial sum: one that is not a number
+            // is discarded and the serial sum serves this cycle instead.
+            Some(plane) => Some(plane.gut_feel(&view, q, thr)).filter(|g| g.is_finite()),
+            None => None,
+        };
+        gf.unwrap_or_else(|| self.serial.gut_feel(&view, q, thr)).clamp(-1.0, 1.0)
     }
 
     /// Autonomic Stress (S0 Eq. 3 / 29), anger and fear (Eq. 4–5). The recalled term enters
@@ -1120,7 +1152,13 @@ impl Agent {
         if let Some(i) = trigger {
             let se = self.scratch.emotions[i].satiation;
             let secondary = Some(i) == self.derived.stress;
-            for (id, t_j) in self.state.temporal_buffer.entries().collect::<Vec<_>>() {
+            // Frozen: the event is reported, no Impact Factor changes.
+            let entries: Vec<_> = if self.learning_frozen {
+                Vec::new()
+            } else {
+                self.state.temporal_buffer.entries().collect()
+            };
+            for (id, t_j) in entries {
                 // Only snapshots taken in pursuit of the satiated drive are credited, unless the
                 // event is Autonomic Stress relief (secondary reinforcement from any drive).
                 if p.rbp_prime_drive_only && !secondary && self.state.db.prime_drive(id) as usize != i {
@@ -1163,7 +1201,7 @@ impl Agent {
         );
         for (pending, satiated) in outcome {
             let id = pending.id;
-            if pending.partial {
+            if pending.partial && !self.learning_frozen {
                 let cs = self.state.db.correlation_sensitivity(id);
                 let new = if satiated { cs + p.cs_tighten } else { cs - p.cs_relax };
                 self.state.db.set_cs(id, new, p.cs_max);
@@ -1181,6 +1219,9 @@ impl Agent {
     /// Store or update A(t) (S0 Eq. 13, step 8), apply Eq. 14 while the prime drive is in
     /// its satiation regime (BSOR-enhanced SE), and push A(t) into the temporal buffer.
     fn store_stage(&mut self, pd: usize, action: MotorAction) -> (AssociationId, bool) {
+        if self.learning_frozen {
+            return (AssociationId(u32::MAX), false);
+        }
         let p = &self.params;
         let period = (self.state.cycle / p.decay_period_cycles as u64).min(u32::MAX as u64) as u32;
         let cycle = self.state.cycle;

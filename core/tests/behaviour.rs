@@ -355,3 +355,40 @@ fn sleep_suppresses_motor_output_while_rbp_continues() {
     assert!(rec.asleep);
     assert!(rec.rbp.is_some(), "RBP runs during sleep");
 }
+
+/// A gut-feel plane that answers NaN (or ±∞) is ignored: the serial S-match sum serves, so
+/// the agent's trace equals the serial agent's cycle for cycle.
+#[test]
+fn a_gut_feel_plane_returning_nan_is_replaced_by_the_serial_sum() {
+    use xmmm_core::agent::Planes;
+    use xmmm_core::seams::{AssociationView, GutFeel};
+    struct Broken(u32);
+    impl GutFeel for Broken {
+        fn gut_feel(&mut self, _: &AssociationView<'_>, _: &[f32], _: f32) -> f32 {
+            self.0 += 1;
+            [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][self.0 as usize % 3]
+        }
+    }
+    let (trained_agent, _) = trained(Params::default(), 5, 4);
+    let state = trained_agent.state().clone();
+    let traces: Vec<Vec<String>> = [false, true]
+        .into_iter()
+        .map(|broken| {
+            let mut world = LineWorld::new(8, 1, Some(5), Some(0));
+            let mut a = agent(Params::default(), &world, 0.8, 0.0, 9);
+            a.restore_state(state.clone()).unwrap();
+            if broken {
+                a.set_planes(Planes {
+                    gut_feel: Some(Box::new(Broken(0))),
+                    ..Planes::default()
+                });
+            }
+            run(&mut a, &mut world, 60, false)
+                .iter()
+                .map(|r| format!("{:?} {:?} {} {:?}", r.action, r.source, r.gut_feel, r.prime_drive))
+                .collect()
+        })
+        .collect();
+    assert!(traces[1].iter().all(|line| !line.contains("NaN")));
+    assert_eq!(traces[0], traces[1]);
+}
