@@ -14,8 +14,8 @@
 //!               `Params`, `AgentSpec`, `PerceptSpec`, cycle, every field of `AgentState`
 //!               except the Association Database (drive states, BSOR, temporal buffer,
 //!               threading state, the ChaCha8 generator, exploration, sleep), the database's
-//!               small fields (widths, λ_S, IF bound, seeding provenance), and a versioned,
-//!               empty `planes` section (no plane state exists yet)
+//!               small fields (widths, λ_S, IF bound, seeding provenance), and a versioned
+//!               `planes` section: which plane served each seam (see [`PlanesSection`])
 //! 40+J    …     binary part: the database's columns, in a fixed order, each as
 //!               [name length u8][name][element size u8][count u64 LE][count × element, LE]
 //! ```
@@ -56,8 +56,9 @@ use xmmm_core::{Agent, AgentSpec, AgentState, AssociationDb, Params, SpecError};
 pub const MAGIC: [u8; 8] = *b"XMMMCKPT";
 /// The format version this build writes and the newest it reads.
 pub const FORMAT_VERSION: u32 = 1;
-/// The version of the (empty) `planes` section.
-pub const PLANES_VERSION: u32 = 1;
+/// The version of the `planes` section this build writes and the newest it reads (1: always
+/// empty; 2: one [`PlaneRecord`] per seam a plane served).
+pub const PLANES_VERSION: u32 = 2;
 /// Header length in bytes.
 pub const HEADER_LEN: usize = 40;
 
@@ -147,14 +148,56 @@ pub enum CheckpointError {
     },
 }
 
-/// The `planes` section: versioned and empty until planes exist.
+/// The `planes` section: which accelerator plane served each of the core's seams when the
+/// agent was saved.
+///
+/// No plane holds state of its own that a decision depends on: NAI and NTA indexes and the
+/// NGA's key matrix are functions of the Association Database, which the checkpoint holds in
+/// full, so a loaded agent's planes are built fresh from the database (the indexes on their
+/// first query) rather than dumped and reloaded. Which planes a loaded agent gets is the
+/// running scenario's `[planes]` table: a plane is how the agent is served, not part of what
+/// it has learned, so the same trained agent can be tested serial and hybrid. The records
+/// here say what it ran with before.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanesSection {
     /// Version of this section's layout.
     pub version: u32,
-    /// Per-plane state (none yet: the serial agent has no plane state).
-    pub planes: Vec<serde_json::Value>,
+    /// One record per seam a plane served (seams the serial reference served are absent).
+    pub planes: Vec<PlaneRecord>,
+}
+
+/// One seam's plane in a checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneRecord {
+    /// The seam: `retrieval`, `gut_feel` or `threading`.
+    pub seam: String,
+    /// The plane's name (its `name()`).
+    pub plane: String,
+    /// How its state comes back on load: `rebuilt from the database`.
+    pub state: String,
+}
+
+impl PlanesSection {
+    /// The section for `agent`'s current planes.
+    pub fn of(agent: &Agent) -> Self {
+        let planes = agent
+            .plane_names()
+            .into_iter()
+            .filter_map(|(seam, name)| {
+                name.map(|plane| PlaneRecord {
+                    seam: seam.to_string(),
+                    plane: plane.to_string(),
+                    state: "rebuilt from the database".to_string(),
+                })
+            })
+            .collect();
+        Self {
+            version: PLANES_VERSION,
+            planes,
+        }
+    }
 }
 
 impl Default for PlanesSection {
@@ -511,7 +554,7 @@ pub fn save(path: &Path, agent: &Agent, scenario: &str, seed: u64) -> Result<u64
             impact_bound: c.impact_bound,
             provenance: c.provenance.clone(),
         },
-        planes: PlanesSection::default(),
+        planes: PlanesSection::of(agent),
     };
     let json = serde_json::to_vec_pretty(&meta).map_err(|e| CheckpointError::Malformed {
         path: path.to_path_buf(),
@@ -882,12 +925,12 @@ fn write_inspection(ck: &Checkpoint, out: &mut dyn Write) -> std::io::Result<()>
         db.len(),
         m.state.asleep
     )?;
-    writeln!(
-        out,
-        "  planes: section version {}, {} planes (the serial agent has no plane state)",
-        m.planes.version,
-        m.planes.planes.len()
-    )?;
+    if m.planes.planes.is_empty() {
+        writeln!(out, "  planes: none (serial on every seam)")?;
+    }
+    for r in &m.planes.planes {
+        writeln!(out, "  plane: {} served by {} (state {})", r.seam, r.plane, r.state)?;
+    }
     writeln!(out)?;
     writeln!(out, "associations by prime drive:")?;
     let mut by_pd = vec![0usize; names.len().max(1)];

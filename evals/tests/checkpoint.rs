@@ -21,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use xmmm_core::association::{AssociationDb, Origin, Snapshot};
 use xmmm_core::world::MotorAction;
 use xmmm_evals::checkpoint::{self, CheckpointError, FORMAT_VERSION, Fnv1a, HEADER_LEN};
+use xmmm_evals::planes::{GutFeelArm, PlanesSection, RetrievalArm, ThreadingArm};
 use xmmm_evals::{CycleView, Run};
 use xmmm_sim::Pose;
 
@@ -33,10 +34,17 @@ fn record(out: &mut Vec<Cycle>) -> impl FnMut(&CycleView<'_>) -> Result<(), xmmm
     }
 }
 
-fn resume_is_exact(seed: u64, n: u64) {
-    let dir = temp_dir(&format!("resume-{seed}"));
+/// Whether `2n` straight cycles equal `n` cycles, a save, a load into a fresh agent and `n`
+/// more, with the scenario's planes (`None`: serial). Returns the loaded checkpoint's planes.
+fn resume_is_exact(seed: u64, n: u64, planes: Option<PlanesSection>) -> checkpoint::PlanesSection {
+    let hybrid = planes.is_some();
+    let dir = temp_dir(&format!("resume-{seed}-{hybrid}"));
     let path = dir.join("agent.ckpt");
-    let resolved = short(2 * n, seed, false).resolve("short").unwrap();
+    let mut scenario = short(2 * n, seed, false);
+    if let Some(p) = planes {
+        scenario.planes = p;
+    }
+    let resolved = scenario.resolve("short").unwrap();
 
     let mut straight = Vec::new();
     Run::new(&resolved)
@@ -50,6 +58,7 @@ fn resume_is_exact(seed: u64, n: u64) {
     checkpoint::save(&path, a.agent(), "short", seed).unwrap();
     drop(a);
     let ck = checkpoint::load(&path).unwrap();
+    let saved_planes = ck.meta.planes.clone();
 
     let mut b = Run::new(&resolved).unwrap();
     b.run(n, &mut |_: &CycleView<'_>| Ok(())).unwrap();
@@ -66,12 +75,29 @@ fn resume_is_exact(seed: u64, n: u64) {
         assert_eq!(got.0, want.0, "cycle {i}: records differ (seed {seed})");
         assert_eq!(got.1, want.1, "cycle {i}: world poses differ (seed {seed})");
     }
+    saved_planes
 }
 
 #[test]
 fn resume_from_a_checkpoint_is_exact() {
-    resume_is_exact(3, 700);
-    resume_is_exact(8, 400);
+    let serial = resume_is_exact(3, 700, None);
+    assert!(serial.planes.is_empty(), "a serial agent records no planes");
+    resume_is_exact(8, 400, None);
+}
+
+/// A hybrid agent (NAI, NGA, NTA) resumes exactly too: its planes are rebuilt from the loaded
+/// database, and what they return depends only on the database.
+#[test]
+fn resume_of_a_hybrid_agent_is_exact() {
+    let planes = PlanesSection {
+        retrieval: RetrievalArm::Nai,
+        gut_feel: GutFeelArm::Nga,
+        threading: ThreadingArm::Nta,
+        ..PlanesSection::default()
+    };
+    let saved = resume_is_exact(5, 600, Some(planes));
+    let seams: Vec<&str> = saved.planes.iter().map(|r| r.seam.as_str()).collect();
+    assert_eq!(seams, ["retrieval", "gut_feel", "threading"], "{saved:?}");
 }
 
 fn good_checkpoint(dir: &Path) -> (std::path::PathBuf, Vec<u8>) {
@@ -334,7 +360,7 @@ fn inspect_prints_its_sections_and_load_agent_checks_the_world() {
     for section in [
         "format version 1",
         "cycle 300",
-        "planes: section version 1, 0 planes",
+        "planes: none (serial on every seam)",
         "associations by prime drive:",
         "associations by origin:",
         "experience",
