@@ -13,17 +13,24 @@
 //! | [`planes`] | the scenario's `[planes]` table: serial or accelerator plane per seam |
 //! | [`replay`] | a readable per-cycle account from a trace |
 //! | [`checkpoint`] | save, load and inspect a complete agent |
+//! | [`seed`] | `xmmm seed` and `xmmm run --seeds`: FM seeding (S4 Plane 4) |
+//! | [`bench`] | `xmmm bench retrieval`, `xmmm bench loop`, `xmmm scale` |
 //! | [`stats`] | mean, IQM, bootstrap CIs, trend slopes, probability of improvement |
 //! | [`experiments`] | the paper's experiments (`xmmm experiment`) |
+//! | [`generalisation`] | `xmmm eval generalisation`: the four-way eval of S4 Step 5 |
+//! | [`baselines`] | tabular Q and DQN baselines, the door-and-key sanity gridworld |
 //! | [`fuzzing`] | fuzz target bodies (the `fuzz/` targets and the bounded test run) |
 //!
 //! Architecture invariant: `evals` is the only crate that prints, draws, or reads the command
 //! line; it never changes an Impact Factor or chooses an action (only `core` does).
 
+pub mod bench;
+pub mod baselines;
 pub mod checkpoint;
+pub mod fuzzing;
+pub mod generalisation;
 pub mod error;
 pub mod experiments;
-pub mod fuzzing;
 pub mod metrics;
 pub mod navigation;
 pub mod output;
@@ -32,6 +39,7 @@ pub mod plots;
 pub mod replay;
 pub mod run;
 pub mod scenario;
+pub mod seed;
 pub mod stats;
 pub mod trace;
 

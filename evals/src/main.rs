@@ -64,7 +64,12 @@ enum Command {
         /// Continue the agent saved in this checkpoint, in the scenario's (freshly reset) world.
         #[arg(long, value_name = "PATH")]
         load_agent: Option<PathBuf>,
+        /// Seed the agent from this seed file (written by `xmmm seed`) before the first cycle.
+        #[arg(long, value_name = "SEEDS.jsonl")]
+        seeds: Option<PathBuf>,
     },
+    /// Ground foundation-model triples into a seed file (S4 Plane 4, FMSI).
+    Seed(xmmm_evals::seed::SeedArgs),
     /// Print what an agent checkpoint holds: associations by prime drive and origin, the IF
     /// distribution and the strongest associations.
     Inspect {
@@ -84,8 +89,22 @@ enum Command {
     },
     /// Print every model parameter with its default, range and source in the paper.
     Params,
+    /// Evaluations: the four-way generalisation eval (docs/generalisation.md).
+    Eval {
+        /// Which eval.
+        #[command(subcommand)]
+        which: xmmm_evals::generalisation::cli::EvalCommand,
+    },
     /// Run one of the paper's experiments over seeds, with statistics (`--list` lists them).
     Experiment(xmmm_evals::experiments::cli::ExperimentArgs),
+    /// Benchmarks: retrieval arms and the logic loop against |A| (docs/benchmarks.md).
+    Bench {
+        /// Which benchmark.
+        #[command(subcommand)]
+        which: xmmm_evals::bench::cli::BenchCommand,
+    },
+    /// One agent growing to many associations in the simulator: memory, cycle time, growth exponent.
+    Scale(xmmm_evals::bench::cli::ScaleArgs),
 }
 
 fn main() -> ExitCode {
@@ -117,6 +136,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             save_agent,
             save_every,
             load_agent,
+            seeds,
         } => {
             let options = RunOptions {
                 out: out.unwrap_or_default(),
@@ -126,6 +146,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 load_agent,
                 save_agent,
                 save_every,
+                seeds,
             };
             run(scenario, seed, cycles, options, quiet)
         }
@@ -142,11 +163,15 @@ fn dispatch(cli: Cli) -> Result<()> {
                 .with_context(|| format!("replaying {}", dir.display()))?;
             Ok(())
         }
+        Command::Seed(args) => Ok(xmmm_evals::seed::cli(&args)?),
         Command::Params => {
             print_params();
             Ok(())
         }
+        Command::Eval { which } => Ok(xmmm_evals::generalisation::cli::eval(which)?),
         Command::Experiment(args) => Ok(xmmm_evals::experiments::cli::run(&args, &mut std::io::stdout().lock())?),
+        Command::Bench { which } => Ok(xmmm_evals::bench::cli::bench(which)?),
+        Command::Scale(args) => Ok(xmmm_evals::bench::cli::scale(args)?),
     }
 }
 

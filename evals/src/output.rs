@@ -61,6 +61,8 @@ pub struct RunOptions {
     pub save_agent: Option<PathBuf>,
     /// Also save it every this many cycles (needs `save_agent`).
     pub save_every: Option<u64>,
+    /// Seed the agent from this seed file before the first cycle (`xmmm seed`, S4 Plane 4).
+    pub seeds: Option<PathBuf>,
 }
 
 /// What a finished run produced.
@@ -199,6 +201,9 @@ pub fn execute(
                      the world was reset from this run's scenario and seed",
         }));
         run.replace_agent(ck.into_agent()?)?;
+    }
+    if let Some(path) = &options.seeds {
+        crate::seed::apply_seed_file(run.agent_mut(), path)?;
     }
     prepare_dir(&options.out, options.force)?;
     let dir = options.out.clone();

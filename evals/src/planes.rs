@@ -5,7 +5,7 @@
 //! ```toml
 //! [planes]
 //! retrieval = "nai"        # "serial" | "nai"          (Plane 1)
-//! nai_backend = "hnsw"     # "hnsw" | "flat"
+//! nai_backend = "usearch"  # "usearch" | "hnsw" | "flat" | "trained"
 //! gut_feel = "nga"         # "serial" | "nga"          (Plane 2)
 //! threading = "nta"        # "serial" | "nta"          (Plane 3)
 //!
@@ -31,7 +31,10 @@ use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use xmmm_core::agent::Planes;
 use xmmm_core::seams::{CandidateRetrieval, GutFeel, Threading};
-use xmmm_planes::{Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+use xmmm_planes::{
+    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, TrainedConfig, TrainedNai, UsearchIndex,
+    UsearchParams,
+};
 
 /// A string-valued choice whose parse error names its key and the allowed values.
 macro_rules! choice {
@@ -94,12 +97,18 @@ choice!(
 );
 
 choice!(
-    /// The NAI's index backend. (The usearch backend and the trained encoder join here.)
-    NaiBackend, "planes.nai_backend", default Hnsw, {
+    /// The NAI's index backend (the default is the one that meets issue #5's bars: see
+    /// docs/spec-notes.md §23).
+    NaiBackend, "planes.nai_backend", default Usearch, {
         /// `hnsw_rs`.
         Hnsw = "hnsw",
         /// The exact flat index (every certificate a proof).
         Flat = "flat",
+        /// USearch, f16 storage.
+        Usearch = "usearch",
+        /// The trained encoder (candle) on USearch, mixed codes (certified), rounds every
+        /// 1000 associations run synchronously so a run stays reproducible.
+        Trained = "trained",
     }
 );
 
@@ -202,7 +211,30 @@ impl NaiSection {
             max_fetch: self.max_fetch,
             exact_fallback: self.exact_fallback,
             hnsw: self.hnsw(),
+            usearch: self.usearch(),
             ..NaiConfig::default()
+        }
+    }
+
+    fn usearch(&self) -> UsearchParams {
+        UsearchParams {
+            connectivity: self.max_connections,
+            expansion_add: self.ef_construction,
+            expansion_search: self.ef_search,
+            ..UsearchParams::default()
+        }
+    }
+
+    /// The trained-encoder NAI's configuration (mixed codes, synchronous rounds).
+    pub fn trained(&self) -> TrainedConfig {
+        TrainedConfig {
+            mix: Some(0.05),
+            synchronous: true,
+            initial_fetch: self.initial_fetch,
+            over_fetch: self.over_fetch,
+            max_fetch: self.max_fetch,
+            exact_fallback: self.exact_fallback,
+            ..TrainedConfig::default()
         }
     }
 }
@@ -395,6 +427,14 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
         RetrievalArm::Nai => Some(match section.nai_backend {
             NaiBackend::Hnsw => Box::new(Nai::hnsw(section.nai.config())) as Box<dyn CandidateRetrieval + Send>,
             NaiBackend::Flat => Box::new(Nai::flat(section.nai.config())),
+            NaiBackend::Usearch => Box::new(Nai::usearch(section.nai.config())),
+            NaiBackend::Trained => {
+                let p = section.nai.usearch();
+                Box::new(TrainedNai::new(
+                    section.nai.trained(),
+                    std::sync::Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
+                ))
+            }
         }),
     };
     let gut_feel = match section.gut_feel {

@@ -569,7 +569,7 @@ impl<I: VectorIndex + Send + 'static> TrainedNai<I> {
     fn audit(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, got: &[AssociationId]) {
         let every = self.config.audit_every;
         let q = self.stats().queries;
-        if every == 0 || q % every != 0 {
+        if every == 0 || !q.is_multiple_of(every) {
             return;
         }
         let mut want = Vec::new();

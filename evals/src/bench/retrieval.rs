@@ -144,7 +144,8 @@ pub struct ArmRow {
     pub recall: f64,
     /// Fraction of queries whose best candidate agrees with the exact best.
     pub agreement: f64,
-    /// Fraction of probed stored anchors returned without the exact fallback.
+    /// Fraction of probed stored associations that the store-or-merge lookup (`nearest`) finds
+    /// from their own anchor, prime drive and action without the exact fallback.
     pub self_reach: f64,
     /// Fraction of queries answered with a certificate (exact arms: 1).
     pub certified: f64,
@@ -516,31 +517,25 @@ pub fn measure_arm(
         }
         _ => None,
     };
-    // Self-reachability: a stored anchor under its own prime drive, no IF or CS floor.
+    // Self-reachability (as in planes/tests/arms.rs): the store-or-merge lookup (`nearest`,
+    // S0 Eq. 13) finds a stored association from its own anchor, prime drive and action,
+    // without an exact fallback. A top-k by IF·sim is not the right probe: a low-IF
+    // association is legitimately outranked by stronger neighbours.
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ n as u64);
     let probes = cfg.self_probes.min(n);
     let mut reached = 0usize;
     for _ in 0..probes {
-        let j = rng.random_range(0..n) as u32;
-        let a = db.anchor(AssociationId(j));
-        let pd = db.prime_drive(AssociationId(j));
-        let cq = ContextQuery {
-            anchor: a,
-            prime_drive: Some(pd),
-            cs_scale: 0.0,
-            min_impact: 0.0,
-            k: cfg.k,
-        };
+        let id = AssociationId(rng.random_range(0..n) as u32);
+        let a = db.anchor(id);
         let before = arm.counters.as_ref().map(|c| c.get().fallbacks);
-        out.clear();
-        arm.retrieval.candidates(&view, &cq, &mut out);
+        let found = arm
+            .retrieval
+            .nearest(&view, a, db.prime_drive(id), db.action(id) as u8, 0.999);
         let fell_back = match (&arm.counters, before) {
             (Some(c), Some(b)) => c.get().fallbacks > b,
             _ => false,
         };
-        let found = out
-            .iter()
-            .any(|&i| i.0 == j || (db.prime_drive(i) == pd && db.anchor(i) == a));
+        let found = found.is_some_and(|f| f == id || db.anchor(f) == a) || !db.is_modifiable(id);
         reached += usize::from(found && !fell_back);
     }
     // Inserts with queries interleaved (on a copy of the database).

@@ -1,0 +1,169 @@
+//! The benchmarks at small size (|A| = 10³–10⁴): the tables have the expected shape, and
+//! recall, decision agreement and the exact reference are computed correctly (a
+//! hand-constructed database whose answers are known, and a brute-force reference). Speed is
+//! reported by the benchmarks, never asserted here.
+
+use xmmm_core::Params;
+use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, Origin, Snapshot};
+use xmmm_core::seams::{AssociationView, ContextQuery};
+use xmmm_core::world::MotorAction;
+use xmmm_evals::bench::cli::{loop_markdown, retrieval_markdown};
+use xmmm_evals::bench::cycle::{LoopConfig, run_loop};
+use xmmm_evals::bench::data::{ExperienceModel, record_experience};
+use xmmm_evals::bench::machine::measure_bandwidth;
+use xmmm_evals::bench::peers::ratios;
+use xmmm_evals::bench::retrieval::{ARMS, RetrievalConfig, exact_top_k, exact_top_k_par, rescore, run_retrieval};
+use xmmm_evals::bench::stats::{decision_agrees, recall_at_k};
+
+/// A database of 4 sensory channels + 2 drives whose anchors and IF are chosen by hand.
+fn hand_db() -> AssociationDb {
+    let mut db = AssociationDb::new(4, 2, 0.7);
+    let rows: [([f32; 4], u8, f32); 6] = [
+        ([1.0, 0.0, 0.0, 0.0], 0, 0.9), // 0: same direction as the query, strong
+        ([1.0, 0.0, 0.0, 0.0], 0, 0.3), // 1: same direction, weak
+        ([0.0, 1.0, 0.0, 0.0], 0, 1.0), // 2: orthogonal sensory part, strongest IF
+        ([1.0, 1.0, 0.0, 0.0], 0, 0.8), // 3: 45°
+        ([1.0, 0.0, 0.0, 0.0], 1, 1.0), // 4: best, but another prime drive
+        ([0.0, 0.0, 1.0, 1.0], 0, 0.5), // 5: far
+    ];
+    let emotions = [0.0; 4];
+    let mut a = Vec::new();
+    for (s, pd, f) in rows {
+        db.build_anchor(&s, &[1.0, 0.0], &mut a);
+        let snap = Snapshot {
+            anchor: &a,
+            action: MotorAction::ALL[0],
+            prime_drive: pd,
+            autonomic: 0.0,
+            emotions: &emotions,
+        };
+        db.insert(&snap, f, 0.0, 0, 0, Origin::Experience);
+    }
+    db
+}
+
+#[test]
+fn exact_reference_recall_and_agreement_on_a_hand_constructed_database() {
+    let db = hand_db();
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(&db, &decay, 0, 0);
+    let mut q = Vec::new();
+    db.build_anchor(&[1.0, 0.0, 0.0, 0.0], &[1.0, 0.0], &mut q);
+    let query = ContextQuery {
+        anchor: &q,
+        prime_drive: Some(0),
+        cs_scale: 0.0,
+        min_impact: 0.0,
+        k: 3,
+    };
+    // sim = 0.7·cos_S + 0.3·cos_D: row 0 → 1.0 (score 0.9), row 3 → 0.7/√2 + 0.3 ≈ 0.795
+    // (0.636), row 2 → 0.3 (0.3), row 1 → 1.0 (0.3), row 5 → 0.3 (0.15); row 4 is filtered.
+    let exact = exact_top_k(&view, &query);
+    let ids: Vec<u32> = exact.iter().map(|e| e.0).collect();
+    assert_eq!(ids[..2], [0, 3], "exact top-2 by IF·sim under the prime-drive filter");
+    assert!(ids[2] == 1 || ids[2] == 2, "third is one of the two tied at 0.3");
+    assert!((exact[0].1 - 0.9).abs() < 1e-5 && (exact[1].1 - 0.8 * (0.7 / 2f32.sqrt() + 0.3)).abs() < 1e-5);
+    assert_eq!(exact_top_k_par(&view, &query), exact, "the all-core scan agrees");
+
+    // A brute-force reference over every row.
+    let mut brute: Vec<(u32, f32)> = (0..db.len() as u32)
+        .filter(|&j| db.prime_drive(AssociationId(j)) == 0)
+        .map(|j| {
+            let s = xmmm_core::association::similarity(&q, db.anchor(AssociationId(j)));
+            (j, view.impact(AssociationId(j)) * s)
+        })
+        .collect();
+    brute.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    assert_eq!(recall_at_k(&exact, &brute[..3]), 1.0);
+
+    // An arm that returns a superset in any order is re-scored to the exact answer.
+    let superset = [5u32, 2, 1, 3, 0, 4].map(AssociationId);
+    let got = rescore(&view, &query, &superset);
+    assert_eq!(recall_at_k(&got, &exact), 1.0);
+    assert!(decision_agrees(got.first().copied(), exact.first().copied()));
+    // The tied alternative (1 for 2 or 2 for 1) counts as a hit.
+    let tied = rescore(&view, &query, &[0u32, 3, 1].map(AssociationId));
+    let other = rescore(&view, &query, &[0u32, 3, 2].map(AssociationId));
+    assert_eq!(recall_at_k(&tied, &exact), 1.0);
+    assert_eq!(recall_at_k(&other, &exact), 1.0);
+    // Missing the best: recall 2/3, the decision disagrees.
+    let miss = rescore(&view, &query, &[3u32, 1, 5].map(AssociationId));
+    assert!((recall_at_k(&miss, &exact) - 2.0 / 3.0).abs() < 1e-12);
+    assert!(!decision_agrees(miss.first().copied(), exact.first().copied()));
+    // The other prime drive's row is filtered out even when returned.
+    let wrong = rescore(&view, &query, &[4u32].map(AssociationId));
+    assert!(wrong.is_empty());
+    assert!(!decision_agrees(wrong.first().copied(), exact.first().copied()));
+}
+
+#[test]
+fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
+    let rec = record_experience(400, 3).expect("recording");
+    let model = ExperienceModel::fit(&rec.db).expect("fit");
+    let cfg = RetrievalConfig {
+        sizes: vec![1_000, 10_000],
+        queries: 40,
+        self_probes: 40,
+        inserts: 100,
+        ann_max: 10_000,
+        ef_sweep: vec![16, 64],
+        progress: false,
+        seed: 5,
+        ..RetrievalConfig::default()
+    };
+    let bw = measure_bandwidth(16 << 20, 1);
+    let report = run_retrieval(&cfg, &model, bw, None);
+    assert_eq!(
+        report.rows.len(),
+        cfg.sizes.len() * ARMS.len(),
+        "one row per size × arm"
+    );
+    assert_eq!(report.scans.len(), cfg.sizes.len());
+    assert_eq!(report.ann.len(), cfg.sizes.len() * cfg.ef_sweep.len());
+    assert_eq!(report.id_by_size.len(), cfg.sizes.len());
+    assert_eq!(
+        report.unavailable.len() + ARMS.len(),
+        8,
+        "every arm the issue names is accounted for"
+    );
+    for r in &report.rows {
+        for v in [r.p50_us, r.p99_us, r.qps_one, r.build_s, r.insert_per_s, r.bytes_total] {
+            assert!(v.is_finite() && v >= 0.0, "{}: {v}", r.arm);
+        }
+        for v in [r.recall, r.agreement, r.self_reach, r.certified, r.fallbacks] {
+            assert!((0.0..=1.0).contains(&v), "{}: {v}", r.arm);
+        }
+        assert!(r.bytes.anchors == (model.width() * 4) as f64);
+        // Exact arms (and the NAI on the exact index, whose certificates are proofs) find the
+        // exact top-k.
+        if ["exact-scan", "serial", "nai-flat"].contains(&r.arm.as_str()) {
+            assert_eq!(r.recall, 1.0, "{} at {}", r.arm, r.size);
+            assert_eq!(r.agreement, 1.0, "{} at {}", r.arm, r.size);
+        }
+        if r.arm == "nai-flat" {
+            assert_eq!(r.self_reach, 1.0);
+        }
+    }
+    for a in &report.ann {
+        assert!((0.0..=1.0).contains(&a.recall10));
+    }
+    assert!(ratios(&report.ann, &[0.9]).is_empty(), "no peers ran");
+    let md = retrieval_markdown(&report, &[]);
+    assert!(md.contains("| 10000 | nai-hnsw |") && md.contains("not available"));
+    assert_eq!(
+        xmmm_evals::bench::report::csv_lines(&report.rows).len(),
+        report.rows.len() + 1
+    );
+
+    let lcfg = LoopConfig {
+        sizes: vec![1_000],
+        cycles: 30,
+        ..LoopConfig::default()
+    };
+    let rows = run_loop(&lcfg, &rec, &model, &mut |_| {}).expect("loop");
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0].agent.as_str(), rows[1].agent.as_str()), ("serial", "hybrid"));
+    assert!((0.0..=1.0).contains(&rows[1].agreement));
+    assert!(rows.iter().all(|r| r.p50_ms > 0.0 && r.cycles_per_s > 0.0));
+    assert!(loop_markdown(&rows, rec.seconds_per_cycle).contains("| 1000 | hybrid |"));
+}
