@@ -763,7 +763,8 @@ impl Agent {
             Some(plane) => Some(plane.gut_feel(&view, q, thr)).filter(|g| g.is_finite()),
             None => None,
         };
-        gf.unwrap_or_else(|| self.serial.gut_feel(&view, q, thr)).clamp(-1.0, 1.0)
+        gf.unwrap_or_else(|| self.serial.gut_feel(&view, q, thr))
+            .clamp(-1.0, 1.0)
     }
 
     /// Autonomic Stress (S0 Eq. 3 / 29), anger and fear (Eq. 4–5). The recalled term enters

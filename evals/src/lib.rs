@@ -24,13 +24,13 @@
 //! Architecture invariant: `evals` is the only crate that prints, draws, or reads the command
 //! line; it never changes an Impact Factor or chooses an action (only `core` does).
 
-pub mod bench;
 pub mod baselines;
+pub mod bench;
 pub mod checkpoint;
-pub mod fuzzing;
-pub mod generalisation;
 pub mod error;
 pub mod experiments;
+pub mod fuzzing;
+pub mod generalisation;
 pub mod metrics;
 pub mod navigation;
 pub mod output;

@@ -47,20 +47,24 @@ fn smoke_eval_runs_every_available_arm_in_both_regimes() {
         .filter(|n| *n != "train" && *n != "validation")
         .collect();
     assert_eq!(test_sets.len(), 6);
+    // (b)'s FMSI triples (the test command installs MiniLM), the oracle's and the placebo's,
+    // hashed before any test and verified after; the placebo mirrors (b).
     assert!(results.triple_hashes_verified);
-    assert_eq!(results.triple_hashes.len(), 2);
+    let names: Vec<&str> = results.triple_hashes.iter().map(|h| h.0.as_str()).collect();
+    assert_eq!(names, ["fmsi", "oracle", "placebo of fmsi"]);
+    assert!(results.triple_hashes[0].2 > 0);
     assert_eq!(
-        results.triple_hashes[0].2, results.triple_hashes[1].2,
-        "placebo has as many triples"
+        results.triple_hashes[0].2, results.triple_hashes[2].2,
+        "placebo has as many triples as (b)"
     );
-    assert_ne!(results.triple_hashes[0].1, results.triple_hashes[1].1);
+    assert_ne!(results.triple_hashes[0].1, results.triple_hashes[2].1);
+    assert!(dir.join("fmsi_seeds.jsonl").exists(), "(b)'s frozen seed file");
 
     // Unavailable arms are reported, never faked.
     let missing: Vec<Arm> = results.unavailable.iter().map(|u| u.0).collect();
-    assert!(missing.contains(&Arm::SerialFmsi) && missing.contains(&Arm::LlmPolicy));
-    for arm in [Arm::SerialFmsi, Arm::LlmPolicy] {
-        assert!(results.rows.iter().all(|r| r.arm != arm.name()));
-    }
+    assert_eq!(missing, [Arm::LlmPolicy]);
+    assert!(results.rows.iter().all(|r| r.arm != Arm::LlmPolicy.name()));
+    assert!(results.hybrid_planes.contains("FMSI seed triples of arm (b)"));
 
     // Every available arm: trained for the same budget, tested in both regimes on every
     // layout of every test set, for every seed.
@@ -91,6 +95,7 @@ fn smoke_eval_runs_every_available_arm_in_both_regimes() {
         results.arms,
         vec![
             Arm::SerialEmpty,
+            Arm::SerialFmsi,
             Arm::SeedPlacebo,
             Arm::SeedOracle,
             Arm::Hybrid,
@@ -173,14 +178,14 @@ fn smoke_eval_runs_every_available_arm_in_both_regimes() {
     }
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("RLHF-augmented LLM"));
-    assert!(report.contains("not available in this build"));
-    // Contrasts with an unavailable arm are reported as not run.
+    assert!(report.contains("d_llm_policy"), "the unavailable arm is named");
+    // Every pre-registered contrast between arms that ran is estimated.
     assert!(
         summary
             .contrasts
             .iter()
-            .filter(|c| c.x == "b_serial_fmsi" || c.y == "b_serial_fmsi")
-            .all(|c| c.poi.is_none())
+            .filter(|c| c.x == "b_serial_fmsi" && c.y == "a_serial_empty")
+            .all(|c| c.poi.is_some())
     );
     assert!(
         summary

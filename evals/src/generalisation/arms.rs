@@ -33,7 +33,8 @@ pub enum Arm {
     SeedOracle,
     /// (b) control: seeded with the same number of shuffled triples.
     SeedPlacebo,
-    /// (c) hybrid XMMM: the planes present in this build, seeded as `seed_oracle`.
+    /// (c) hybrid XMMM: NAI, NGA and NTA, seeded as (b) (the oracle triples when (b) is
+    /// unavailable).
     Hybrid,
     /// (d) tabular Q-learning over a discretised observation.
     TabularQ,
@@ -89,14 +90,10 @@ impl Arm {
         )
     }
 
-    /// Why the arm cannot run in this build, if it cannot.
+    /// Why the arm cannot run in any setting of this build, if it cannot (arm (b) also needs
+    /// the MiniLM model: see [`Setting::fmsi`]).
     pub fn unavailable(self) -> Option<&'static str> {
         match self {
-            Arm::SerialFmsi => Some(
-                "not available in this build: the FMSI (xmmm-seeding: triple source, grounding) had not \
-                 landed, and no foundation-model endpoint is configured to write triples from the \
-                 training-split descriptions",
-            ),
             Arm::LlmPolicy => Some(
                 "not run: no OpenAI-compatible endpoint is configured (and no LLM client is built into \
                  this eval)",
@@ -151,9 +148,11 @@ pub struct Setting {
     pub tutor: TutorConfig,
     /// The episode protocol.
     pub episode: EpisodeConfig,
+    /// Arm (b)'s triples from the FMSI, or why there are none.
+    pub fmsi: Result<SeedSet, String>,
     /// Oracle triples.
     pub oracle: SeedSet,
-    /// Placebo triples.
+    /// Placebo triples: (b)'s with the actions redrawn (the oracle's when (b) is unavailable).
     pub placebo: SeedSet,
     /// ε schedule of the baselines in training.
     pub epsilon: EpsilonSchedule,
@@ -324,9 +323,15 @@ fn xmmm_agent(setting: &Setting, params: &xmmm_core::Params, seed: u64, hybrid: 
     Ok(a)
 }
 
-/// The planes the hybrid arm plugs in, in words.
-pub const HYBRID_PLANES: &str = "NAI (Plane 1, HNSW), NGA (Plane 2), NTA (Plane 3, HNSW), each with its default \
-configuration, + the oracle seed triples as the FMSI stand-in (Plane 4: the FMSI itself had not landed)";
+/// The planes the hybrid arm plugs in, in words (`fmsi`: whether arm (b)'s FMSI seeds exist).
+pub fn hybrid_planes(fmsi: bool) -> String {
+    let seeds = if fmsi {
+        "the FMSI seed triples of arm (b) (Plane 4)"
+    } else {
+        "the oracle seed triples as the FMSI stand-in (Plane 4: arm (b)'s FMSI seeds are unavailable)"
+    };
+    format!("NAI (Plane 1, HNSW), NGA (Plane 2), NTA (Plane 3, HNSW), each with its default configuration, + {seeds}")
+}
 
 impl Live {
     /// A fresh, untrained learner of `arm` (variant `variant`), seeded by `seed`.
@@ -353,14 +358,23 @@ impl Live {
                     Box::new(shadow(setting, seed)?),
                 )
             }
-            Arm::SerialFmsi | Arm::LlmPolicy => {
+            Arm::LlmPolicy => {
                 return Err(EvalError::Protocol(format!("arm {} is not available", arm.name())));
             }
             _ => {
                 let params = patch(&setting.template_params, variant)?;
                 let mut a = xmmm_agent(setting, &params, seed, arm == Arm::Hybrid)?;
                 match arm {
-                    Arm::SeedOracle | Arm::Hybrid => {
+                    Arm::SerialFmsi => {
+                        let set = setting.fmsi.as_ref().map_err(|why| {
+                            EvalError::Protocol(format!("arm {} is not available: {why}", arm.name()))
+                        })?;
+                        a.seed(&mut set.clone());
+                    }
+                    Arm::Hybrid => {
+                        a.seed(&mut setting.fmsi.as_ref().unwrap_or(&setting.oracle).clone());
+                    }
+                    Arm::SeedOracle => {
                         a.seed(&mut setting.oracle.clone());
                     }
                     Arm::SeedPlacebo => {

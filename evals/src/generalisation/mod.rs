@@ -275,7 +275,7 @@ pub type Progress<'a> = &'a (dyn Fn(&str, usize, &str) + Sync);
 /// Seed for tuning runs (disjoint from the main training seeds 0..train_seeds).
 pub const TUNING_SEED: u64 = 9_999;
 
-fn setting(config: &EvalConfig, train: &Split) -> Result<Setting, EvalError> {
+fn setting(config: &EvalConfig, train: &Split, out: &Path) -> Result<Setting, EvalError> {
     let resolved = Scenario::default_scenario()?.resolve("<generalisation>")?;
     let world = SimWorld::new(train.layouts[0].layout.clone(), resolved.world_config.clone()).map_err(|source| {
         EvalError::Sim {
@@ -286,8 +286,10 @@ fn setting(config: &EvalConfig, train: &Split) -> Result<Setting, EvalError> {
     let percept_spec = world.percept_spec().clone();
     let params = resolved.scenario.params.clone();
     let template = xmmm_core::Agent::new(params.clone(), resolved.spec.clone(), percept_spec.clone(), 0)?;
+    let drive_names = template.drive_names().to_vec();
     let oracle = seeds::oracle(template, config.episode.fasted_level, &config.episode.quiet_drives)?;
-    let placebo = seeds::placebo(&oracle, 17);
+    let fmsi = seeds::fmsi(&percept_spec, &drive_names, &out.join("fmsi_seeds.jsonl"));
+    let placebo = seeds::placebo(fmsi.as_ref().unwrap_or(&oracle), 17);
     Ok(Setting {
         template_params: params,
         spec: resolved.spec.clone(),
@@ -295,6 +297,7 @@ fn setting(config: &EvalConfig, train: &Split) -> Result<Setting, EvalError> {
         world_config: resolved.world_config.clone(),
         tutor: resolved.tutor.clone(),
         episode: config.episode.clone(),
+        fmsi,
         oracle,
         placebo,
         epsilon: config.epsilon,
@@ -607,8 +610,8 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
         })
         .collect();
     // Seeds, frozen and hashed before any test.
-    let setting = setting(config, &train_split)?;
-    let triple_hashes = vec![
+    let setting = setting(config, &train_split, out)?;
+    let mut triple_hashes = vec![
         (
             setting.oracle.name.clone(),
             format!("{:016x}", setting.oracle.hash),
@@ -620,10 +623,15 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
             setting.placebo.seeds.len(),
         ),
     ];
+    if let Ok(f) = &setting.fmsi {
+        triple_hashes.insert(0, (f.name.clone(), format!("{:016x}", f.hash), f.seeds.len()));
+    }
     report::write_json(
         &out.join("triples.json"),
         &serde_json::json!({
             "hashes": triple_hashes,
+            "fmsi": setting.fmsi.as_ref().map(|f| &f.triples).ok(),
+            "fmsi_unavailable": setting.fmsi.as_ref().err(),
             "oracle": setting.oracle.triples,
             "placebo": setting.placebo.triples,
         }),
@@ -632,8 +640,15 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
     let mut rows = references(&setting, &tests)?;
     let (mut run_arms, mut unavailable) = (Vec::new(), Vec::new());
     for &a in arms {
-        match a.unavailable() {
-            Some(why) => unavailable.push((a, why.to_string())),
+        let why = a
+            .unavailable()
+            .map(str::to_string)
+            .or_else(|| match (&setting.fmsi, a) {
+                (Err(why), Arm::SerialFmsi) => Some(format!("not available: {why}")),
+                _ => None,
+            });
+        match why {
+            Some(why) => unavailable.push((a, why)),
             None => run_arms.push(a),
         }
     }
@@ -722,8 +737,11 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
         (&a.arm, a.seed, &a.regime, &a.split, a.layout).cmp(&(&b.arm, b.seed, &b.regime, &b.split, b.layout))
     });
     rows.extend(arm_rows);
-    let verified = seeds::hash_seeds(&setting.oracle.triples, &setting.oracle.seeds) == setting.oracle.hash
-        && seeds::hash_seeds(&setting.placebo.triples, &setting.placebo.seeds) == setting.placebo.hash;
+    let verified = setting
+        .fmsi
+        .iter()
+        .chain([&setting.oracle, &setting.placebo])
+        .all(|s| seeds::hash_seeds(&s.triples, &s.seeds) == s.hash);
     Ok(EvalResults {
         config: config.clone(),
         splits: generated.iter().map(|s| s.spec.clone()).collect(),
@@ -738,7 +756,7 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
         curves,
         compute,
         sealed_used,
-        hybrid_planes: arms::HYBRID_PLANES.into(),
+        hybrid_planes: arms::hybrid_planes(setting.fmsi.is_ok()),
         wall_seconds: t0.elapsed().as_secs_f64(),
     })
 }

@@ -396,6 +396,14 @@ pub fn markdown(results: &EvalResults, s: &Summary, machine: &str) -> String {
         let _ = writeln!(m, "- `{}`: {why}", a.name());
     }
     let _ = writeln!(m, "- hybrid planes: {}", results.hybrid_planes);
+    if results.triple_hashes.iter().any(|h| h.0 == "fmsi") {
+        let _ = writeln!(
+            m,
+            "- (b)'s triples come from the FMSI with the MiniLM zero-shot source (`xmmm seed --world troopy \
+             --source minilm --matcher minilm --drives hunger`, written to `fmsi_seeds.jsonl`): no hosted \
+             foundation model runs here, so (b) measures what a small embedding model's priors give, not an LLM's."
+        );
+    }
     let _ = writeln!(
         m,
         "\nThe baselines (d) stand in for the paper's \"RLHF-augmented LLM\", which cannot run here. They \

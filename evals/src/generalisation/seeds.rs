@@ -1,27 +1,39 @@
 //! Seed triples for the seeded arms, frozen and hashed before any test run.
 //!
-//! Arm (b) proper grounds (context, action, outcome) triples that a foundation model wrote
-//! from the *training-split* descriptions through the FMSI (`xmmm-seeding`). Its two
-//! controls need no foundation model:
+//! Arm (b) proper ([`fmsi`]) grounds (context, action, outcome) triples written from the
+//! *training-split* world's own percept, drive and action descriptions through the FMSI
+//! (`xmmm-seeding`), exactly as `xmmm seed` does. No hosted foundation model runs here, so its
+//! source is the MiniLM zero-shot source (all-MiniLM-L6-v2 ranks the world's actions for each
+//! curriculum context); with an OpenAI-compatible endpoint the same pipeline takes
+//! `openai:URL`. Its two controls need no foundation model:
 //!
 //! - **oracle**: correct triples written from the task description ("food is the brown
 //!   thing; when hungry and brown is seen to the left, turn left; ahead, go forward; to the
 //!   right, turn right"), grounded by construction onto the camera channels at three
 //!   closeness levels, in the hungry drive state of the body plan;
-//! - **placebo**: the same contexts with the actions permuted among them by a seeded shuffle
-//!   (same number of triples, same action frequencies, wrong pairings).
+//! - **placebo**: arm (b)'s triples (the oracle's when (b) is unavailable) with every action
+//!   replaced by a different one drawn by a seeded generator: the same number of triples and
+//!   contexts, wrong pairings. (A permutation among the triples would not do: the zero-shot
+//!   source proposes one action for every hunger context, and permuting identical actions
+//!   changes nothing.)
 //!
 //! The drive part of every seed is the body plan's own fasted state (hunger at the fasted
 //! level, the other drives quiet), read from a fresh agent after one cycle, so a seed lives in
 //! the same anchor space as experience.
 
+use std::path::Path;
+
 use rand::SeedableRng;
-use rand::seq::SliceRandom;
+use rand::seq::IndexedRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use xmmm_core::Agent;
 use xmmm_core::agent::{SeedAssociation, SeedContext, SeedSource};
-use xmmm_core::world::{MotorAction, NoTutor, Percept};
+use xmmm_core::world::{MotorAction, NoTutor, Percept, PerceptSpec};
+use xmmm_seeding::seeds::read_seed_file;
+use xmmm_sim::WorldKind;
+
+use crate::seed::{MatcherArg, SeedOptions, SourceArg, seed_job};
 
 use crate::checkpoint::Fnv1a;
 use crate::error::EvalError;
@@ -142,20 +154,66 @@ pub fn oracle(mut agent: Agent, fasted_level: f32, quiet: &[String]) -> Result<S
     })
 }
 
-/// The placebo: `oracle`'s contexts with the actions permuted by a shuffle seeded by `seed`.
-pub fn placebo(oracle: &SeedSet, seed: u64) -> SeedSet {
-    let mut order: Vec<usize> = (0..oracle.seeds.len()).collect();
-    order.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
-    let mut triples = oracle.triples.clone();
-    let mut seeds = oracle.seeds.clone();
-    for (i, &j) in order.iter().enumerate() {
-        seeds[i].action = oracle.seeds[j].action;
-        triples[i].action = oracle.triples[j].action.clone();
-        triples[i].outcome = "unknown (placebo: shuffled action)".into();
+/// Arm (b)'s seed set: the FMSI job of `xmmm seed --world troopy --source minilm --matcher
+/// minilm --drives hunger --out PATH` (the curriculum generated from the Troopy world's own
+/// channel, drive and action descriptions, restricted to the task's drive), written to `out`
+/// and read back, so the frozen file is what the arm is seeded with. `Err` says why the arm
+/// cannot run (the MiniLM model not found, nothing grounded, a record that does not fit the
+/// training world's channels).
+pub fn fmsi(spec: &PerceptSpec, drive_names: &[String], out: &Path) -> Result<SeedSet, String> {
+    let options = SeedOptions {
+        world: WorldKind::Troopy,
+        source: SourceArg::MiniLm,
+        out: out.to_path_buf(),
+        curriculum: None,
+        write_curriculum: None,
+        matcher: MatcherArg::Minilm,
+        model_dir: None,
+        drives: vec!["hunger".into()],
+        limit_per_drive: None,
+    };
+    seed_job(&options, &mut |_, _| {}).map_err(|e| format!("the FMSI could not seed: {e}"))?;
+    let records = read_seed_file(out).map_err(|e| format!("reading back {}: {e}", out.display()))?;
+    let mut triples = Vec::with_capacity(records.len());
+    let mut seeds = Vec::with_capacity(records.len());
+    for (i, r) in records.iter().enumerate() {
+        let a = r
+            .to_association(spec, drive_names)
+            .map_err(|e| format!("{} record {}: {e}", out.display(), i + 1))?;
+        seeds.push(a);
+        triples.push(Triple {
+            context: r.provenance.context.clone(),
+            action: r.action.name().into(),
+            outcome: r.provenance.outcome.clone(),
+            channels: r.sensory.iter().map(|(k, &v)| (k.clone(), v)).collect(),
+        });
+    }
+    let hash = hash_seeds(&triples, &seeds);
+    Ok(SeedSet {
+        name: "fmsi".into(),
+        triples,
+        seeds,
+        hash,
+    })
+}
+
+/// The placebo of `base`: its contexts, each action replaced by a different action drawn by a
+/// generator seeded by `seed`.
+pub fn placebo(base: &SeedSet, seed: u64) -> SeedSet {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut triples = base.triples.clone();
+    let mut seeds = base.seeds.clone();
+    for (t, s) in triples.iter_mut().zip(&mut seeds) {
+        let others: Vec<MotorAction> = MotorAction::ALL.iter().copied().filter(|&a| a != s.action).collect();
+        if let Some(&a) = others.choose(&mut rng) {
+            s.action = a;
+            t.action = a.name().into();
+        }
+        t.outcome = "unknown (placebo: action redrawn)".into();
     }
     let hash = hash_seeds(&triples, &seeds);
     SeedSet {
-        name: "placebo".into(),
+        name: format!("placebo of {}", base.name),
         triples,
         seeds,
         hash,
