@@ -12,10 +12,16 @@
 //! | [`checkpoint_framed`] | the same behind a valid header and checksum, so mutations reach the JSON and column parsers and [`checkpoint::Checkpoint::into_agent`] |
 //! | [`scenario_text`] | [`Scenario::from_toml_str`] and [`Scenario::resolve`] (layout, body plan, parameters, tutor) |
 //! | [`params_text`] | [`Params::from_toml_str`] |
+//! | [`triple_lines`] | the seeding triple-file parser ([`xmmm_seeding::triple::read_triples`]) and the lexical grounding of every triple it accepts |
 
 use std::path::Path;
+use std::sync::OnceLock;
 
 use xmmm_core::Params;
+use xmmm_core::world::PerceptSpec;
+use xmmm_seeding::ground::{Grounder, Matcher};
+use xmmm_seeding::triple::{check_text, read_triples};
+use xmmm_sim::WorldKind;
 
 use crate::checkpoint;
 use crate::scenario::Scenario;
@@ -81,5 +87,52 @@ pub fn params_text(data: &[u8]) {
         // What parses must survive its own round trip.
         let again = toml::to_string(&p).expect("parameters serialise");
         assert_eq!(Params::from_toml_str(&again, "again.toml").ok(), Some(p));
+    }
+}
+
+/// Troopy's channels and drive names, built once (a world is too slow to build per input).
+fn troopy() -> &'static (PerceptSpec, Vec<String>) {
+    static WORLD: OnceLock<(PerceptSpec, Vec<String>)> = OnceLock::new();
+    WORLD.get_or_init(|| {
+        let agent = crate::seed::world_agent(WorldKind::Troopy).expect("the default Troopy world builds");
+        (agent.percept_spec().clone(), agent.drive_names().to_vec())
+    })
+}
+
+/// Parse arbitrary bytes as a JSON-lines triple file against Troopy's channels, then ground
+/// every accepted triple with the lexical matcher. Checks the parser's promises: every line
+/// is accounted for exactly once (accepted, rejected with its line number, or skipped), and
+/// nothing it accepts carries a control character or an unknown percept.
+pub fn triple_lines(data: &[u8]) {
+    let (spec, drives) = troopy();
+    let got = read_triples(data, Some(spec)).expect("reading from memory cannot fail");
+    let newlines = data.iter().filter(|&&b| b == b'\n').count();
+    let lines = newlines + usize::from(!data.is_empty() && !data.ends_with(b"\n"));
+    let mut seen: Vec<usize> = got
+        .triples
+        .iter()
+        .map(|t| t.0)
+        .chain(got.rejected.iter().map(|r| r.line))
+        .collect();
+    seen.sort_unstable();
+    let distinct = seen.len();
+    seen.dedup();
+    assert_eq!(distinct, seen.len(), "a line reported twice");
+    assert_eq!(
+        seen.len() + got.skipped,
+        lines,
+        "every line is accepted, rejected or skipped, once"
+    );
+    assert!(seen.last().is_none_or(|&l| l <= lines), "a report past the last line");
+    let mut grounder = Grounder::new("troopy", spec, drives, None, Matcher::Lexical);
+    for (line, t) in &got.triples {
+        for (field, text) in [("context", &t.context), ("action", &t.action), ("outcome", &t.outcome)] {
+            assert!(check_text(field, text).is_ok(), "line {line}: accepted a bad {field}");
+        }
+        assert!(
+            t.percepts.iter().all(|p| spec.sensory_index(p).is_some()),
+            "line {line}: accepted an unknown percept"
+        );
+        let _ = grounder.ground(t, "fuzz");
     }
 }

@@ -71,7 +71,7 @@ fn checkpoint_seed() -> Vec<u8> {
     let mut run = Run::new(&resolved).unwrap();
     run.run(400, &mut |_: &xmmm_evals::CycleView<'_>| Ok(())).unwrap();
     assert!(
-        run.agent().associations().len() > 0,
+        !run.agent().associations().is_empty(),
         "the seed agent should have learned something"
     );
     checkpoint::save(&path, run.agent(), "short", 3).unwrap();
@@ -83,7 +83,12 @@ fn checkpoint_loader_survives_mutations() {
     let file = checkpoint_seed();
     // The unmutated seeds are accepted, so the mutations start from inputs that go deep.
     assert!(checkpoint::decode(&file, "seed".as_ref()).is_ok());
-    fuzz("checkpoint_bytes", &[file.clone()], fuzzing::checkpoint_bytes, 1);
+    fuzz(
+        "checkpoint_bytes",
+        std::slice::from_ref(&file),
+        fuzzing::checkpoint_bytes,
+        1,
+    );
     fuzz(
         "checkpoint_framed",
         &[fuzzing::framed_input(&file)],
@@ -98,4 +103,17 @@ fn scenario_and_params_loaders_survive_mutations() {
     let params = "alpha = 0.9\nk_tc = 5\nif_init = 0.01\n".as_bytes().to_vec();
     fuzz("scenario_text", &[scenario], fuzzing::scenario_text, 3);
     fuzz("params_text", &[params], fuzzing::params_text, 4);
+}
+
+#[test]
+fn triple_parser_survives_mutations() {
+    let good = concat!(
+        r#"{"context": "hungry, brown food ahead", "action": "forward", "outcome": "hunger relieved", "confidence": 0.8}"#,
+        "\n# a comment\n\n",
+        r#"{"context": "thirsty", "action": "press", "outcome": "water drunk", "confidence": 0.6, "percepts": ["camera.3.white"], "valence": 0.5}"#,
+        "\n",
+        r#"{"context": "cold", "action": "stop""#,
+        "\n"
+    );
+    fuzz("triple_lines", &[good.as_bytes().to_vec()], fuzzing::triple_lines, 5);
 }

@@ -96,13 +96,8 @@ pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
     )
 }
 
-/// Step `agent` through `percepts` (cycling) for `cycles` + 1 cycles; returns per-cycle ms,
-/// stage ms, the warm-up seconds and the decisions.
-fn drive(
-    agent: &mut Agent,
-    percepts: &[xmmm_core::Percept],
-    cycles: usize,
-) -> Result<(Vec<f64>, Vec<[f64; 5]>, f64, Vec<String>), EvalError> {
+/// Step `agent` through `percepts` (cycling) for `cycles` + 1 cycles (the first is warm-up).
+fn drive(agent: &mut Agent, percepts: &[xmmm_core::Percept], cycles: usize) -> Result<Driven, EvalError> {
     let mut times = Vec::with_capacity(cycles);
     let mut stages = Vec::with_capacity(cycles);
     let mut decisions = Vec::with_capacity(cycles);
@@ -130,10 +125,24 @@ fn drive(
         ]);
         decisions.push(format!("{:?}/{:?}", r.action, r.source));
     }
-    Ok((times, stages, warm, decisions))
+    Ok(Driven {
+        times,
+        stages,
+        warm,
+        decisions,
+    })
 }
 
-fn row(size: usize, agent: &str, planes: &str, t: &[f64], st: &[[f64; 5]], warm: f64, agree: f64, rss: f64) -> LoopRow {
+/// What [`drive`] measured: per-cycle ms, per-stage ms, the warm-up seconds, the decisions.
+struct Driven {
+    times: Vec<f64>,
+    stages: Vec<[f64; 5]>,
+    warm: f64,
+    decisions: Vec<String>,
+}
+
+fn row(size: usize, agent: &str, planes: &str, d: &Driven, agree: f64, rss: f64) -> LoopRow {
+    let (t, st, warm) = (&d.times, &d.stages, d.warm);
     let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
     let mut stages_ms = [0.0; 5];
     for (i, s) in stages_ms.iter_mut().enumerate() {
@@ -168,18 +177,19 @@ pub fn run_loop(
         let db = model.database(n, cfg.seed ^ n as u64);
         let r0 = rss_bytes();
         let mut serial = rec.agent_with(db.clone(), cfg.seed)?;
-        let (ts, ss, ws, ds) = drive(&mut serial, &rec.percepts, cfg.cycles)?;
+        let s = drive(&mut serial, &rec.percepts, cfg.cycles)?;
         let rs = rss_bytes().saturating_sub(r0) as f64;
         drop(serial);
-        rows.push(row(n, "serial", "none", &ts, &ss, ws, 1.0, rs));
+        rows.push(row(n, "serial", "none", &s, 1.0, rs));
         let r0 = rss_bytes();
         let mut hybrid = rec.agent_with(db, cfg.seed)?;
         let (planes, names) = hybrid_planes(cfg.hnsw, n + cfg.cycles + 16);
         hybrid.set_planes(planes);
-        let (th, sh, wh, dh) = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
+        let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
         let rh = rss_bytes().saturating_sub(r0) as f64;
-        let agree = ds.iter().zip(&dh).filter(|(a, b)| a == b).count() as f64 / ds.len().max(1) as f64;
-        rows.push(row(n, "hybrid", &names, &th, &sh, wh, agree, rh));
+        let agree = s.decisions.iter().zip(&h.decisions).filter(|(a, b)| a == b).count() as f64
+            / s.decisions.len().max(1) as f64;
+        rows.push(row(n, "hybrid", &names, &h, agree, rh));
     }
     Ok(rows)
 }

@@ -222,7 +222,7 @@ pub fn fmt(v: Option<f64>) -> String {
     match v {
         None => "—".into(),
         Some(x) if !x.is_finite() => "—".into(),
-        Some(x) if x == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(x) if x.abs() >= 1e5 => format!("{x:.2e}"),
         Some(x) if x.abs() >= 100.0 => format!("{x:.0}"),
         Some(x) if x.abs() >= 1.0 => format!("{x:.3}")

@@ -144,8 +144,9 @@ pub struct ArmRow {
     pub recall: f64,
     /// Fraction of queries whose best candidate agrees with the exact best.
     pub agreement: f64,
-    /// Fraction of probed stored associations that the store-or-merge lookup (`nearest`) finds
-    /// from their own anchor, prime drive and action without the exact fallback.
+    /// Fraction of probed stored associations for which the store-or-merge lookup (`nearest`),
+    /// given their own anchor, prime drive and action, returns an association as similar as
+    /// the exact lookup's, without the exact fallback.
     pub self_reach: f64,
     /// Fraction of queries answered with a certificate (exact arms: 1).
     pub certified: f64,
@@ -517,25 +518,39 @@ pub fn measure_arm(
         }
         _ => None,
     };
-    // Self-reachability (as in planes/tests/arms.rs): the store-or-merge lookup (`nearest`,
-    // S0 Eq. 13) finds a stored association from its own anchor, prime drive and action,
-    // without an exact fallback. A top-k by IF·sim is not the right probe: a low-IF
-    // association is legitimately outranked by stronger neighbours.
+    // Self-reachability: the store-or-merge lookup (`nearest`, S0 Eq. 13) queried with a stored
+    // association's own anchor, prime drive and action returns, without the exact fallback,
+    // an association as similar as the exact lookup's (itself, a duplicate, or a longer vector
+    // in the same direction: anchors are not unit vectors, so an inner product can exceed the
+    // self-product). The floor is 0.98 of the self-product, so the probe always qualifies. A
+    // top-k by IF·sim is not the right probe: a low-IF association is legitimately outranked.
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ n as u64);
     let probes = cfg.self_probes.min(n);
     let mut reached = 0usize;
     for _ in 0..probes {
         let id = AssociationId(rng.random_range(0..n) as u32);
         let a = db.anchor(id);
+        if !db.is_modifiable(id) {
+            reached += 1;
+            continue;
+        }
+        let (pd, act) = (db.prime_drive(id), db.action(id) as u8);
+        let floor = 0.98 * dot(a, a);
+        let want = xmmm_core::seams::exact_nearest(&view, a, pd, act, floor).map(|w| dot(a, db.anchor(w)));
         let before = arm.counters.as_ref().map(|c| c.get().fallbacks);
-        let found = arm
+        let got = arm
             .retrieval
-            .nearest(&view, a, db.prime_drive(id), db.action(id) as u8, 0.999);
+            .nearest(&view, a, pd, act, floor)
+            .map(|g| dot(a, db.anchor(g)));
         let fell_back = match (&arm.counters, before) {
             (Some(c), Some(b)) => c.get().fallbacks > b,
             _ => false,
         };
-        let found = found.is_some_and(|f| f == id || db.anchor(f) == a) || !db.is_modifiable(id);
+        let found = match (got, want) {
+            (Some(g), Some(w)) => g >= w - 1e-5,
+            (None, None) => true,
+            _ => false,
+        };
         reached += usize::from(found && !fell_back);
     }
     // Inserts with queries interleaved (on a copy of the database).
