@@ -2,7 +2,8 @@
 //!
 //! - **Context → anchor state.** The context is split into clauses. Each clause is scored
 //!   against every drive's *deprived* words and every sensory channel's description; the
-//!   drive also draws on the outcome scored against each drive's *relieved* words. The best
+//!   drive also draws on the outcome scored against each drive's *relieved* words, when the
+//!   outcome singles out one drive (a lead of `outcome_margin` over the runner-up). The best
 //!   drive above `drive_threshold` becomes the prime drive, with D_PD = −`drive_level` and
 //!   every other drive 0. A clause whose best channel scores above `percept_threshold` (and
 //!   above its best drive score) lights that channel at `percept_level`; channels named in
@@ -65,6 +66,11 @@ pub struct GroundingConfig {
     pub action_threshold: f32,
     /// Least lead of a percept's score over the runner-up channel's.
     pub percept_margin: f32,
+    /// Least lead of the outcome's best drive (against the *relieved* words) over the
+    /// runner-up for the outcome to vote for a drive at all: a generic outcome ("it is
+    /// relieved") that fits every drive about equally says nothing about which one.
+    #[serde(default = "default_outcome_margin")]
+    pub outcome_margin: f32,
     /// Weight of the lexical score in the embedding blend (0: embeddings only).
     pub lexical_weight: f32,
     /// |D_PD| of a seed's drive vector.
@@ -73,6 +79,14 @@ pub struct GroundingConfig {
     pub percept_level: f32,
     /// Largest SE (and |AS|) a seed carries.
     pub emotion_scale: f32,
+}
+
+/// The default [`GroundingConfig::outcome_margin`] (embedding scores; twice this for the
+/// lexical matcher).
+pub const OUTCOME_MARGIN: f32 = 0.05;
+
+fn default_outcome_margin() -> f32 {
+    OUTCOME_MARGIN
 }
 
 impl GroundingConfig {
@@ -84,6 +98,9 @@ impl GroundingConfig {
                 percept_threshold: 0.4,
                 action_threshold: 0.25,
                 percept_margin: 0.02,
+                // Set cosines of one shared word differ by 0.05 between a 4- and a 5-word
+                // entry from length alone; a lead that small singles nothing out.
+                outcome_margin: 2.0 * OUTCOME_MARGIN,
                 lexical_weight: 1.0,
                 drive_level: 0.6,
                 percept_level: 0.7,
@@ -94,6 +111,7 @@ impl GroundingConfig {
                 percept_threshold: 0.5,
                 action_threshold: 0.4,
                 percept_margin: 0.01,
+                outcome_margin: OUTCOME_MARGIN,
                 lexical_weight: 0.3,
                 drive_level: 0.6,
                 percept_level: 0.7,
@@ -286,6 +304,18 @@ impl Grounder {
             .fold((0, f32::NEG_INFINITY), |b, (i, s)| if s > b.1 { (i, s) } else { b })
     }
 
+    /// The index of the best score when it leads the runner-up by at least `margin`.
+    fn singled_out(scores: &[f32], margin: f32) -> Option<usize> {
+        let (i, best) = Self::best(scores);
+        let second = scores
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, &s)| s)
+            .fold(f32::NEG_INFINITY, f32::max);
+        (best.is_finite() && best - second >= margin).then_some(i)
+    }
+
     /// Ground the action text alone: the best action and its score (not thresholded).
     pub fn ground_action(&mut self, text: &str) -> Result<(MotorAction, f32), ModelError> {
         let t = text.trim().to_lowercase().replace(' ', "_");
@@ -319,13 +349,17 @@ impl Grounder {
         let channel_scores = self.score(&cl_refs, &chan_r)?;
         // The drive: the best of any clause against the deprived words, or the outcome
         // against the relieved words (a little discounted: the outcome is evidence, not the
-        // context itself).
+        // context itself). The outcome votes only when it singles out one drive (its best
+        // drive leads the runner-up by `outcome_margin`); otherwise it is ignored.
+        let outcome_vote = Self::singled_out(&outcome_scores[0], self.config.outcome_margin);
         let mut per_drive = vec![f32::NEG_INFINITY; self.drives.len()];
         for (d, slot) in per_drive.iter_mut().enumerate() {
             for row in &drive_scores {
                 *slot = slot.max(row[d]);
             }
-            *slot = slot.max(0.9 * outcome_scores[0][d]);
+            if outcome_vote == Some(d) {
+                *slot = slot.max(0.9 * outcome_scores[0][d]);
+            }
         }
         let (di, ds) = Self::best(&per_drive);
         let mut lit: Vec<(usize, f32)> = Vec::new();
@@ -540,6 +574,21 @@ mod tests {
         let mut t = triple("hungry", "move forward", "fed");
         t.percepts = vec!["camera.9.red".into()];
         assert!(matches!(g.ground(&t, "t"), Err(Rejection::UnknownPercept(_))));
+    }
+
+    /// A generic outcome that fits several drives equally does not pick one; an outcome that
+    /// names one drive's relief does.
+    #[test]
+    fn a_generic_outcome_does_not_vote_for_a_drive() {
+        let (spec, names) = world();
+        let mut g = Grounder::new("test", &spec, &names, None, Matcher::Lexical);
+        let ((_, ds), _) = g.ground_context("the stock market opened", "it is relieved").unwrap();
+        assert!(ds < g.config().drive_threshold, "generic outcome ignored: {ds}");
+        let ((di, ds), _) = g
+            .ground_context("the stock market opened", "thirst relieved, water drunk")
+            .unwrap();
+        assert_eq!(names[di], "thirst");
+        assert!(ds >= g.config().drive_threshold, "{ds}");
     }
 
     #[test]
