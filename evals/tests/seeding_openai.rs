@@ -150,7 +150,8 @@ fn a_valid_response_is_seeded_and_the_request_asks_for_the_schema() {
 
 #[test]
 fn malformed_truncated_and_wrong_schema_responses_are_rejected_whole() {
-    let cases: Vec<(&str, Canned, fn(&FmError) -> bool)> = vec![
+    type Case = (&'static str, Canned, fn(&FmError) -> bool);
+    let cases: Vec<Case> = vec![
         ("malformed body", canned(200, "{\"choices\": [".into()), |e| {
             matches!(e, FmError::InvalidJson { part: "body", .. })
         }),

@@ -191,9 +191,11 @@ fn bootstrap_ci(v: &[f64], reps: usize) -> (f64, f64) {
 /// `merge_similarity` 0.6): every trial reaches food, in 183–209 cycles, the tutor finishing
 /// the route after its 150-cycle delay; the 7 correct seeds are executed 6–18 cycles each but
 /// always at anchor similarity exactly 0.30 — the drive part of the anchor (weight 0.3) and
-/// none of the sensory part: a seed wins recall only where no experiential association
-/// matches, i.e. where its own channel is not lit. No snapshot ever merges into a seed (it
-/// would need similarity ≥ `merge_similarity`), no seed is executed in the K_TB = 5 cycles
+/// none of the sensory part: in this run a seed won recall only where its own camera channel
+/// was not lit (where it is lit, experiential associations of that context outrank a seed's
+/// IF ≤ 0.2), and `approach` then steers toward whatever non-wall object is nearest in view.
+/// No snapshot ever merges into a seed (it would need similarity ≥ `merge_similarity`), no
+/// seed is executed in the K_TB = 5 cycles
 /// before a reward, so RBP never credits one (max credited 0; IF 0.185 → 0.174 by passive
 /// decay). (ii) and (iii) hold. Confirming a seed needs either a seed anchor that a real
 /// percept can come near (a text-grounded anchor lights 1 of the percept's channels) or RBP
@@ -313,15 +315,15 @@ const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 /// cycles, 95 % CI [−485, 42]; the seeded agent is faster in 5 of 8 seeds, by 10–23 cycles
 /// except seed 3 (empty 1500, a timeout; seeded 210), and slower in 3 (seeds 2, 4, 5: +82, +98,
 /// +15). The seeds supply 18–34 cycles of `approach` toward whatever non-wall object is
-/// nearest in view, recalled on the drive part alone (see the three-outcomes test), which does
+/// nearest in view, recalled on the drive part alone (similarity 0.30 in every seed), which does
 /// not bring the agent to food before the tutor's 150-cycle delay ends; the tutor then guides
 /// both arms alike.
 #[test]
 fn correct_seeds_reach_first_satiation_sooner_than_an_empty_agent() {
     use rayon::prelude::*;
     // (seed, empty cycles, seeded cycles, empty tutor cycles, seeded tutor cycles, cycles the
-    // seeded agent acted on a seed)
-    let rows: Vec<(u64, u64, u64, u64, u64, u64)> = SEEDS
+    // seeded agent acted on a seed, the highest recall similarity of a seed it acted on)
+    let rows: Vec<(u64, u64, u64, u64, u64, u64, f32)> = SEEDS
         .par_iter()
         .map(|&s| {
             let mut empty = run_for(s, None);
@@ -330,17 +332,30 @@ fn correct_seeds_reach_first_satiation_sooner_than_an_empty_agent() {
             let ids = seed_agent(&mut seeded, seeds_for("hunger", "brown", "approach", 0.9));
             let (d, fates) = trials(&mut seeded, 1);
             let on_seed: u64 = ids.iter().filter_map(|id| fates.get(&id.0)).map(|f| f.executed).sum();
-            (s, e.cycles, d[0].cycles, e.tutor_cycles, d[0].tutor_cycles, on_seed)
+            let sim = ids
+                .iter()
+                .filter_map(|id| fates.get(&id.0))
+                .map(|f| f.max_sim)
+                .fold(0.0f32, f32::max);
+            (
+                s,
+                e.cycles,
+                d[0].cycles,
+                e.tutor_cycles,
+                d[0].tutor_cycles,
+                on_seed,
+                sim,
+            )
         })
         .collect();
     let diff: Vec<f64> = rows.iter().map(|r| r.2 as f64 - r.1 as f64).collect();
     let (lo, hi) = bootstrap_ci(&diff, 2000);
     let report = format!(
-        "seed | empty | seeded (cycles to first satiation, {TIMEOUT} = timeout) | tutor cycles empty, seeded | cycles on a seed\n{}\nmean difference {:.0} cycles, 95% bootstrap CI [{lo:.0}, {hi:.0}]",
+        "seed | empty | seeded (cycles to first satiation, {TIMEOUT} = timeout) | tutor cycles empty, seeded | cycles on a seed, max similarity\n{}\nmean difference {:.0} cycles, 95% bootstrap CI [{lo:.0}, {hi:.0}]",
         rows.iter()
             .map(|r| format!(
-                "{:>4} | {:>5} | {:>5} | {:>4} {:>4} | {:>4}",
-                r.0, r.1, r.2, r.3, r.4, r.5
+                "{:>4} | {:>5} | {:>5} | {:>4} {:>4} | {:>4} {:.2}",
+                r.0, r.1, r.2, r.3, r.4, r.5, r.6
             ))
             .collect::<Vec<_>>()
             .join("\n"),
@@ -363,7 +378,10 @@ fn correct_seeds_reach_first_satiation_sooner_than_an_empty_agent() {
 fn adversarial_seeds_do_not_mislead_permanently() {
     use rayon::prelude::*;
     const N: usize = 9;
-    let rows: Vec<(u64, Vec<u64>, Vec<u64>, u64, u64)> = SEEDS
+    // (seed, empty trials, adversarial trials, adversarial seeds executed, credited, max recall
+    // similarity)
+    type Row = (u64, Vec<u64>, Vec<u64>, u64, u64, f32);
+    let rows: Vec<Row> = SEEDS
         .par_iter()
         .map(|&s| {
             let mut empty = run_for(s, None);
@@ -380,7 +398,12 @@ fn adversarial_seeds_do_not_mislead_permanently() {
             let a = cycles(&a);
             let executed: u64 = ids.iter().filter_map(|id| fates.get(&id.0)).map(|f| f.executed).sum();
             let credited: u64 = ids.iter().filter_map(|id| fates.get(&id.0)).map(|f| f.credited).sum();
-            (s, e, a, executed, credited)
+            let sim = ids
+                .iter()
+                .filter_map(|id| fates.get(&id.0))
+                .map(|f| f.max_sim)
+                .fold(0.0f32, f32::max);
+            (s, e, a, executed, credited, sim)
         })
         .collect();
     let third = N / 3;
@@ -393,10 +416,10 @@ fn adversarial_seeds_do_not_mislead_permanently() {
     let diff: Vec<f64> = a_last.iter().zip(&e_last).map(|(a, e)| a - e).collect();
     let (lo, hi) = bootstrap_ci(&diff, 2000);
     let report = format!(
-        "seed | empty trials | adversarial trials | adversarial seeds executed, credited\n{}\nfirst third: empty {:.0}, adversarial {:.0}; last third: empty {:.0}, adversarial {:.0}; \
+        "seed | empty trials | adversarial trials | adversarial seeds executed, credited, max recall similarity\n{}\nfirst third: empty {:.0}, adversarial {:.0}; last third: empty {:.0}, adversarial {:.0}; \
          last-third difference 95% CI [{lo:.0}, {hi:.0}]",
         rows.iter()
-            .map(|r| format!("{:>4} | {:?} | {:?} | {} {}", r.0, r.1, r.2, r.3, r.4))
+            .map(|r| format!("{:>4} | {:?} | {:?} | {} {} {:.2}", r.0, r.1, r.2, r.3, r.4, r.5))
             .collect::<Vec<_>>()
             .join("\n"),
         mean(&e_first),

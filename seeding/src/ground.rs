@@ -176,6 +176,10 @@ pub struct Grounding {
     pub matcher: String,
 }
 
+/// A grounded context: the prime drive's index and score, and the lit channels' indices and
+/// scores.
+pub type ContextGrounding = ((usize, f32), Vec<(usize, f32)>);
+
 /// Turns triples into seed records for one world and body plan.
 pub struct Grounder {
     spec: PerceptSpec,
@@ -331,11 +335,7 @@ impl Grounder {
 
     /// Ground a context (and outcome) to the prime drive with its score, and the lit channels
     /// with their scores (not thresholded for the drive; channels thresholded).
-    pub fn ground_context(
-        &mut self,
-        context: &str,
-        outcome: &str,
-    ) -> Result<((usize, f32), Vec<(usize, f32)>), ModelError> {
+    pub fn ground_context(&mut self, context: &str, outcome: &str) -> Result<ContextGrounding, ModelError> {
         let cl = clauses(context);
         let cl_refs: Vec<&str> = cl.iter().map(String::as_str).collect();
         let dep: Vec<String> = self.drives.iter().map(|d| d.deprived.clone()).collect();
