@@ -12,7 +12,9 @@ use xmmm_evals::bench::cycle::{LoopConfig, run_loop};
 use xmmm_evals::bench::data::{ExperienceModel, record_experience};
 use xmmm_evals::bench::machine::measure_bandwidth;
 use xmmm_evals::bench::peers::ratios;
-use xmmm_evals::bench::retrieval::{ARMS, RetrievalConfig, exact_top_k, exact_top_k_par, rescore, run_retrieval};
+use xmmm_evals::bench::retrieval::{
+    ARMS, OUR_LIBS, RetrievalConfig, exact_top_k, exact_top_k_par, rescore, run_retrieval,
+};
 use xmmm_evals::bench::stats::{decision_agrees, recall_at_k};
 
 /// A database of 4 sensory channels + 2 drives whose anchors and IF are chosen by hand.
@@ -119,7 +121,11 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
         "one row per size × arm"
     );
     assert_eq!(report.scans.len(), cfg.sizes.len());
-    assert_eq!(report.ann.len(), cfg.sizes.len() * cfg.ef_sweep.len());
+    assert_eq!(
+        report.ann.len(),
+        cfg.sizes.len() * cfg.ef_sweep.len() * OUR_LIBS.len(),
+        "one row per size × ef × our library"
+    );
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
     assert_eq!(
         report.unavailable.len() + ARMS.len(),

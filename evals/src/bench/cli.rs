@@ -285,7 +285,7 @@ pub fn write_retrieval(dir: &Path, r: &RetrievalReport, pr: &[PeerRatio]) -> Res
                     .filter(|x| x.size == n && &x.lib == l)
                     .map(|x| (x.recall10.max(1e-3), x.p50_us))
                     .collect(),
-                dashed: l != "xmmm hnsw_rs",
+                dashed: !l.starts_with("xmmm "),
             })
             .collect();
         draw(
@@ -417,13 +417,14 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     if !pr.is_empty() {
         let _ = writeln!(
             s,
-            "\nOurs against each peer at equal recall (fastest p50 reaching the recall):\n\n| n | peer | recall ≥ | ours p50 µs | peer p50 µs | ours / peer |\n|---|---|---|---|---|---|"
+            "\nOurs against each peer at equal recall (fastest p50 reaching the recall):\n\n| n | ours | peer | recall ≥ | ours p50 µs | peer p50 µs | ours / peer |\n|---|---|---|---|---|---|---|"
         );
         for x in pr {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 x.size,
+                x.ours,
                 x.peer,
                 x.recall,
                 fmt(x.ours_p50_us),

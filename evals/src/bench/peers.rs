@@ -172,6 +172,8 @@ pub fn run_peers(
 pub struct PeerRatio {
     /// Points indexed.
     pub size: usize,
+    /// Our library (one of [`super::retrieval::OUR_LIBS`]).
+    pub ours: String,
     /// The peer.
     pub peer: String,
     /// Recall@10 reached (at least).
@@ -200,21 +202,27 @@ pub fn ratios(ann: &[AnnRow], targets: &[f64]) -> Vec<PeerRatio> {
     for &s in &sizes {
         let mut peers: Vec<String> = ann
             .iter()
-            .filter(|a| a.size == s && a.lib != "xmmm hnsw_rs")
+            .filter(|a| a.size == s && !a.lib.starts_with("xmmm "))
             .map(|a| a.lib.clone())
             .collect();
         peers.dedup();
-        for p in peers {
-            for &r in targets {
-                let (o, q) = (fastest(s, "xmmm hnsw_rs", r), fastest(s, &p, r));
-                out.push(PeerRatio {
-                    size: s,
-                    peer: p.clone(),
-                    recall: r,
-                    ours_p50_us: o,
-                    peer_p50_us: q,
-                    ratio: o.zip(q).map(|(a, b)| a / b),
-                });
+        for ours in super::retrieval::OUR_LIBS {
+            if !ann.iter().any(|a| a.size == s && a.lib == ours) {
+                continue;
+            }
+            for p in &peers {
+                for &r in targets {
+                    let (o, q) = (fastest(s, ours, r), fastest(s, p, r));
+                    out.push(PeerRatio {
+                        size: s,
+                        ours: ours.to_string(),
+                        peer: p.clone(),
+                        recall: r,
+                        ours_p50_us: o,
+                        peer_p50_us: q,
+                        ratio: o.zip(q).map(|(a, b)| a / b),
+                    });
+                }
             }
         }
     }

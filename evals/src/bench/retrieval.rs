@@ -33,7 +33,7 @@ use xmmm_core::Params;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan};
 use xmmm_planes::nai::NaiCounters;
-use xmmm_planes::{HnswIndex, HnswParams, Nai, NaiConfig, VectorIndex};
+use xmmm_planes::{HnswIndex, HnswParams, Nai, NaiConfig, UsearchIndex, UsearchParams, VectorIndex};
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
 use super::machine::{Bandwidth, rss_bytes};
@@ -346,7 +346,7 @@ pub struct Arm {
     /// The NAI's counters, if it is one.
     pub counters: Option<std::sync::Arc<NaiCounters>>,
     /// Whether it syncs an index (timed as the build).
-    sync: Option<Box<dyn FnMut(&AssociationView<'_>) + Send>>,
+    sync: Option<SyncFn>,
     /// Bytes per association of the vectors it copies (given its width).
     embedding_bytes: fn(&AssociationDb) -> f64,
 }
@@ -668,8 +668,54 @@ pub fn exact_ip(base: &[Vec<f32>], queries: &[Vec<f32>], k: usize) -> Vec<Vec<(u
         .collect()
 }
 
-/// The index-level ef sweep of our HNSW backend on `base` with `queries` (and ground truth).
+/// Our index libraries in the index-level sweep: the name each row carries, and how the index
+/// is built for `dim` and `n` points at sweep point ef = 1 (a search for k′ results then runs at
+/// ef = k′, so each sweep point asks for max(ef, 10) and keeps the best 10).
+pub const OUR_LIBS: [&str; 2] = ["xmmm hnsw_rs", "xmmm usearch f16"];
+
+fn our_index(lib: &str, dim: usize, n: usize, cfg: &RetrievalConfig) -> Box<dyn VectorIndex + Sync> {
+    match lib {
+        "xmmm usearch f16" => Box::new(
+            UsearchIndex::new(
+                dim,
+                UsearchParams {
+                    connectivity: cfg.hnsw.max_connections,
+                    expansion_add: cfg.hnsw.ef_construction,
+                    expansion_search: 1,
+                    capacity: n.max(1),
+                    ..UsearchParams::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("usearch index: {e}")),
+        ),
+        _ => Box::new(HnswIndex::new(
+            dim,
+            HnswParams {
+                ef_search: 1,
+                capacity: n.max(1),
+                ..cfg.hnsw
+            },
+        )),
+    }
+}
+
+/// The index-level ef sweep of each of our backends ([`OUR_LIBS`]) on `base` with `queries`
+/// (and ground truth).
 pub fn ann_sweep(
+    base: &[Vec<f32>],
+    queries: &[Vec<f32>],
+    truth: &[Vec<(u32, f32)>],
+    probes: &[u32],
+    cfg: &RetrievalConfig,
+) -> Vec<AnnRow> {
+    OUR_LIBS
+        .iter()
+        .flat_map(|lib| ann_sweep_one(lib, base, queries, truth, probes, cfg))
+        .collect()
+}
+
+fn ann_sweep_one(
+    lib: &str,
     base: &[Vec<f32>],
     queries: &[Vec<f32>],
     truth: &[Vec<(u32, f32)>],
@@ -678,17 +724,10 @@ pub fn ann_sweep(
 ) -> Vec<AnnRow> {
     let n = base.len();
     let dim = base.first().map_or(0, Vec::len);
-    // ef_search = 1: a search for k′ results runs at ef = k′, so each sweep point asks for
-    // max(ef, 10) and keeps the best 10.
-    let params = HnswParams {
-        ef_search: 1,
-        capacity: n.max(1),
-        ..cfg.hnsw
-    };
-    let pb = bar(cfg.progress, 1, &format!("ann n={n}: hnsw_rs build"));
+    let pb = bar(cfg.progress, 1, &format!("ann n={n}: {lib} build"));
     let rss0 = rss_bytes();
     let t = Instant::now();
-    let mut index = HnswIndex::new(dim, params);
+    let mut index = our_index(lib, dim, n, cfg);
     let items: Vec<(u32, &[f32])> = base.iter().enumerate().map(|(i, v)| (i as u32, &v[..])).collect();
     for chunk in items.chunks(100_000) {
         index.insert_batch(chunk);
@@ -732,7 +771,7 @@ pub fn ann_sweep(
         let m = queries.len().max(1) as f64;
         rows.push(AnnRow {
             size: n,
-            lib: "xmmm hnsw_rs".into(),
+            lib: lib.into(),
             ef,
             recall10: recall / m,
             p50_us: median(&lat),
@@ -747,13 +786,20 @@ pub fn ann_sweep(
     rows
 }
 
+/// Brings an arm's index up to date with the view (timed as the build).
+type SyncFn = Box<dyn FnMut(&AssociationView<'_>) + Send>;
+
+/// Runs the peers on one size's exported data: (n, base vectors, queries, exact top-k per
+/// query, self-reachability probes) → their sweep rows.
+pub type PeerRunner<'a> = dyn Fn(usize, &[Vec<f32>], &[Vec<f32>], &[Vec<(u32, f32)>], &[u32]) -> Vec<AnnRow> + 'a;
+
 /// The whole benchmark. `peers` (if given) runs the Python peers on each sweep's exported
 /// data in `dir` and returns their rows.
 pub fn run_retrieval(
     cfg: &RetrievalConfig,
     model: &ExperienceModel,
     bandwidth: Bandwidth,
-    export: Option<&dyn Fn(usize, &[Vec<f32>], &[Vec<f32>], &[Vec<(u32, f32)>], &[u32]) -> Vec<AnnRow>>,
+    export: Option<&PeerRunner<'_>>,
 ) -> RetrievalReport {
     let decay = DecayTable::new(&Params::default());
     let arms: Vec<String> = if cfg.arms.is_empty() {
