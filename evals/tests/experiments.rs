@@ -135,6 +135,20 @@ fn drive_constraints_gustatory_delay_and_inhibition() {
 }
 
 #[test]
+fn lesion_dissociation() {
+    let r = quick("lesion", 3);
+    // FIXME(core): the lesioned agent fails in the *familiar* condition too (quick, seeds 1–3:
+    // intact success 0.33, lesioned 0.00, 1,897 cycles per seed where directed threading was
+    // needed but disabled): back at a training start pose the agent's percepts are never an
+    // exact match of a stored anchor state (continuous pose, camera and drive values), so the
+    // Linking Algorithm's mode is a partial match and needs threading; S1 §5.5's "previously
+    // trained sensory context at high fidelity" does not arise in this world. In the changed
+    // condition intact beats lesioned (0.56 vs 0.11) but the CI over three seeds reaches 0.
+    // The fallback to the hunger distress reflex holds.
+    pin(&r, &[false, false, true]);
+}
+
+#[test]
 fn cycle_rate_falls_with_database_size() {
     let r = quick("cycle-rate", 1);
     // Only the criteria's computation is asserted: the verdicts are wall-clock figures.

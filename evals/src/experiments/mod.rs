@@ -34,6 +34,7 @@ pub mod cycle_rate;
 pub mod drive_constraints;
 pub mod fear;
 pub mod figures;
+pub mod lesion;
 pub mod navigation;
 pub mod problem_solving;
 pub mod rbp_delay;
@@ -292,11 +293,13 @@ pub fn registry() -> Vec<ExperimentInfo> {
             "S1 §6.4",
             "Focus clamped 0.0–1.0 on one agent: goal-directed performance against Focus",
         ),
-        todo(
-            "lesion",
-            "S1 §5.5",
-            "threading disabled: trained match intact, partially familiar layouts fail",
-        ),
+        ExperimentInfo {
+            name: "lesion",
+            reference: "S1 §5.5",
+            description: "one trained database, threading on and off: familiar starts intact, changed starts need threading, distress reflex",
+            default_seeds: N,
+            run: Some(lesion::run),
+        },
         todo(
             "bonding-dominant",
             "S1 §5.4 Test Case 1",
