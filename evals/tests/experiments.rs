@@ -149,6 +149,18 @@ fn lesion_dissociation() {
 }
 
 #[test]
+fn focus_clamp_performance_against_focus() {
+    let r = quick("focus-clamp", 3);
+    // FIXME(core): performance is a step, not a line (quick, seeds 1–3: success 0.11 at Focus
+    // 0, 0.33 at 0.5 and 1.0, identical trials at every Focus ≥ 0.2 in the 0.2-step run): in
+    // this core Focus only switches undirected → directed threading at θ_act = 0.10 and scales
+    // CS_eff, and above θ_act the trained candidates pass the Linking Algorithm's filter at
+    // every Focus value, so nothing of S0 Eq. 35's graded "deliberative capacity" reaches
+    // behaviour (docs/experiments.md).
+    pin(&r, &[false, false]);
+}
+
+#[test]
 fn cycle_rate_falls_with_database_size() {
     let r = quick("cycle-rate", 1);
     // Only the criteria's computation is asserted: the verdicts are wall-clock figures.

@@ -76,8 +76,38 @@ pub struct ArmTest {
 }
 
 impl ArmTest {
-    fn success(&self) -> f64 {
+    /// Fraction of trials that reached food.
+    pub fn success(&self) -> f64 {
         self.trials.iter().filter(|t| t.success).count() as f64 / self.trials.len().max(1) as f64
+    }
+
+    /// Mean time-to-reward in simulated seconds (the limit for a failed trial).
+    pub fn time_to_reward(&self) -> f64 {
+        self.trials.iter().map(|t| t.cycles as f64 * 0.1).sum::<f64>() / self.trials.len().max(1) as f64
+    }
+}
+
+/// Train an intact agent on `training` in the default scenario with `seed`: the resolved
+/// scenario, the training trials and the run holding the trained agent.
+pub(super) fn train(
+    seed: u64,
+    training: &Protocol,
+) -> Result<(crate::scenario::ResolvedScenario, Vec<NavTrial>, Run), EvalError> {
+    let mut s = Scenario::default_scenario()?;
+    s.seed = seed;
+    let resolved = s.resolve("default")?;
+    let mut run = Run::new(&resolved)?;
+    let trials = navigation_trials(&mut run, training)?;
+    Ok((resolved, trials, run))
+}
+
+/// A test protocol: `trials` from `starts`, the tutor never enabled, the rest as `training`.
+pub(super) fn test_protocol(training: &Protocol, trials: usize, starts: Vec<(f32, f32, f32)>) -> Protocol {
+    Protocol {
+        trials,
+        starts,
+        tutor_delay_cycles: u64::MAX,
+        ..training.clone()
     }
 }
 
@@ -94,16 +124,14 @@ pub struct SeedResult {
     pub changed: (ArmTest, ArmTest),
 }
 
-fn test_arm(
+/// Test a copy of `trained` with `params` in a fresh copy of the scenario's world (shared
+/// with `focus-clamp`, which varies another parameter of the same trained state).
+pub(super) fn test_arm(
     resolved: &crate::scenario::ResolvedScenario,
     trained: &Agent,
-    threading: bool,
+    params: Params,
     protocol: &Protocol,
 ) -> Result<ArmTest, EvalError> {
-    let params = Params {
-        threading_enabled: threading,
-        ..trained.params().clone()
-    };
     let mut agent = Agent::new(params, trained.spec().clone(), trained.percept_spec().clone(), 0)?;
     agent.restore_state(trained.state().clone())?;
     let mut run = Run::new(resolved)?;
@@ -126,30 +154,24 @@ fn test_arm(
 }
 
 fn run_seed(seed: u64, p: &LesionProtocol) -> Result<SeedResult, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    let resolved = s.resolve("default")?;
-    let mut run = Run::new(&resolved)?;
-    let training = navigation_trials(&mut run, &p.training)?;
+    let (resolved, training, run) = train(seed, &p.training)?;
     let trained = run.agent();
-    let test = |starts: Vec<(f32, f32, f32)>| Protocol {
-        trials: p.test_trials,
-        starts,
-        tutor_delay_cycles: u64::MAX,
-        ..p.training.clone()
+    let familiar = test_protocol(&p.training, p.test_trials, p.training.starts.clone());
+    let changed = test_protocol(&p.training, p.test_trials, p.changed_starts.clone());
+    let with = |threading: bool| Params {
+        threading_enabled: threading,
+        ..trained.params().clone()
     };
-    let familiar = test(p.training.starts.clone());
-    let changed = test(p.changed_starts.clone());
     Ok(SeedResult {
         training,
         associations: trained.associations().len(),
         familiar: (
-            test_arm(&resolved, trained, true, &familiar)?,
-            test_arm(&resolved, trained, false, &familiar)?,
+            test_arm(&resolved, trained, with(true), &familiar)?,
+            test_arm(&resolved, trained, with(false), &familiar)?,
         ),
         changed: (
-            test_arm(&resolved, trained, true, &changed)?,
-            test_arm(&resolved, trained, false, &changed)?,
+            test_arm(&resolved, trained, with(true), &changed)?,
+            test_arm(&resolved, trained, with(false), &changed)?,
         ),
     })
 }
@@ -168,7 +190,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let per = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };
-    let ttr = |a: &ArmTest| a.trials.iter().map(|t| t.cycles as f64 * 0.1).sum::<f64>() / a.trials.len().max(1) as f64;
+    let ttr = ArmTest::time_to_reward;
     report.metric(
         "training success rate",
         "",

@@ -34,6 +34,7 @@ pub mod cycle_rate;
 pub mod drive_constraints;
 pub mod fear;
 pub mod figures;
+pub mod focus_clamp;
 pub mod lesion;
 pub mod navigation;
 pub mod problem_solving;
@@ -288,11 +289,13 @@ pub fn registry() -> Vec<ExperimentInfo> {
             default_seeds: 5,
             run: Some(cycle_rate::run),
         },
-        todo(
-            "focus-clamp",
-            "S1 §6.4",
-            "Focus clamped 0.0–1.0 on one agent: goal-directed performance against Focus",
-        ),
+        ExperimentInfo {
+            name: "focus-clamp",
+            reference: "S1 §6.4; S0 Eq. 35",
+            description: "Focus clamped 0.0–1.0 on one trained agent: goal-directed performance against Focus",
+            default_seeds: N,
+            run: Some(focus_clamp::run),
+        },
         ExperimentInfo {
             name: "lesion",
             reference: "S1 §5.5",
