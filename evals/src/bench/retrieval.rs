@@ -699,6 +699,20 @@ fn our_index(lib: &str, dim: usize, n: usize, cfg: &RetrievalConfig) -> Box<dyn 
     }
 }
 
+/// Search `kk` and keep the best 10 by the exact inner product (timed with the search: an
+/// f16 index orders its results by rounded scores, and near-ties are common in experience
+/// data, so its own first 10 are not the best 10 it found; the NAI re-scores the same way).
+fn search_reranked(index: &(dyn VectorIndex + Sync), base: &[Vec<f32>], q: &[f32], kk: usize) -> Vec<(u32, f32)> {
+    let mut got: Vec<(u32, f32)> = index
+        .search(q, kk)
+        .iter()
+        .map(|&(i, _)| (i, dot(q, &base[i as usize])))
+        .collect();
+    got.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    got.truncate(10);
+    got
+}
+
 /// The index-level ef sweep of each of our backends ([`OUR_LIBS`]) on `base` with `queries`
 /// (and ground truth).
 pub fn ann_sweep(
@@ -742,18 +756,13 @@ fn ann_sweep_one(
         let mut recall = 0.0;
         for (q, tr) in queries.iter().zip(truth) {
             let t = Instant::now();
-            let r = index.search(q, kk);
+            let got = search_reranked(index.as_ref(), base, q, kk);
             lat.push(t.elapsed().as_secs_f64() * 1e6);
-            let got: Vec<(u32, f32)> = r
-                .iter()
-                .take(10)
-                .map(|&(i, _)| (i, dot(q, &base[i as usize])))
-                .collect();
             recall += recall_at_k(&got, tr);
         }
         let t = Instant::now();
         queries.par_iter().for_each(|q| {
-            std::hint::black_box(index.search(q, kk));
+            std::hint::black_box(search_reranked(index.as_ref(), base, q, kk));
         });
         let qps_all = queries.len() as f64 / t.elapsed().as_secs_f64();
         let reach = probes
@@ -761,11 +770,9 @@ fn ann_sweep_one(
             .filter(|&&j| {
                 let v = &base[j as usize];
                 let own = dot(v, v);
-                index
-                    .search(v, kk)
+                search_reranked(index.as_ref(), base, v, kk)
                     .iter()
-                    .take(10)
-                    .any(|&(i, _)| i == j || dot(v, &base[i as usize]) >= own - 1e-6)
+                    .any(|&(i, s)| i == j || s >= own - 1e-6)
             })
             .count();
         let m = queries.len().max(1) as f64;
