@@ -48,12 +48,14 @@ fn rgb(c: Colour) -> RGBColor {
     }
 }
 
-fn drive_colour(i: usize) -> RGBColor {
+/// The `i`-th colour of plotters' 99-colour palette (one per drive or series).
+pub(crate) fn drive_colour(i: usize) -> RGBColor {
     let c = Palette99::pick(i).to_rgba();
     RGBColor(c.0, c.1, c.2)
 }
 
-fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> EvalError + '_ {
+/// A plotting error naming the file.
+pub(crate) fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> EvalError + '_ {
     move |e| EvalError::Plot {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -61,7 +63,7 @@ fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> EvalError + '_ {
 }
 
 /// Draw to a temporary file and rename into place.
-fn draw_png(
+pub(crate) fn draw_png(
     path: &Path,
     size: (u32, u32),
     f: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), EvalError>,

@@ -2,14 +2,13 @@
 //! where no font is found, [`crate::plots::fonts_available`]): lines with confidence bands,
 //! scatter plots with fitted curves, histograms, and a heat map over the arena.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 use xmmm_sim::Layout;
 
 use crate::error::EvalError;
-use crate::plots::fonts_available;
+use crate::plots::{draw_png, drive_colour as colour, fonts_available, perr};
 
 /// A series of a line or scatter plot.
 #[derive(Clone, Debug, Default)]
@@ -24,45 +23,6 @@ pub struct Series {
     pub markers_only: bool,
     /// Draw as a line only (a fitted curve).
     pub line_only: bool,
-}
-
-fn colour(i: usize) -> RGBColor {
-    let c = Palette99::pick(i).to_rgba();
-    RGBColor(c.0, c.1, c.2)
-}
-
-fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> EvalError + '_ {
-    move |e| EvalError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
-}
-
-fn draw_png(
-    path: &Path,
-    size: (u32, u32),
-    f: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), EvalError>,
-) -> Result<(), EvalError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp.png"));
-    let result = (|| {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE).map_err(perr(path))?;
-        f(&root)?;
-        root.present().map_err(perr(path))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-        return result;
-    }
-    std::fs::rename(&tmp, path).map_err(|source| EvalError::Write {
-        path: path.to_path_buf(),
-        source,
-    })
 }
 
 fn range(values: impl Iterator<Item = f64>, pad_zero: bool) -> (f64, f64) {
