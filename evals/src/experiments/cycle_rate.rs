@@ -149,10 +149,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
          retrieval (O(|A|)) and keeps a top-k, so |A| log |A| is the paper's sorted-index bound, not this scan's"
             .into(),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, v)| (*s, serde_json::to_value(v).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         let mean_at =
             |k: usize| stats::mean(&results.iter().map(|(_, p)| p[k].ns_per_cycle).collect::<Vec<_>>()).unwrap_or(0.0);

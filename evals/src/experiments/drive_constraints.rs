@@ -244,10 +244,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         format!("rate with {}; without {:.2}; P {}", show(tci), stats::mean(&tn).unwrap_or(f64::NAN), show(tpoi)),
         tci.is_some_and(|i| i.low > 0.5) && tpoi.is_some_and(|i| i.low > 0.5),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         figures::histogram(
             &out.join("returns_to_food.png"),

@@ -411,10 +411,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         ),
         eci.is_some_and(|i| i.low > 0.5),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         let norm = |v: &[f64]| -> Vec<f64> {
             let i = v.first().copied().unwrap_or(1.0);

@@ -18,10 +18,10 @@ use xmmm_core::Params;
 
 use super::figures::{self, Axes, Series};
 use super::lesion::{ArmTest, test_arm, test_protocol, train};
-use super::{Config, ExperimentInfo, Report, over_seeds};
+use super::{Config, ExperimentInfo, Report, fmt_ci, over_seeds};
 use crate::error::EvalError;
 use crate::navigation::{NavTrial, Protocol};
-use crate::stats::{self, Interval};
+use crate::stats;
 
 /// The protocol.
 #[derive(Clone, Debug, Serialize)]
@@ -77,13 +77,6 @@ fn run_seed(seed: u64, p: &FocusProtocol) -> Result<SeedResult, EvalError> {
     Ok(SeedResult { training, tests })
 }
 
-fn fmt_ci(i: &Option<Interval>) -> String {
-    match i {
-        Some(i) => format!("{:.3} [{:.3}, {:.3}]", i.estimate, i.low, i.high),
-        None => "undefined".into(),
-    }
-}
-
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = FocusProtocol::for_config(config);
@@ -128,10 +121,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         ),
         r2.is_some_and(|r| r >= 0.8),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         let per_seed: Vec<Vec<f64>> = results
             .iter()

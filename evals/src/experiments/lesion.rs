@@ -24,12 +24,12 @@ use xmmm_core::motion::ActionSource;
 use xmmm_core::{Agent, Params};
 
 use super::figures::{self, Axes};
-use super::{Config, ExperimentInfo, Report, over_seeds};
+use super::{Config, ExperimentInfo, Report, fmt_ci, over_seeds};
 use crate::error::EvalError;
 use crate::navigation::{NavTrial, Protocol, navigation_trials, navigation_trials_observed};
 use crate::run::{CycleView, Run};
 use crate::scenario::Scenario;
-use crate::stats::{self, Interval};
+use crate::stats;
 
 /// Start poses never used in training (x, y, heading): free floor in the default layout,
 /// facing north, west and south.
@@ -176,13 +176,6 @@ fn run_seed(seed: u64, p: &LesionProtocol) -> Result<SeedResult, EvalError> {
     })
 }
 
-fn fmt_ci(i: &Option<Interval>) -> String {
-    match i {
-        Some(i) => format!("{:.3} [{:.3}, {:.3}]", i.estimate, i.low, i.high),
-        None => "undefined".into(),
-    }
-}
-
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = LesionProtocol::for_config(config);
@@ -284,10 +277,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
          tutor is off in the test so that what the agents do comes from their own databases."
             .into(),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         // Time-to-reward per test trial, mean over seeds with its 95% CI, one line per arm and
         // condition.

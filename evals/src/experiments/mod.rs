@@ -172,6 +172,14 @@ impl Report {
         self.metrics.iter().find(|m| m.name == name)
     }
 
+    /// Keep each seed's result (written to `seeds/seed-N.json`).
+    pub fn set_per_seed<T: Serialize>(&mut self, results: &[(u64, T)]) {
+        self.per_seed = results
+            .iter()
+            .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
+            .collect();
+    }
+
     /// Add a criterion.
     pub fn criterion(&mut self, text: impl Into<String>, observed: impl Into<String>, held: bool) {
         self.criteria.push(Criterion::new(text, observed, held));
@@ -188,6 +196,14 @@ impl Report {
             .iter()
             .find(|c| c.text.starts_with(prefix))
             .map(|c| c.held)
+    }
+}
+
+/// An interval as `estimate [low, high]`, or `undefined`.
+pub fn fmt_ci(i: &Option<crate::stats::Interval>) -> String {
+    match i {
+        Some(i) => format!("{:.3} [{:.3}, {:.3}]", i.estimate, i.low, i.high),
+        None => "undefined".into(),
     }
 }
 

@@ -20,13 +20,13 @@ use serde::Serialize;
 use xmmm_core::AssociationId;
 
 use super::figures::{self, Axes, Series};
-use super::{Config, ExperimentInfo, Report, over_seeds};
+use super::{Config, ExperimentInfo, Report, fmt_ci, over_seeds};
 use crate::error::EvalError;
 use crate::metrics::Metrics;
 use crate::navigation::{NavTrial, Protocol, navigation_trials_observed};
 use crate::run::{CycleView, Run};
 use crate::scenario::Scenario;
-use crate::stats::{self, Interval};
+use crate::stats;
 
 /// The protocol of both arms.
 #[derive(Clone, Debug, Serialize)]
@@ -151,13 +151,6 @@ fn run_seed(seed: u64, p: &NavigationProtocol) -> Result<SeedResult, EvalError> 
     })
 }
 
-fn fmt_ci(i: &Option<Interval>) -> String {
-    match i {
-        Some(i) => format!("{:.3} [{:.3}, {:.3}]", i.estimate, i.low, i.high),
-        None => "undefined".into(),
-    }
-}
-
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = NavigationProtocol::for_config(config);
@@ -254,10 +247,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
          so without secondary reinforcement only the final half-second of a route is learned"
             .into(),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
 
     if let (Some(out), true) = (&config.out, config.plots) {
         figures::lines(

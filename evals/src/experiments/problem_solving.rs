@@ -240,10 +240,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         ),
         poi.is_some_and(|i| i.low > 0.5),
     );
-    report.per_seed = results
-        .iter()
-        .map(|(s, r)| (*s, serde_json::to_value(r).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         figures::histogram(
             &out.join("search_cycles.png"),

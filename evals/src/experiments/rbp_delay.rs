@@ -198,10 +198,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
             .notes
             .push(format!("{missing} delay runs reached no satiation event"));
     }
-    report.per_seed = results
-        .iter()
-        .map(|(s, v)| (*s, serde_json::to_value(v).unwrap_or_default()))
-        .collect();
+    report.set_per_seed(&results);
     if let (Some(out), true) = (&config.out, config.plots) {
         let lag1 = lags.iter().position(|&l| l == 1.0).map_or(a_rbp * gamma, |i| means[i]);
         let xmax = lags.last().copied().unwrap_or(1.0);
