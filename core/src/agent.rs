@@ -509,6 +509,10 @@ impl Agent {
         s.es_prev = s.es;
         s.des_prev = 0.0;
         s.hold_cycles = 0;
+        // The SB drive's ES is a function of absence time (S1.2): set the time that gives it.
+        if let Law::Bonding { k_dep, .. } = self.drives[i].law {
+            s.absence_s = s.es / k_dep.max(f32::MIN_POSITIVE);
+        }
         true
     }
 

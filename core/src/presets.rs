@@ -11,6 +11,10 @@ use crate::drive::{Component, ControlLaw, Coupling, DriveClass, DriveSpec, Side}
 use crate::reflex::{ReflexKind, ReflexSpec, Response, Trigger};
 use crate::world::MotorAction;
 
+/// Camera value at which the dominant configuration's innate search reflex counts the bonding
+/// panel as recognised: in view at all (within the camera's range).
+pub const BONDING_SIGHT: f32 = 0.01;
+
 /// Which Social Bonding configuration of S1 §5.4.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -277,7 +281,11 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
     drives.extend(derived());
     let mut reflexes = Vec::new();
     if bonding == Bonding::Dominant {
-        // S1 §5.4 Test Case 1: innate rotational search until CS_SB ≥ 0.90, then approach.
+        // S1 §5.4 Test Case 1: innate rotational search until the bonding stimulus is
+        // recognised, then approach. S1.1's CS_SB ≥ 0.90 is the fidelity of the panel's
+        // recognition at any distance; this camera's channel value is proximity (1 − d/range),
+        // which reaches 0.90 only within 8 cm, so the search ends at first sight of the panel
+        // (the drive's satiation test keeps 0.90, met on the contact floor; spec-notes).
         reflexes.push(ReflexSpec {
             name: "bonding_navigation".into(),
             kind: ReflexKind::LearnModifiableDeprivation,
@@ -287,7 +295,7 @@ pub fn troopy(bonding: Bonding) -> AgentSpec {
             },
             response: Response::SearchThenApproach {
                 channels: "camera.*.blue".into(),
-                threshold: 0.9,
+                threshold: BONDING_SIGHT,
             },
             only_when_prime: false,
         });

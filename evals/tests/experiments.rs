@@ -166,3 +166,45 @@ fn cycle_rate_falls_with_database_size() {
     // Only the criteria's computation is asserted: the verdicts are wall-clock figures.
     assert_eq!(r.criteria.len(), 2);
 }
+
+#[test]
+fn generalisation_urgency_rises_with_deprivation() {
+    let r = quick("generalisation-urgency", 3);
+    // FIXME(core): with the food moved 0.16 m, the trained agent rarely even sees it from the
+    // training starts (quick, seeds 1–3: 22–44% of test trials) and reaches it in 11–33%, with
+    // no trend over |DE_PD| 0.15/0.50/0.85: the partial matches that CS_eff (S3.1) admits at
+    // higher deprivation are route fragments toward the old place, which the lower CS floor
+    // admits as readily as it admits anything (docs/experiments.md).
+    pin(&r, &[false, false, false]);
+}
+
+#[test]
+fn bonding_dominant_proximity_pain_conflict_compound() {
+    let r = quick("bonding-dominant", 3);
+    // FIXME(core): (1) proximity: the innate search-and-approach reflex reaches the contact
+    // floor in every seed (about 4 s from birth), but the agent then stays within 0.15 m only
+    // 19–92% of the time. Once SB is satiated on the floor (ES below θ_act after about 7 s)
+    // every drive is below θ_act and the undirected exploration walk takes it off; when SB is
+    // prime again, learned Approach associations (RBP-reinforced copies of the reflex's action,
+    // scoring above `reflex_override_score`) pre-empt the search, and the world's Approach
+    // heads for the nearest coloured object in view, which away from the floor is often not
+    // the panel. (4) compound reward: associations stored on the contact floor have a
+    // *lower* mean IF when the feeder also feeds (−0.027): eating there makes hunger the prime
+    // drive of the floor snapshots, and hunger's RBP credits only its own snapshots
+    // (`rbp_prime_drive_only`), so the two drives' satiation events do not compound on one
+    // association. Pain sub-test and existential conflict hold.
+    pin(&r, &[false, true, true, false]);
+}
+
+#[test]
+fn bonding_naturalistic_secure_base_fear_compound_swap() {
+    let r = quick("bonding-naturalistic", 3);
+    // FIXME(core): sortie duration grows (quick: +32 s per sortie) but sortie distance does not
+    // (CI includes 0): in undirected threading the agent's sorties are the exploration random
+    // walk, which nothing in the core lengthens in space. Fear-conditioned inhibition does not
+    // appear: the agent crosses the band on every trial (one pain bout per trial) and still
+    // reaches the floor, since acquired fear yields no avoidance in this core (see the `fear`
+    // pin). Compound reward fails as in bonding-dominant. Swapped panels: both cohorts reach
+    // a panel in most probes, but neither prefers its own over three seeds.
+    pin(&r, &[true, false, false, false, false]);
+}

@@ -29,12 +29,14 @@ use serde::Serialize;
 use crate::error::EvalError;
 use crate::stats::{Bootstrap, MetricSummary};
 
+pub mod bonding;
 pub mod cli;
 pub mod cycle_rate;
 pub mod drive_constraints;
 pub mod fear;
 pub mod figures;
 pub mod focus_clamp;
+pub mod generalisation_urgency;
 pub mod lesion;
 pub mod navigation;
 pub mod problem_solving;
@@ -319,21 +321,27 @@ pub fn registry() -> Vec<ExperimentInfo> {
             default_seeds: N,
             run: Some(lesion::run),
         },
-        todo(
-            "bonding-dominant",
-            "S1 §5.4 Test Case 1",
-            "proximity, pain sub-test, existential conflict, compound reward",
-        ),
-        todo(
-            "bonding-naturalistic",
-            "S1 §5.4 Test Case 2, §6.2",
-            "secure-base exploration trend, fear-conditioned inhibition, swapped-panel cohorts",
-        ),
-        todo(
-            "generalisation-urgency",
-            "S3 §1.1",
-            "P(successful generalisation) against |DE_PD| at the encounter",
-        ),
+        ExperimentInfo {
+            name: "bonding-dominant",
+            reference: "S1 §5.4 Test Case 1",
+            description: "innate search: proximity; pain sub-test; existential conflict with hunger; compound reward",
+            default_seeds: N,
+            run: Some(bonding::run_dominant),
+        },
+        ExperimentInfo {
+            name: "bonding-naturalistic",
+            reference: "S1 §5.4 Test Case 2, §6.2",
+            description: "secure-base exploration trend; fear-conditioned inhibition; compound reward; swapped-panel cohorts",
+            default_seeds: N,
+            run: Some(bonding::run_naturalistic),
+        },
+        ExperimentInfo {
+            name: "generalisation-urgency",
+            reference: "S3 §1.1; Eq. S3.1",
+            description: "food moved to a new place after training: P(successful generalisation) against |DE_PD| at the encounter",
+            default_seeds: N,
+            run: Some(generalisation_urgency::run),
+        },
         todo("gut-feel", "S3", "gut feel before deliberation"),
         todo(
             "daydreaming",
