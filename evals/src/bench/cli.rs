@@ -97,8 +97,8 @@ pub struct ScaleArgs {
     pub common: Common,
 }
 
-/// Parse "1e3,10000,2.5e5" into sizes.
-pub fn parse_sizes(s: &str) -> Result<Vec<usize>, EvalError> {
+/// Parse "1e3,10000,2.5e5" (the value of command-line flag `flag`) into sizes of at least 1.
+pub fn parse_sizes(flag: &str, s: &str) -> Result<Vec<usize>, EvalError> {
     s.split(',')
         .filter(|p| !p.trim().is_empty())
         .map(|p| {
@@ -108,9 +108,9 @@ pub fn parse_sizes(s: &str) -> Result<Vec<usize>, EvalError> {
                 .filter(|v| v.is_finite() && *v >= 1.0)
                 .map(|v| v.round() as usize)
                 .ok_or_else(|| EvalError::Scenario {
-                    file: "--sizes".into(),
+                    file: flag.into(),
                     line: 0,
-                    message: format!("not a size: {p:?}"),
+                    message: format!("not a size (a number ≥ 1, 1e3 notation allowed): {p:?}"),
                 })
         })
         .collect()
@@ -165,7 +165,7 @@ pub fn bench(cmd: BenchCommand) -> Result<(), EvalError> {
 pub fn retrieval(a: RetrievalArgs) -> Result<(), EvalError> {
     let dir = out_dir(&a.common, "retrieval")?;
     let cfg = RetrievalConfig {
-        sizes: parse_sizes(&a.sizes)?,
+        sizes: parse_sizes("--sizes", &a.sizes)?,
         queries: a.queries.max(1),
         inserts: a.inserts,
         arms: a
@@ -173,7 +173,7 @@ pub fn retrieval(a: RetrievalArgs) -> Result<(), EvalError> {
             .as_deref()
             .map(|s| s.split(',').map(|x| x.trim().to_string()).collect())
             .unwrap_or_default(),
-        ann_max: parse_sizes(&a.ann_max)?.first().copied().unwrap_or(0),
+        ann_max: parse_sizes("--ann-max", &a.ann_max)?.first().copied().unwrap_or(0),
         seed: a.common.seed,
         progress: !a.common.quiet,
         ..RetrievalConfig::default()
@@ -440,7 +440,7 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
 pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
     let dir = out_dir(&a.common, "loop")?;
     let cfg = LoopConfig {
-        sizes: parse_sizes(&a.sizes)?,
+        sizes: parse_sizes("--sizes", &a.sizes)?,
         cycles: a.cycles.max(1),
         seed: a.common.seed,
         ..LoopConfig::default()
@@ -530,7 +530,7 @@ pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
 pub fn scale(a: ScaleArgs) -> Result<(), EvalError> {
     let dir = out_dir(&a.common, "scale")?;
     let cfg = ScaleConfig {
-        stages: parse_sizes(&a.stages)?,
+        stages: parse_sizes("--stages", &a.stages)?,
         cycles: a.cycles.max(1),
         seed: a.common.seed,
         progress: !a.common.quiet,
@@ -609,4 +609,20 @@ pub fn scale_markdown(rows: &[ScaleRow], fits: &[Fit]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_sizes;
+
+    #[test]
+    fn sizes_parse_and_bad_ones_name_their_flag() {
+        assert_eq!(
+            parse_sizes("--sizes", "1e3, 10000,2.5e5").unwrap(),
+            vec![1000, 10_000, 250_000]
+        );
+        let e = parse_sizes("--ann-max", "0").unwrap_err().to_string();
+        assert!(e.contains("--ann-max") && e.contains("\"0\""), "{e}");
+        assert!(parse_sizes("--stages", "1e3,x").is_err());
+    }
 }
