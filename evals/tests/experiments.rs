@@ -5,47 +5,10 @@
 //! change that makes it hold fails here and is noticed — then the pin becomes the real
 //! assertion. Nothing here is timed.
 
-use xmmm_evals::experiments::{Config, Report, Size, find, registry};
+mod common;
 
-fn quick(name: &str, seeds: usize) -> Report {
-    let info = find(name).unwrap_or_else(|| panic!("{name} is registered"));
-    assert!(info.implemented(), "{name} is implemented");
-    let dir = std::env::temp_dir().join(format!("xmmm-experiment-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut config = Config::new(seeds, Size::Quick);
-    config.out = Some(dir.clone());
-    let report = info.execute(&config).unwrap_or_else(|e| panic!("{name} runs: {e}"));
-    for f in ["summary.json", "summary.csv", "criteria.csv"] {
-        assert!(dir.join(f).is_file(), "{name} wrote {f}");
-    }
-    assert_eq!(
-        std::fs::read_dir(dir.join("seeds")).map(|d| d.count()).unwrap_or(0),
-        seeds,
-        "{name}: one JSON per seed"
-    );
-    assert!(!report.plots.is_empty(), "{name} drew plots");
-    assert!(!report.criteria.is_empty(), "{name} has criteria");
-    assert!(
-        !report.metrics.is_empty() && report.metrics.iter().all(|m| m.n > 0),
-        "{name}: metrics"
-    );
-    let _ = std::fs::remove_dir_all(&dir);
-    println!("{}", xmmm_evals::experiments::render(&report));
-    report
-}
-
-/// Assert each criterion's verdict (by position) and that `passed` follows from them.
-fn pin(report: &Report, verdicts: &[bool]) {
-    let got: Vec<bool> = report.criteria.iter().map(|c| c.held).collect();
-    assert_eq!(
-        got,
-        verdicts,
-        "{}: verdicts changed — update the pins and docs/experiments.md\n{}",
-        report.experiment,
-        xmmm_evals::experiments::render(report)
-    );
-    assert_eq!(report.passed, verdicts.iter().all(|v| *v));
-}
+use common::{pin, quick_experiment as quick};
+use xmmm_evals::experiments::registry;
 
 #[test]
 fn the_registry_lists_every_issue_experiment_and_marks_the_missing_ones() {
@@ -62,6 +25,11 @@ fn the_registry_lists_every_issue_experiment_and_marks_the_missing_ones() {
         "drive-constraints",
         "rbp-delay",
         "cycle-rate",
+        "gut-feel",
+        "daydreaming",
+        "sleep-dreaming",
+        "entertainment",
+        "psychopathology",
     ] {
         assert!(names.contains(&n), "{n} listed");
     }

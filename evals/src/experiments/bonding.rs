@@ -123,10 +123,8 @@ fn band_across_approach(layout: &mut Layout) -> Result<(), EvalError> {
         .ok_or_else(|| EvalError::Protocol("the layout has no pain band".into()))?;
     let band_depth = band.size.map_or(0.06, |s| s[1]);
     // The zone's short axis points from the panel toward the arena's centre.
-    let a = (zone.angle_deg + 90.0).to_radians();
-    let (nx, ny) = (a.cos(), a.sin());
-    let toward_centre = if nx * -zone.x + ny * -zone.y > 0.0 { 1.0 } else { -1.0 };
-    let off = toward_centre * (depth / 2.0 + band_depth / 2.0 + 0.005);
+    let (nx, ny) = super::inward_normal(&zone);
+    let off = depth / 2.0 + band_depth / 2.0 + 0.005;
     band.x = zone.x + off * nx;
     band.y = zone.y + off * ny;
     band.angle_deg = zone.angle_deg;

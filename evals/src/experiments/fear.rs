@@ -128,14 +128,8 @@ fn poses(r: &ResolvedScenario) -> Result<Poses, EvalError> {
         .iter()
         .find(|o| o.name == "button_yellow")
         .ok_or_else(|| EvalError::Protocol("the layout has no button_yellow".into()))?;
-    // The band's normal that points toward the arena's centre.
-    let a = band.angle_deg.to_radians();
-    let mut n = (-a.sin(), a.cos());
-    if n.0 * -band.x + n.1 * -band.y < 0.0 {
-        n = (-n.0, -n.1);
-    }
-    let facing = (-n.1).atan2(-n.0);
-    let at = |d: f32| (band.x + n.0 * d, band.y + n.1 * d, facing);
+    // On the band's normal that points toward the arena's centre, facing it.
+    let at = |d: f32| super::facing_pose(band, d);
     Ok(Poses {
         contact: at(0.06),
         sight: at(0.2),

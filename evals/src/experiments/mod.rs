@@ -39,6 +39,7 @@ pub mod focus_clamp;
 pub mod generalisation_urgency;
 pub mod lesion;
 pub mod navigation;
+pub mod phenomena;
 pub mod problem_solving;
 pub mod rbp_delay;
 
@@ -209,6 +210,21 @@ pub fn fmt_ci(i: &Option<crate::stats::Interval>) -> String {
     }
 }
 
+/// The unit normal of a box object's long side (its local y axis) that points toward the
+/// arena's centre.
+pub fn inward_normal(o: &xmmm_sim::ObjectSpec) -> (f32, f32) {
+    let a = o.angle_deg.to_radians();
+    let n = (-a.sin(), a.cos());
+    if n.0 * -o.x + n.1 * -o.y < 0.0 { (-n.0, -n.1) } else { n }
+}
+
+/// The pose `d` metres from object `o`'s centre along its [`inward_normal`], facing the object
+/// (x, y, heading in radians).
+pub fn facing_pose(o: &xmmm_sim::ObjectSpec, d: f32) -> (f32, f32, f32) {
+    let n = inward_normal(o);
+    (o.x + n.0 * d, o.y + n.1 * d, (-n.1).atan2(-n.0))
+}
+
 /// An experiment's run function.
 pub type RunFn = fn(&ExperimentInfo, &Config) -> Result<Report, EvalError>;
 
@@ -257,13 +273,6 @@ impl ExperimentInfo {
 /// Every experiment of issue #4, in its order; those not implemented have `run: None`.
 pub fn registry() -> Vec<ExperimentInfo> {
     const N: usize = 20;
-    let todo = |name, reference, description| ExperimentInfo {
-        name,
-        reference,
-        description,
-        default_seeds: N,
-        run: None,
-    };
     vec![
         ExperimentInfo {
             name: "navigation",
@@ -342,19 +351,41 @@ pub fn registry() -> Vec<ExperimentInfo> {
             default_seeds: N,
             run: Some(generalisation_urgency::run),
         },
-        todo("gut-feel", "S3", "gut feel before deliberation"),
-        todo(
-            "daydreaming",
-            "S3; S1 §5.1",
-            "undirected threading episodes after satiation",
-        ),
-        todo("sleep-dreaming", "S3", "threading and RBP with motor output suppressed"),
-        todo("entertainment", "S3", "entertainment and voluntary deprivation"),
-        todo(
-            "psychopathology",
-            "S3",
-            "anxiety, depression, addiction as parameter derangements",
-        ),
+        ExperimentInfo {
+            name: "gut-feel",
+            reference: "S3 Intuition and Gut Feel; S3.3",
+            description: "after food and pain experience, the sign of GF on the first cycle a stimulus is in view, drive context and naive agent as controls",
+            default_seeds: N,
+            run: Some(phenomena::gut_feel::run),
+        },
+        ExperimentInfo {
+            name: "daydreaming",
+            reference: "S0 Eq. 27, 35; S1 §5.4; S3",
+            description: "undirected threading with recalled associations in the ECB after satiation against deprivation; IF-weighted, wandering recall",
+            default_seeds: N,
+            run: Some(phenomena::daydreaming::run),
+        },
+        ExperimentInfo {
+            name: "sleep-dreaming",
+            reference: "S3 Sleep Dreaming; S0 Eq. 27, 35",
+            description: "asleep: motor output suppressed while undirected and directed threading, recall and RBP continue",
+            default_seeds: N,
+            run: Some(phenomena::sleep_dreaming::run),
+        },
+        ExperimentInfo {
+            name: "entertainment",
+            reference: "S3 Entertainment and Voluntary Deprivation; S3.4",
+            description: "at homeostasis, self-generated deprivation, seeking of a safely-terminating stressor and SE per cycle: trained against naive",
+            default_seeds: N,
+            run: Some(phenomena::entertainment::run),
+        },
+        ExperimentInfo {
+            name: "psychopathology",
+            reference: "S3 Psychopathology; S2 Psychopathology as Parameter Derangement",
+            description: "depression (κ+ reduced), anxiety (strong recall coupling, more pain), addiction (saturating BSOR) against control: each arm's predicted signature",
+            default_seeds: N,
+            run: Some(phenomena::psychopathology::run),
+        },
     ]
 }
 
