@@ -253,6 +253,8 @@ struct Scratch {
     emotion_vector: Vec<f32>,
     ids: Vec<AssociationId>,
     extra: Vec<AssociationId>,
+    /// This cycle's failures that apply here (sorted), for the directed rescore.
+    rejected_here: Vec<AssociationId>,
     scored: Vec<(AssociationId, f32, f32)>,
 }
 
@@ -901,7 +903,7 @@ impl Agent {
             if impact < p.if_retrieval_floor || sim < db.correlation_sensitivity(id) * cs_scale {
                 continue;
             }
-            if skip_rejected && self.state.threading.is_rejected_here(id, anchor, p.cs_exact) {
+            if skip_rejected && self.scratch.rejected_here.binary_search(&id).is_ok() {
                 continue;
             }
             scored.push((id, impact * sim, sim));
@@ -939,7 +941,6 @@ impl Agent {
     ) -> (ThreadingMode, bool, Option<(AssociationId, f32, MotorAction)>) {
         let p = self.params.clone();
         let k_tc = p.k_tc as usize;
-        self.state.threading.prune_rejections(&self.scratch.anchor, p.cs_exact);
         if !directed {
             // Undirected threading: drive-agnostic, IF-weighted sampling; the ECB holds the
             // recalled association (daydreaming); no motor action comes from it.
@@ -962,7 +963,12 @@ impl Agent {
             return (ThreadingMode::Undirected, false, None);
         }
         let pd8 = pd as u8;
-        let wanted = k_tc + self.state.threading.rejected.len();
+        // At most the failures that apply here are skipped, so the best eligible candidate is
+        // within the exact top k_TC + |rejected here|.
+        self.state
+            .threading
+            .rejected_here(&self.scratch.anchor, p.cs_exact, &mut self.scratch.rejected_here);
+        let wanted = k_tc + self.scratch.rejected_here.len();
         self.retrieve(Some(pd8), cs_scale, wanted);
         // Threading: follow association similarity from the cache of the last cycle. With the
         // serial exact scan for retrieval, threading cannot add a candidate that the exact top-k
@@ -1156,7 +1162,11 @@ impl Agent {
         let mut rbp = None;
         if let Some(i) = trigger {
             let se = self.scratch.emotions[i].satiation;
-            let secondary = Some(i) == self.derived.stress;
+            // Secondary reinforcement is AS relief while another drive is prime (a recognised
+            // cue, S0 M10.2). When AS is itself the prime drive (pain raises it as much as pain,
+            // and allostatic drives win the tie), its relief is a primary event for AS and
+            // credits only what was done for AS (spec-notes §14).
+            let secondary = secondary && Some(i) == self.derived.stress && self.state.previous_prime != Some(i);
             // Frozen: the event is reported, no Impact Factor changes.
             let entries: Vec<_> = if self.learning_frozen {
                 Vec::new()
@@ -1194,8 +1204,13 @@ impl Agent {
         // Success is satiation of the drive being pursued; AS relief alone (secondary
         // reinforcement) credits the buffer but does not settle the candidates.
         let primary = rbp.is_some_and(|e| Some(e.drive) != self.derived.stress);
-        if primary {
-            outcome.extend(self.state.threading.satiation().into_iter().map(|p| (p, true)));
+        if let Some(e) = rbp.filter(|_| primary) {
+            let db = &self.state.db;
+            let settled = self
+                .state
+                .threading
+                .satiation(|id| id.index() < db.len() && db.prime_drive(id) as usize == e.drive);
+            outcome.extend(settled.into_iter().map(|p| (p, true)));
         }
         outcome.extend(
             self.state

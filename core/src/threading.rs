@@ -7,9 +7,11 @@
 //! is abandoned so the ECB advances to the next (M5.5); satiation tightens CS.
 //!
 //! A candidate that failed is remembered together with the context (anchor) it failed in; it
-//! is skipped while the agent stays in a context at least `cs_exact`-similar to that one, and
-//! becomes eligible again elsewhere ("failed here" is not "fails everywhere"; see spec-notes).
-//! The cache and the failure memory are cleared at a satiation event (M8.4).
+//! is skipped in any context at least `cs_exact`-similar to that one, and stays eligible
+//! elsewhere ("failed here" is not "fails everywhere"; see spec-notes §9a). The memory outlives
+//! a departure from the context, so an agent that bumps, withdraws and comes back does not
+//! retry the same failure forever; it holds the last `MAX_REJECTED` failures and is cleared,
+//! with the cache, at a satiation event of the drive they were pursued for (M8.4).
 
 use serde::{Deserialize, Serialize};
 
@@ -60,16 +62,26 @@ pub struct ThreadingState {
 const MAX_REJECTED: usize = 64;
 
 impl ThreadingState {
+    /// The failures that apply in `anchor`'s context (each failed in a context at least
+    /// `cs_exact`-similar to it), sorted and deduplicated, into `out`: one pass over the
+    /// memory per cycle, so that skipping them costs a lookup per candidate.
+    pub fn rejected_here(&self, anchor: &[f32], cs_exact: f32, out: &mut Vec<AssociationId>) {
+        out.clear();
+        out.extend(
+            self.rejected
+                .iter()
+                .filter(|(_, a)| dot(a, anchor) >= cs_exact)
+                .map(|(id, _)| *id),
+        );
+        out.sort_unstable();
+        out.dedup();
+    }
+
     /// Whether `id` failed in a context at least `cs_exact`-similar to `anchor`.
     pub fn is_rejected_here(&self, id: AssociationId, anchor: &[f32], cs_exact: f32) -> bool {
         self.rejected
             .iter()
             .any(|(r, a)| *r == id && dot(a, anchor) >= cs_exact)
-    }
-
-    /// Forget failures whose context the agent has left.
-    pub fn prune_rejections(&mut self, anchor: &[f32], cs_exact: f32) {
-        self.rejected.retain(|(_, a)| dot(a, anchor) >= cs_exact);
     }
 
     /// Note that `id` was executed now (unless already awaiting an outcome).
@@ -122,13 +134,19 @@ impl ThreadingState {
         self.rejected.push((p.id, p.anchor));
     }
 
-    /// At a satiation event: clear the cache and the failure memory (M8.4) and hand back the
-    /// pending candidates, which all succeeded.
-    pub fn satiation(&mut self) -> Vec<Pending> {
+    /// At a satiation event: clear the cache (M8.4) and hand back the pending candidates that
+    /// the event settles (`settles`: those pursued for the satiated drive), which succeeded;
+    /// their failure memory is cleared too. Candidates pursued for another drive keep waiting:
+    /// pain relief after a bump does not make the hunger-driven step into the wall a success.
+    pub fn satiation(&mut self, settles: impl Fn(AssociationId) -> bool) -> Vec<Pending> {
         self.cache.clear();
-        self.rejected.clear();
+        self.rejected.retain(|(id, _)| !settles(*id));
         self.ecb = EcbContent::Incoming;
-        std::mem::take(&mut self.pending)
+        let (done, kept) = std::mem::take(&mut self.pending)
+            .into_iter()
+            .partition(|p| settles(p.id));
+        self.pending = kept;
+        done
     }
 }
 
@@ -151,8 +169,13 @@ mod tests {
             !t.is_rejected_here(AssociationId(7), &[0.0, 1.0], 0.9),
             "elsewhere it may be tried"
         );
-        t.prune_rejections(&[0.0, 1.0], 0.9);
-        assert!(t.rejected.is_empty());
+        // Leaving the context and coming back: the failure is still remembered.
+        assert!(t.is_rejected_here(AssociationId(7), &[1.0, 0.0], 0.9));
+        let mut here = Vec::new();
+        t.rejected_here(&[1.0, 0.0], 0.9, &mut here);
+        assert_eq!(here, vec![AssociationId(7)]);
+        t.rejected_here(&[0.0, 1.0], 0.9, &mut here);
+        assert!(here.is_empty());
     }
 
     #[test]
@@ -170,8 +193,17 @@ mod tests {
             bsor_plus: false,
             extended: false,
         });
-        let ok = t.satiation();
+        t.note_executed(AssociationId(3), 0, true, &[1.0]);
+        // The event settles association 1 and 2's drive, not 3's.
+        let ok = t.satiation(|id| id.0 < 3);
         assert_eq!(ok.len(), 1);
-        assert!(t.cache.is_empty() && t.rejected.is_empty() && t.pending.is_empty());
+        assert_eq!(ok[0].id, AssociationId(1));
+        assert!(t.cache.is_empty() && t.rejected.is_empty());
+        assert_eq!(
+            t.pending.len(),
+            1,
+            "a candidate pursued for another drive keeps waiting"
+        );
+        assert_eq!(t.pending[0].id, AssociationId(3));
     }
 }

@@ -64,12 +64,13 @@ fn rbp_delay_is_a_step_not_an_exponential() {
 #[test]
 fn navigation_trends_and_if_gradient() {
     let r = quick("navigation", 3);
-    // FIXME(core): tutor time does not fall (slope CI includes 0) and the free-running arm's
-    // hunger trials show no trend: RBP credits only the last K_TB = 5 cycles before eating
-    // (no secondary reinforcement by default), so the agent's own partial matches rarely
-    // carry it to food unaided and the tutor finishes most routes (see evals/tests/learning.rs
-    // and docs/experiments.md). Time-to-reward, path length and the IF gradient hold.
-    pin(&r, &[true, true, false, false, false, true]);
+    // FIXME(core): over three seeds the matched time-to-reward and tutor-time slopes and the
+    // IF gradient hold, but path length and the free-running arm's hunger trials show no
+    // trend: RBP credits only the last K_TB = 5 cycles before eating (no secondary
+    // reinforcement by default), so the agent's own partial matches rarely carry it to food
+    // unaided and the tutor finishes most routes (see evals/tests/learning.rs and
+    // docs/experiments.md, where the full-size verdicts differ).
+    pin(&r, &[true, false, true, false, false, true]);
 }
 
 #[test]
@@ -79,17 +80,19 @@ fn problem_solving_search_after_the_button_moves() {
     // (directed threading runs) but rarely presses the new button within the limit: the
     // stored candidates are route fragments toward the old button and no association couples
     // "button panel" with "try another button" (docs/experiments.md).
-    pin(&r, &[false, false, false]);
+    // Directed threading does try many stored candidates (the pin's one pass).
+    pin(&r, &[false, true, false]);
 }
 
 #[test]
 fn fear_acquired_phobia_and_extinction() {
     let r = quick("fear", 3);
-    // FIXME(core): conditioning leaves one merged pain-tagged association whose recall does
-    // not reach the sight pose (no S-match, AS on sight ≈ 0), so acquired fear shows neither
-    // elevated AS on sight nor avoidance, and its IF decays only passively (Eq. 15 per 600
-    // cycles). Phobia seeding and the phobia's resistance to extinction hold.
-    pin(&r, &[false, false, true, true, false]);
+    // FIXME(core): conditioning leaves pain-tagged associations whose recall does not reach
+    // the sight pose (no S-match, AS on sight ≈ 0), so acquired fear shows neither elevated
+    // AS on sight nor avoidance. Phobia seeding fires in every seed, but over three seeds the
+    // AS-after-seeding comparison's CI reaches 0.5 (it passes at full size); the phobia's
+    // resistance to extinction and the acquired fear's IF decay hold.
+    pin(&r, &[false, false, false, true, true]);
 }
 
 #[test]
@@ -105,15 +108,14 @@ fn drive_constraints_gustatory_delay_and_inhibition() {
 #[test]
 fn lesion_dissociation() {
     let r = quick("lesion", 3);
-    // FIXME(core): the lesioned agent fails in the *familiar* condition too (quick, seeds 1–3:
-    // intact success 0.33, lesioned 0.00, 1,897 cycles per seed where directed threading was
-    // needed but disabled): back at a training start pose the agent's percepts are never an
-    // exact match of a stored anchor state (continuous pose, camera and drive values), so the
+    // FIXME(core): at full size (20 seeds) the lesioned agent fails in the *familiar*
+    // condition too: back at a training start pose the agent's percepts are never an exact
+    // match of a stored anchor state (continuous pose, camera and drive values), so the
     // Linking Algorithm's mode is a partial match and needs threading; S1 §5.5's "previously
-    // trained sensory context at high fidelity" does not arise in this world. In the changed
-    // condition intact beats lesioned (0.56 vs 0.11) but the CI over three seeds reaches 0.
-    // The fallback to the hunger distress reflex holds.
-    pin(&r, &[false, false, true]);
+    // trained sensory context at high fidelity" does not arise in this world. Over three seeds
+    // the familiar difference's CI happens to reach 0 (a pass), while the changed-condition
+    // difference and the distress-reflex fallback, which hold at full size, do not clear 0.
+    pin(&r, &[true, false, false]);
 }
 
 #[test]
@@ -167,12 +169,10 @@ fn bonding_dominant_proximity_pain_conflict_compound() {
 #[test]
 fn bonding_naturalistic_secure_base_fear_compound_swap() {
     let r = quick("bonding-naturalistic", 3);
-    // FIXME(core): sortie duration grows (quick: +32 s per sortie) but sortie distance does not
-    // (CI includes 0): in undirected threading the agent's sorties are the exploration random
-    // walk, which nothing in the core lengthens in space. Fear-conditioned inhibition does not
-    // appear: the agent crosses the band on every trial (one pain bout per trial) and still
-    // reaches the floor, since acquired fear yields no avoidance in this core (see the `fear`
-    // pin). Compound reward fails as in bonding-dominant. Swapped panels: both cohorts reach
-    // a panel in most probes, but neither prefers its own over three seeds.
-    pin(&r, &[true, false, false, false, false]);
+    // FIXME(core): sorties do not lengthen in time or space (CIs include 0): in undirected
+    // threading the agent's sorties are the exploration random walk, which nothing in the
+    // core lengthens. Compound reward fails as in bonding-dominant. Fear-conditioned
+    // inhibition and the swapped-panel preference hold at full size (20 seeds) but their CIs
+    // do not clear 0.5 / 0 over three seeds.
+    pin(&r, &[false, false, false, false, false]);
 }

@@ -16,17 +16,21 @@
 //!
 //! FIXME(core): this implementation does not meet the criterion. Observed (seeds 1–8, 15
 //! trials from three matched starts, printed by `cargo test -p xmmm-evals --test learning --
-//! --nocapture`): mean time-to-reward 39.0 s (first third) → 32.3 s (last third), but the slope
-//! is negative in only 4 of 8 seeds; tutor time 4.8 s → 5.7 s, slope ≤ 0 in 2 of 8. Most trials
-//! end 3–6 s after the 15 s tutor delay: the agent's own partial matches move it but rarely
-//! reach food unaided, and the tutor finishes the route. RBP credits only the last K_TB = 5
-//! cycles before eating, so without secondary reinforcement only the final half-second of the
-//! route is learned; with it on (`secondary_reinforcement`, `secondary_min_se` 0.05/0.15/0.3)
-//! the last-third mean falls further (29–34 s) but the slope is negative in 3–5 of 8 seeds and
-//! tutor time does not fall consistently. The test asserts what holds (every trial runs, every
-//! seed reaches food, learned associations supply more actions than the tutor) and pins the
-//! unmet criterion, so that a change that makes it hold fails here and is noticed — then turn
-//! the pinned assertion into the real one.
+//! --nocapture`): mean time-to-reward 22.0 s (first third) → 24.1 s (last third), slope
+//! negative in 4 of 8 seeds; tutor time 4.9 s → 5.3 s, slope ≤ 0 in 4 of 8. Most trials end
+//! 3–8 s after the 15 s tutor delay: the agent's own partial matches move it but rarely reach
+//! food unaided, and the tutor finishes the route. RBP credits only the last K_TB = 5 cycles
+//! before eating, so without secondary reinforcement only the final half-second of the route
+//! is learned. (Until 18 Dec 2026 the first third took 39.0 s: pain relief after a bump
+//! credited the hunger-driven step into the wall through Autonomic Stress, and a failed
+//! candidate was forgotten as soon as the bump changed the context, so agents looped
+//! forward–bump–withdraw for whole trials; spec-notes §9 and §14.) Variants are tabled in
+//! docs/experiments.md (`navigation`): with `cs_default` 0.3 instead of S0's 0.10 the
+//! criterion holds on seeds 1–20 by small margins (21.4 → 20.8 s, 14/20; 4.8 → 4.7 s, 16/20)
+//! but not on 1–8. The test asserts what holds (every trial runs, every seed reaches food,
+//! learned associations supply more actions than the tutor) and pins the unmet criterion,
+//! so that a change that makes it hold fails here and is noticed — then turn the pinned
+//! assertion into the real one.
 
 use rayon::prelude::*;
 use xmmm_evals::metrics::{slope, thirds};

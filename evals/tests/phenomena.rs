@@ -21,10 +21,11 @@ fn gut_feel_has_the_sign_of_the_stimulus_history_on_first_sight() {
     let r = quick("gut-feel");
     // FIXME: the band's first-cycle GF is positive, not negative. RBP at the pain drive's
     // satiation event (relief as the withdrawal reflex takes the robot off the band) re-tags
-    // the pain associations' AS_j toward the relief SE (IF-weighted mean AS_j ≈ +0.7), and
-    // S-match at s_match_threshold 0.6 is barely selective (GF ≈ 0.33 at every pose), so the
-    // aversion S3.3 predicts is not there to recall.
-    pin(&r, &[true, false, true, true]);
+    // the pain associations' AS_j toward the relief SE, and S-match at s_match_threshold 0.6
+    // is barely selective (GF ≈ 0.4 at every pose), so the aversion S3.3 predicts is not there
+    // to recall. GF(food) − GF(band) is small (+0.02): positive at full size, its CI reaches 0
+    // over three seeds.
+    pin(&r, &[true, false, false, true]);
 }
 
 #[test]
@@ -45,23 +46,26 @@ fn sleep_suppresses_motor_output_while_threading_goes_on() {
 #[test]
 fn entertainment_voluntary_deprivation_is_not_produced() {
     let r = quick("entertainment");
-    // FIXME: S3.4 does not emerge: the core has no mechanism that self-generates a deprivation.
-    // With every drive below θ_act the agent is in undirected threading, whose recall supplies
-    // no action; it explores, its recall of the pain band is tagged as relief (AS_j > 0, see
-    // gut-feel), and it has less self-generated AS than the naive agent, not more.
+    // FIXME: S3.4's voluntary deprivation does not emerge: the core has no mechanism that
+    // self-generates a deprivation. With every drive below θ_act the agent is in undirected
+    // threading, whose recall supplies no action; it explores, its recall of the pain band is
+    // tagged as relief (AS_j > 0, see gut-feel), and it has less self-generated AS than the
+    // naive agent, not more. At full size (20 seeds) the trained agent does spend more cycles
+    // in the stressor zone and gets more SE per cycle than the naive one (both pass there);
+    // over three seeds neither CI clears 0.5.
     pin(&r, &[true, false, false, false]);
 }
 
 #[test]
 fn psychopathology_derangements_against_control() {
     let r = quick("psychopathology");
-    // FIXME: no arm shows its S3 signature at this size. Depression: the κ+ cut barely touches
-    // hunger's SE, which is mostly the raw recovery rate (its largest value is already 1.0 in
-    // control), and arms diverge by trajectory; anxiety: recall in undirected threading does
-    // not feed ES_AS (only the gut-feel term does, and the pain associations are tagged as
+    // FIXME: at full size (20 seeds) no arm shows its S3 signature. Depression: the κ+ cut
+    // barely touches hunger's SE, which is mostly the raw recovery rate (its largest value is
+    // already 1.0 in control), and arms diverge by trajectory — over these three seeds both
+    // depression criteria happen to pass; anxiety: recall in undirected threading does not
+    // feed ES_AS (only the gut-feel term does, and the pain associations are tagged as
     // relief), so AS at rest is 0 in every arm; addiction: κ+ is one gain for every drive, SE
     // already exceeds the 0.3 ceiling in control, and a saturating BSOR does not raise IF
-    // (RBP uses the unenhanced SE). At full size (20 seeds) the addiction-domination
-    // criterion holds; with three seeds its CI cannot clear 0.5.
-    pin(&r, &[false, false, false, false, false, false]);
+    // (RBP uses the unenhanced SE).
+    pin(&r, &[true, true, false, false, false, false]);
 }

@@ -184,12 +184,13 @@ fn bootstrap_ci(v: &[f64], reps: usize) -> (f64, f64) {
 }
 
 /// S4's three outcomes. Correct: "hungry, brown (food) seen → approach". Wrong: "hungry, white
-/// (water) seen → reverse". Untested: "thirsty, white seen → approach" (thirst is kept quiet,
-/// so its context never arises).
+/// (water) seen → reverse". Untested: "nauseous, white seen → approach" (nothing in the arena
+/// causes nausea and it is kept quiet, so its context never arises; thirst, used until 18 Dec
+/// 2026, rises during a trial and became prime during meals once the agent stopped looping).
 ///
 /// FIXME(core/seeding): outcome (i) is not met. Observed (scenario seed 3, 6 trials,
-/// `merge_similarity` 0.6): every trial reaches food, in 183–209 cycles, the tutor finishing
-/// the route after its 150-cycle delay; the 7 correct seeds are executed 6–18 cycles each but
+/// `merge_similarity` 0.6): every trial reaches food, in 180–322 cycles, the tutor finishing
+/// the route after its 150-cycle delay; the 7 correct seeds are executed 38–49 cycles each but
 /// always at anchor similarity exactly 0.30 — the drive part of the anchor (weight 0.3) and
 /// none of the sensory part: in this run a seed won recall only where its own camera channel
 /// was not lit (where it is lit, experiential associations of that context outrank a seed's
@@ -205,7 +206,7 @@ fn three_outcomes_confirmed_discarded_untested() {
     let mut run = run_for(3, Some(MERGE_FOR_CONFIRMATION));
     let correct = seed_agent(&mut run, seeds_for("hunger", "brown", "approach", 0.9));
     let wrong = seed_agent(&mut run, seeds_for("hunger", "white", "reverse", 0.9));
-    let untested = seed_agent(&mut run, seeds_for("thirst", "white", "approach", 0.9));
+    let untested = seed_agent(&mut run, seeds_for("nausea", "white", "approach", 0.9));
     let seed_if = run.agent().view().impact(correct[0]);
     let (nav, fates) = trials(&mut run, 6);
     let ttr = cycles(&nav);
@@ -311,11 +312,11 @@ const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 /// An agent seeded with correct triples reaches first satiation sooner than an empty one
 /// (criterion: the 95 % bootstrap CI over 8 seeds of seeded − empty lies below 0).
 ///
-/// FIXME(core/seeding): not met. Observed (seeds 1–8, first trial): mean difference −144
-/// cycles, 95 % CI [−485, 42]; the seeded agent is faster in 5 of 8 seeds, by 10–23 cycles
-/// except seed 3 (empty 1500, a timeout; seeded 210), and slower in 3 (seeds 2, 4, 5: +82, +98,
-/// +15). The seeds supply 18–34 cycles of `approach` toward whatever non-wall object is
-/// nearest in view, recalled on the drive part alone (similarity 0.30 in every seed), which does
+/// FIXME(core/seeding): not met. Observed (seeds 1–8, first trial): mean difference −13
+/// cycles, 95 % CI [−60, 29]; the seeded agent is faster in 5 of 8 seeds (by 4–142 cycles)
+/// and slower in 3 (seeds 1, 4, 7: +9, +101, +13). The seeds supply 68–77 cycles of `approach`
+/// toward whatever non-wall object is nearest in view, recalled on the drive part alone
+/// (similarity 0.30 in every seed), which does
 /// not bring the agent to food before the tutor's 150-cycle delay ends; the tutor then guides
 /// both arms alike.
 #[test]
