@@ -176,6 +176,8 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     counters: Arc<NaiCounters>,
     serial: SerialScan,
     code: Vec<f32>,
+    /// Scratch: a representative's code, for the exact-duplicate lookup.
+    rep_code: Vec<f32>,
     found: Vec<(u32, f32)>,
     /// Representatives in the index segment, by a hash of their code's bits.
     reps: HashMap<u64, Vec<u32>>,
@@ -189,6 +191,23 @@ fn code_hash(code: &[f32]) -> u64 {
         v.to_bits().hash(&mut h);
     }
     h.finish()
+}
+
+/// Add `rep` and the ids aliased to it to a search's `found` list (similarity filled later).
+pub(crate) fn push_with_aliases(found: &mut Vec<(u32, f32)>, rep: u32, aliases: &HashMap<u32, Vec<u32>>) {
+    found.push((rep, 0.0));
+    if let Some(al) = aliases.get(&rep) {
+        found.extend(al.iter().map(|&j| (j, 0.0)));
+    }
+}
+
+/// One entry per id in `found` once exact-duplicate lookups appended past `before` (the graph
+/// may have returned the same ids).
+pub(crate) fn dedup_found(found: &mut Vec<(u32, f32)>, before: usize) {
+    if found.len() > before {
+        found.sort_unstable_by_key(|f| f.0);
+        found.dedup_by_key(|f| f.0);
+    }
 }
 
 /// What one widened search found.
@@ -243,6 +262,7 @@ impl<I: VectorIndex> Nai<I> {
             counters: Arc::new(NaiCounters::default()),
             serial: SerialScan::new(),
             code: Vec::new(),
+            rep_code: Vec::new(),
             found: Vec::new(),
             reps: HashMap::new(),
             aliases: HashMap::new(),
@@ -398,12 +418,30 @@ impl<I: VectorIndex> Nai<I> {
             };
             unseen = unseen.max(u);
             for r in &res {
-                self.found.push((r.0, 0.0));
-                if let Some(al) = self.aliases.get(&r.0) {
-                    self.found.extend(al.iter().map(|&j| (j, 0.0)));
+                push_with_aliases(&mut self.found, r.0, &self.aliases);
+            }
+        }
+        // Exact duplicates of the query are looked up by hash, not left to the graph: an
+        // identical anchor is the store-or-update match (sim 1.0), and a graph search from an
+        // entry point in an orthogonal cluster can miss it while the certificate passes
+        // (observed in the corridor world of `tests/agreement.rs`).
+        let pds = db.prime_drives_raw();
+        let before = self.found.len();
+        for (pd, part) in self.parts.iter().enumerate() {
+            if part.is_none() || prime.is_some_and(|p| p as usize != pd) {
+                continue;
+            }
+            let Some(list) = self.reps.get(&(code_hash(&self.code) ^ pd as u64)) else {
+                continue;
+            };
+            for &rep in list {
+                self.encoder.encode(db.anchor(AssociationId(rep)), &mut self.rep_code);
+                if pds[rep as usize] as usize == pd && self.rep_code == self.code {
+                    push_with_aliases(&mut self.found, rep, &self.aliases);
                 }
             }
         }
+        dedup_found(&mut self.found, before);
         for f in &mut self.found {
             f.1 = dot(anchor, db.anchor(AssociationId(f.0)));
         }

@@ -58,6 +58,7 @@ use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Serial
 use xmmm_models::{AssociationEncoder, Corpus, EncoderConfig, FrozenEncoder, ModelError, QueryInput, TrainConfig};
 
 use crate::index::{FlatIndex, VectorIndex};
+use crate::nai::{dedup_found, push_with_aliases};
 
 /// Parameters of the trained-encoder NAI.
 #[derive(Debug, Clone, Copy)]
@@ -176,6 +177,9 @@ struct Snapshot<I> {
     /// Ids per part (aliases included), for coverage checks and exhaustion.
     part_ids: Vec<Vec<u32>>,
     aliases: HashMap<u32, Vec<u32>>,
+    /// Representatives by a hash of their anchor's bits and prime drive: an identical anchor
+    /// is found by lookup, not left to the graph (see `crate::Nai`'s search).
+    anchor_reps: HashMap<u64, Vec<u32>>,
     /// Ids `0..covered` are in the parts.
     covered: usize,
 }
@@ -553,11 +557,16 @@ impl<I: VectorIndex + Send + 'static> TrainedNai<I> {
                 };
                 unseen = unseen.max(u);
                 for r in &res {
-                    self.found.push((r.0, 0.0));
-                    if let Some(al) = snap.aliases.get(&r.0) {
-                        self.found.extend(al.iter().map(|&j| (j, 0.0)));
+                    push_with_aliases(&mut self.found, r.0, &snap.aliases);
+                }
+                // An identical anchor by lookup (the graph can miss it, see `crate::Nai`).
+                let before = self.found.len();
+                for &rep in snap.anchor_reps.get(&code_hash(anchor, pd as u8)).into_iter().flatten() {
+                    if (rep as usize) < db.len() && db.anchor(AssociationId(rep)) == anchor {
+                        push_with_aliases(&mut self.found, rep, &snap.aliases);
                     }
                 }
+                dedup_found(&mut self.found, before);
             }
         }
         for f in &mut self.found {
@@ -616,6 +625,7 @@ fn run_round<I: VectorIndex>(
     let mut part_ids: Vec<Vec<u32>> = Vec::new();
     let mut reps: HashMap<u64, Vec<u32>> = HashMap::new();
     let mut aliases: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut anchor_reps: HashMap<u64, Vec<u32>> = HashMap::new();
     let mut code = Vec::new();
     let mut codes: Vec<Vec<f32>> = Vec::with_capacity(corpus.len());
     'rows: for j in 0..corpus.len() {
@@ -632,6 +642,10 @@ fn run_round<I: VectorIndex>(
             }
         }
         list.push(j as u32);
+        anchor_reps
+            .entry(code_hash(corpus.anchor(j), pd))
+            .or_default()
+            .push(j as u32);
         let p = pd as usize;
         if fresh.len() <= p {
             fresh.resize_with(p + 1, Vec::new);
@@ -659,6 +673,7 @@ fn run_round<I: VectorIndex>(
         parts,
         part_ids,
         aliases,
+        anchor_reps,
         covered: corpus.len(),
     };
     let times = RoundTimes {
