@@ -8,7 +8,7 @@
 //!
 //! A candidate that failed is remembered together with the context (anchor) it failed in; it
 //! is skipped in any context at least `cs_exact`-similar to that one, and stays eligible
-//! elsewhere ("failed here" is not "fails everywhere"; see spec-notes §9a). The memory outlives
+//! elsewhere ("failed here" is not "fails everywhere"; see spec-notes §9). The memory outlives
 //! a departure from the context, so an agent that bumps, withdraws and comes back does not
 //! retry the same failure forever; it holds the last `MAX_REJECTED` failures and is cleared,
 //! with the cache, at a satiation event of the drive they were pursued for (M8.4).
