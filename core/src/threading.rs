@@ -77,13 +77,6 @@ impl ThreadingState {
         out.dedup();
     }
 
-    /// Whether `id` failed in a context at least `cs_exact`-similar to `anchor`.
-    pub fn is_rejected_here(&self, id: AssociationId, anchor: &[f32], cs_exact: f32) -> bool {
-        self.rejected
-            .iter()
-            .any(|(r, a)| *r == id && dot(a, anchor) >= cs_exact)
-    }
-
     /// Note that `id` was executed now (unless already awaiting an outcome).
     pub fn note_executed(&mut self, id: AssociationId, cycle: u64, partial: bool, anchor: &[f32]) {
         if !self.pending.iter().any(|p| p.id == id) {
@@ -164,18 +157,14 @@ mod tests {
         let expired = t.take_expired(15, 5);
         assert_eq!(expired.len(), 1);
         t.reject(expired.into_iter().next().unwrap());
-        assert!(t.is_rejected_here(AssociationId(7), &[1.0, 0.0], 0.9));
-        assert!(
-            !t.is_rejected_here(AssociationId(7), &[0.0, 1.0], 0.9),
-            "elsewhere it may be tried"
-        );
-        // Leaving the context and coming back: the failure is still remembered.
-        assert!(t.is_rejected_here(AssociationId(7), &[1.0, 0.0], 0.9));
         let mut here = Vec::new();
         t.rejected_here(&[1.0, 0.0], 0.9, &mut here);
         assert_eq!(here, vec![AssociationId(7)]);
         t.rejected_here(&[0.0, 1.0], 0.9, &mut here);
-        assert!(here.is_empty());
+        assert!(here.is_empty(), "elsewhere it may be tried");
+        // Leaving the context and coming back: the failure is still remembered.
+        t.rejected_here(&[1.0, 0.0], 0.9, &mut here);
+        assert_eq!(here, vec![AssociationId(7)]);
     }
 
     #[test]
