@@ -168,6 +168,8 @@ pub struct NaiSection {
     pub max_fetch: usize,
     /// Fall back to the exact scan when not certified at the limit.
     pub exact_fallback: bool,
+    /// Scan an index part exactly when it holds at most `scan_ratio · k′` entries (0: never).
+    pub scan_ratio: usize,
     /// HNSW M.
     pub max_connections: usize,
     /// HNSW ef at construction.
@@ -185,6 +187,7 @@ impl Default for NaiSection {
             over_fetch: c.over_fetch,
             max_fetch: c.max_fetch,
             exact_fallback: c.exact_fallback,
+            scan_ratio: c.scan_ratio,
             max_connections: h.max_connections,
             ef_construction: h.ef_construction,
             ef_search: h.ef_search,
@@ -210,6 +213,7 @@ impl NaiSection {
             over_fetch: self.over_fetch,
             max_fetch: self.max_fetch,
             exact_fallback: self.exact_fallback,
+            scan_ratio: self.scan_ratio,
             hnsw: self.hnsw(),
             usearch: self.usearch(),
             ..NaiConfig::default()

@@ -98,7 +98,7 @@ fn measure<I: VectorIndex>(label: &str, mut index: I, db: &AssociationDb, n: usi
     );
 }
 
-fn nai<I: VectorIndex + Send>(label: &str, mut nai: Nai<I>, db: &AssociationDb, synth: &mut Synth) {
+fn nai<I: VectorIndex + Send + Sync>(label: &str, mut nai: Nai<I>, db: &AssociationDb, synth: &mut Synth) {
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(db, &decay, 0, 0);
     let t = Instant::now();

@@ -73,6 +73,93 @@ pub trait VectorIndex {
     }
 }
 
+/// Builds one index part for vectors of a given width (shared by a plane and its forks).
+pub type SharedIndexFactory<I> = std::sync::Arc<dyn Fn(usize) -> I + Send + Sync>;
+
+/// An index part that forks share: a stack of layers behind [`Arc`]s, copy-on-write.
+///
+/// A plane that is [forked](crate::Nai::fork) (one trained agent tested on many layouts)
+/// shares the layers it has built with its forks instead of rebuilding them: cloning a
+/// `Layered` clones only the `Arc`s. An insert goes into the top layer while that layer is
+/// owned by this part alone ([`Arc::get_mut`]); once it is shared, a fresh layer is started, so
+/// nothing a fork stores is ever seen by its parent or its siblings. A search asks every layer
+/// for its top `k` and merges them: the merged top `k` is exactly the top `k` of the union of
+/// the layers' answers, and an entry no layer returned is, for each layer that returned `k`, at
+/// most as similar as that layer's last answer, hence at most the merged `k`-th. The
+/// certificates built on [`VectorIndex::search`] (the `k`-th result bounds what was not
+/// returned; a short answer that covers the whole part bounds nothing) therefore carry over.
+pub struct Layered<I> {
+    layers: Vec<std::sync::Arc<I>>,
+}
+
+impl<I> Clone for Layered<I> {
+    fn clone(&self) -> Self {
+        Self {
+            layers: self.layers.clone(),
+        }
+    }
+}
+
+impl<I> Default for Layered<I> {
+    fn default() -> Self {
+        Self { layers: Vec::new() }
+    }
+}
+
+impl<I: VectorIndex> Layered<I> {
+    /// Insert `items` into the top layer, or into a new one made by `make` when the top layer
+    /// is shared with a fork (or there is none yet).
+    pub fn insert_batch(&mut self, items: &[(u32, &[f32])], make: impl FnOnce() -> I) {
+        if items.is_empty() {
+            return;
+        }
+        let owned = self.layers.last_mut().and_then(std::sync::Arc::get_mut);
+        match owned {
+            Some(top) => top.insert_batch(items),
+            None => {
+                let mut fresh = make();
+                fresh.insert_batch(items);
+                self.layers.push(std::sync::Arc::new(fresh));
+            }
+        }
+    }
+
+    /// The (up to) `k` stored vectors with the largest inner product with `q` over every
+    /// layer, best first (ties: lower id first).
+    pub fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {
+        match &self.layers[..] {
+            [] => Vec::new(),
+            [one] => one.search(q, k),
+            layers => top_k(layers.iter().flat_map(|l| l.search(q, k)).collect(), k),
+        }
+    }
+
+    /// Number of stored vectors over every layer.
+    pub fn len(&self) -> usize {
+        self.layers.iter().map(|l| l.len()).sum()
+    }
+
+    /// Whether nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of layers (1 for a part that was never forked).
+    pub fn layers(&self) -> usize {
+        self.layers.len()
+    }
+
+    /// Whether a search is exact (every layer's is).
+    pub fn is_exact(&self) -> bool {
+        self.layers.iter().all(|l| l.is_exact())
+    }
+
+    /// The largest similarity tolerance of any layer.
+    pub fn similarity_tolerance(&self) -> f32 {
+        self.layers.iter().map(|l| l.similarity_tolerance()).fold(0.0, f32::max)
+    }
+}
+
 /// The exact reference: a flat matrix scanned in full.
 #[derive(Debug, Clone, Default)]
 pub struct FlatIndex {

@@ -19,7 +19,7 @@ pub mod trained;
 pub mod usearch_index;
 
 pub use encoder::{AnchorEncoder, Encoder};
-pub use index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+pub use index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
 pub use nai::{Nai, NaiConfig, NaiStats};
 pub use nga::{Gate, Nga, NgaConfig};
 pub use nta::{Nta, NtaConfig, NtaStats};

@@ -48,7 +48,7 @@ use xmmm_core::association::{AssociationDb, AssociationId, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
-use crate::index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
 use crate::usearch_index::{UsearchIndex, UsearchParams};
 
 /// NAI parameters.
@@ -65,6 +65,12 @@ pub struct NaiConfig {
     /// At the limit without a certificate, fall back to the exact scan (else return what was
     /// found, counted as uncertified).
     pub exact_fallback: bool,
+    /// An index part of at most `scan_ratio · k′` entries is scanned exactly instead of
+    /// searched (0: never). An HNSW search with beam ef ≥ k′ evaluates on the order of
+    /// ef · M distances, so below this size a scan costs no more, and it exhausts the part
+    /// (the certificate becomes a proof for it). Qdrant's `full_scan_threshold` is the same
+    /// idea with a fixed size.
+    pub scan_ratio: usize,
     /// Margin added to the last similarity before the certificate comparison (f32 rounding
     /// in the index's distances).
     pub epsilon: f32,
@@ -82,6 +88,7 @@ impl Default for NaiConfig {
             over_fetch: 4,
             max_fetch: 1024,
             exact_fallback: true,
+            scan_ratio: 16,
             epsilon: 1e-5,
             hnsw: HnswParams::default(),
             usearch: UsearchParams::default(),
@@ -157,16 +164,15 @@ const N_QUERIES: usize = 5;
 const N_CERTIFIED: usize = 6;
 const N_FALLBACKS: usize = 7;
 
-/// Builds an index segment for vectors of a given width.
-type IndexFactory<I> = Box<dyn Fn(usize) -> I + Send>;
-
 /// The Neural Association Index over index backend `I`.
 pub struct Nai<I: VectorIndex = HnswIndex> {
     config: NaiConfig,
     encoder: AnchorEncoder,
-    factory: IndexFactory<I>,
-    /// One index segment per prime drive (built on first use).
-    parts: Vec<Option<I>>,
+    factory: SharedIndexFactory<I>,
+    /// One index segment per prime drive (built on first use; layers shared with forks).
+    parts: Vec<Option<Layered<I>>>,
+    /// The ids in each index part (representatives; their aliases are in `aliases`).
+    part_ids: Vec<Vec<u32>>,
     built: bool,
     /// The first and last indexed anchors, to detect a different database of the same width.
     ends: Vec<f32>,
@@ -223,7 +229,7 @@ impl Nai<HnswIndex> {
     /// An NAI on `hnsw_rs`.
     pub fn hnsw(config: NaiConfig) -> Self {
         let p = config.hnsw;
-        Self::with_index(config, Box::new(move |d| HnswIndex::new(d, p)))
+        Self::with_index(config, Arc::new(move |d| HnswIndex::new(d, p)))
     }
 }
 
@@ -234,7 +240,7 @@ impl Nai<UsearchIndex> {
         let p = config.usearch;
         Self::with_index(
             config,
-            Box::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
+            Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
         )
     }
 }
@@ -242,18 +248,19 @@ impl Nai<UsearchIndex> {
 impl Nai<FlatIndex> {
     /// An NAI on the exact flat index (the reference: every certificate is a proof).
     pub fn flat(config: NaiConfig) -> Self {
-        Self::with_index(config, Box::new(FlatIndex::new))
+        Self::with_index(config, Arc::new(FlatIndex::new))
     }
 }
 
 impl<I: VectorIndex> Nai<I> {
     /// An NAI whose index segment is built by `factory(width)`.
-    pub fn with_index(config: NaiConfig, factory: IndexFactory<I>) -> Self {
+    pub fn with_index(config: NaiConfig, factory: SharedIndexFactory<I>) -> Self {
         Self {
             config,
             encoder: AnchorEncoder,
             factory,
             parts: Vec::new(),
+            part_ids: Vec::new(),
             built: false,
             ends: Vec::new(),
             segment: FlatIndex::new(0),
@@ -266,6 +273,33 @@ impl<I: VectorIndex> Nai<I> {
             found: Vec::new(),
             reps: HashMap::new(),
             aliases: HashMap::new(),
+        }
+    }
+
+    /// A copy for one more agent forked from the same database (a trained agent tested on many
+    /// layouts): it shares the index built so far instead of rebuilding it (copy-on-write
+    /// [`Layered`] parts) and has its own mutable segment, duplicate maps and counters, so that
+    /// nothing the fork stores is seen here or by another fork. It answers every query exactly
+    /// as this NAI would, until the two databases diverge.
+    pub fn fork(&self) -> Self {
+        Self {
+            config: self.config,
+            encoder: self.encoder,
+            factory: Arc::clone(&self.factory),
+            parts: self.parts.clone(),
+            part_ids: self.part_ids.clone(),
+            built: self.built,
+            ends: self.ends.clone(),
+            segment: self.segment.clone(),
+            width: self.width,
+            indexed: self.indexed,
+            counters: Arc::new(NaiCounters::default()),
+            serial: SerialScan::new(),
+            code: Vec::new(),
+            rep_code: Vec::new(),
+            found: Vec::new(),
+            reps: self.reps.clone(),
+            aliases: self.aliases.clone(),
         }
     }
 
@@ -302,6 +336,7 @@ impl<I: VectorIndex> Nai<I> {
             self.indexed = 0;
             self.built = true;
             self.parts.clear();
+            self.part_ids.clear();
             self.segment = FlatIndex::new(self.encoder.dim(w));
             self.reps.clear();
             self.aliases.clear();
@@ -374,15 +409,17 @@ impl<I: VectorIndex> Nai<I> {
         }
         if self.parts.len() < fresh.len() {
             self.parts.resize_with(fresh.len(), || None);
+            self.part_ids.resize_with(fresh.len(), Vec::new);
         }
         let dim = self.encoder.dim(self.width);
         for (pd, batch) in fresh.iter().enumerate() {
             if batch.is_empty() {
                 continue;
             }
+            self.part_ids[pd].extend(batch.iter().map(|b| b.0));
             self.parts[pd]
-                .get_or_insert_with(|| (self.factory)(dim))
-                .insert_batch(batch);
+                .get_or_insert_with(Layered::default)
+                .insert_batch(batch, || (self.factory)(dim));
         }
     }
 
@@ -405,6 +442,13 @@ impl<I: VectorIndex> Nai<I> {
                 continue;
             }
             largest = largest.max(index.len());
+            if self.config.scan_ratio > 0 && index.len() <= fetch.saturating_mul(self.config.scan_ratio) {
+                // Small enough to scan: every entry is found, so nothing here is unseen.
+                for &id in &self.part_ids[pd] {
+                    push_with_aliases(&mut self.found, id, &self.aliases);
+                }
+                continue;
+            }
             let res = index.search(&self.code, fetch);
             let u = if res.len() >= fetch {
                 // The index's similarity can be off by its storage rounding (f16: ≈ 10⁻³).
@@ -453,7 +497,7 @@ impl<I: VectorIndex> Nai<I> {
     }
 }
 
-impl<I: VectorIndex + Send> CandidateRetrieval for Nai<I> {
+impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
         self.counters.bump(QUERIES);
         self.sync(view);

@@ -29,6 +29,18 @@
 //!
 //! The result is deterministic: each round's queries are collected in seed order, and ties
 //! are broken by id.
+//!
+//! # The thread cache
+//!
+//! Anchors never change once stored, so a thread's answer from seed `j` depends only on what
+//! has been stored since. Each answer is kept (by seed, prime-drive filter and m) with the
+//! number of associations it covered; asked again, the NTA searches only the associations
+//! stored since then (the tail grows by id) and merges them into the kept top m + 1, which
+//! is exactly the top m + 1 of the whole (a top-k of a union is the top-k of the parts'
+//! top-k). A flush into the index parts changes what the index answers, so it clears the
+//! cache; so does a change of configuration. Seeds repeat from cycle to cycle (they are
+//! the last cycle's Threading Cache), so most threads are answered without an index search:
+//! [`NtaStats::cached`] counts them.
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
@@ -38,7 +50,7 @@ use rayon::prelude::*;
 use xmmm_core::association::{AssociationDb, AssociationId, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery, Threading};
 
-use crate::index::{FlatIndex, HnswIndex, HnswParams, VectorIndex};
+use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
 
 /// NTA parameters.
 #[derive(Debug, Clone, Copy)]
@@ -85,12 +97,14 @@ pub struct NtaStats {
     pub explored: u64,
     /// Candidates returned.
     pub returned: u64,
+    /// Threads answered from the thread cache (no index search).
+    pub cached: u64,
 }
 
 /// Shared counters behind [`NtaStats`].
 #[derive(Debug, Default)]
 pub struct NtaCounters {
-    c: [AtomicU64; 4],
+    c: [AtomicU64; 5],
 }
 
 impl NtaCounters {
@@ -106,22 +120,24 @@ impl NtaCounters {
             queries: g(1),
             explored: g(2),
             returned: g(3),
+            cached: g(4),
         }
     }
 }
 
-/// Builds an index part for vectors of a given width.
-type IndexFactory<I> = Box<dyn Fn(usize) -> I + Send>;
-
 /// The Neural Threading Accelerator over index backend `I`.
 pub struct Nta<I: VectorIndex = HnswIndex> {
     config: NtaConfig,
-    factory: IndexFactory<I>,
-    /// One index per prime drive.
-    parts: Vec<Option<I>>,
-    /// Ids not yet indexed, by prime drive.
+    factory: SharedIndexFactory<I>,
+    /// One index per prime drive (layers shared with forks).
+    parts: Vec<Option<Layered<I>>>,
+    /// Ids not yet indexed, by prime drive: every id from `tail_from` on.
     tail: Vec<Vec<u32>>,
     tail_len: usize,
+    tail_from: usize,
+    /// Thread answers by (seed, prime-drive filter, m): the associations covered (ids below
+    /// it) and the top m + 1 among them.
+    cache: HashMap<(u32, Option<u8>, usize), (usize, Vec<(u32, f32)>)>,
     width: usize,
     indexed: usize,
     first: Vec<f32>,
@@ -132,26 +148,28 @@ impl Nta<HnswIndex> {
     /// An NTA on `hnsw_rs`.
     pub fn hnsw(config: NtaConfig) -> Self {
         let p = config.hnsw;
-        Self::with_index(config, Box::new(move |d| HnswIndex::new(d, p)))
+        Self::with_index(config, Arc::new(move |d| HnswIndex::new(d, p)))
     }
 }
 
 impl Nta<FlatIndex> {
     /// An NTA on the exact flat index (each thread an exact top-m).
     pub fn flat(config: NtaConfig) -> Self {
-        Self::with_index(config, Box::new(FlatIndex::new))
+        Self::with_index(config, Arc::new(FlatIndex::new))
     }
 }
 
 impl<I: VectorIndex> Nta<I> {
     /// An NTA whose index parts are built by `factory(width)`.
-    pub fn with_index(config: NtaConfig, factory: IndexFactory<I>) -> Self {
+    pub fn with_index(config: NtaConfig, factory: SharedIndexFactory<I>) -> Self {
         Self {
             config,
             factory,
             parts: Vec::new(),
             tail: Vec::new(),
             tail_len: 0,
+            tail_from: 0,
+            cache: HashMap::new(),
             width: 0,
             indexed: 0,
             first: Vec::new(),
@@ -164,9 +182,30 @@ impl<I: VectorIndex> Nta<I> {
         &self.config
     }
 
-    /// The configuration, to change K, m or the recency between calls (the index is kept).
+    /// The configuration, to change K, m or the recency between calls (the index is kept;
+    /// the thread cache is cleared).
     pub fn config_mut(&mut self) -> &mut NtaConfig {
+        self.cache.clear();
         &mut self.config
+    }
+
+    /// A copy for one more agent forked from the same database: it shares the index built so
+    /// far (copy-on-write [`Layered`] parts) and has its own tail and counters, so that nothing
+    /// the fork stores is seen here or by another fork (see [`crate::Nai::fork`]).
+    pub fn fork(&self) -> Self {
+        Self {
+            config: self.config,
+            factory: Arc::clone(&self.factory),
+            parts: self.parts.clone(),
+            tail: self.tail.clone(),
+            tail_len: self.tail_len,
+            tail_from: self.tail_from,
+            cache: self.cache.clone(),
+            width: self.width,
+            indexed: self.indexed,
+            first: self.first.clone(),
+            counters: Arc::new(NtaCounters::default()),
+        }
     }
 
     /// The counters, shared: still readable after the NTA is boxed into `Planes`.
@@ -195,6 +234,8 @@ impl<I: VectorIndex> Nta<I> {
             self.parts.clear();
             self.tail.clear();
             self.tail_len = 0;
+            self.tail_from = 0;
+            self.cache.clear();
             self.first.clear();
         }
         let n = db.len();
@@ -236,12 +277,15 @@ impl<I: VectorIndex> Nta<I> {
                 continue;
             }
             let items: Vec<(u32, &[f32])> = ids.iter().map(|&j| (j, db.anchor(AssociationId(j)))).collect();
+            let width = self.width;
             self.parts[pd]
-                .get_or_insert_with(|| (self.factory)(self.width))
-                .insert_batch(&items);
+                .get_or_insert_with(Layered::default)
+                .insert_batch(&items, || (self.factory)(width));
             ids.clear();
         }
         self.tail_len = 0;
+        self.tail_from = self.indexed;
+        self.cache.clear();
     }
 }
 
@@ -251,25 +295,74 @@ fn recency(now: u64, then: u64, tau: f32) -> f32 {
     1.0 / (1.0 + now.saturating_sub(then) as f32 / tau.max(1e-6))
 }
 
-/// One thread: the top-m by similarity to `seed`'s anchor in the searched index parts and the
-/// tail (m + 1 searched: the seed is usually its own nearest neighbour, and is dropped).
+/// The thread cache's bound on entries (cleared when full; it is also cleared at every flush).
+const CACHE_CAP: usize = 1 << 16;
+
+/// What one thread found: the top m + 1 over the associations below `covered` (the entry the
+/// thread cache keeps), and the thread's answer.
+struct ThreadResult {
+    covered: usize,
+    top: Vec<(u32, f32)>,
+    answer: Vec<(u32, f32)>,
+}
+
+/// One thread from `seed`: the top m + 1 by similarity to its anchor among the associations
+/// below `n` under the prime-drive filter — from `kept` (an earlier answer, covering those
+/// below `kept.0`) and the ids stored since (all in the tail), or by a fresh search of the
+/// index parts and the tail — and its answer: those without the seed (usually its own
+/// nearest neighbour), m at most.
+#[allow(clippy::too_many_arguments)]
 fn one_thread<I: VectorIndex>(
-    parts: &[Option<I>],
+    parts: &[Option<Layered<I>>],
     tail: &[Vec<u32>],
+    n: usize,
     m: usize,
     db: &AssociationDb,
     seed: u32,
     prime: Option<u8>,
-) -> Vec<(u32, f32)> {
-    let mut found = search_parts(parts, tail, m + 1, db, db.anchor(AssociationId(seed)), prime);
-    found.retain(|&(j, _)| j != seed);
-    found.truncate(m.max(1));
-    found
+    kept: Option<&(usize, Vec<(u32, f32)>)>,
+) -> ThreadResult {
+    let q = db.anchor(AssociationId(seed));
+    let top = match kept {
+        Some((covered, top)) if *covered == n => top.clone(),
+        Some((covered, top)) => {
+            let pds = db.prime_drives_raw();
+            let mut found = top.clone();
+            found.extend(
+                (*covered..n)
+                    .filter(|&j| prime.is_none_or(|p| pds[j] == p))
+                    .map(|j| (j as u32, dot(q, db.anchor(AssociationId(j as u32))))),
+            );
+            top_m(&mut found, m + 1);
+            found
+        }
+        None => search_parts(parts, tail, m + 1, db, q, prime),
+    };
+    let mut answer: Vec<(u32, f32)> = top.iter().copied().filter(|&(j, _)| j != seed).collect();
+    answer.truncate(m.max(1));
+    ThreadResult {
+        covered: n,
+        top,
+        answer,
+    }
+}
+
+/// Keep the best `m` of `found`, best first, ties by lower id. A total order, so selecting
+/// the top m and sorting only those gives exactly the first m of a full sort, in
+/// O(n + m log m) instead of O(n log n).
+fn top_m(found: &mut Vec<(u32, f32)>, m: usize) {
+    let order = |a: &(u32, f32), b: &(u32, f32)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
+    if found.len() > m && m > 0 {
+        found.select_nth_unstable_by(m - 1, order);
+        found.truncate(m);
+    }
+    found.sort_unstable_by(order);
+    found.truncate(m);
 }
 
 /// The top `m` by inner product with `q` over the searched parts and the tail.
 fn search_parts<I: VectorIndex>(
-    parts: &[Option<I>],
+    parts: &[Option<Layered<I>>],
     tail: &[Vec<u32>],
     m: usize,
     db: &AssociationDb,
@@ -277,8 +370,14 @@ fn search_parts<I: VectorIndex>(
     prime: Option<u8>,
 ) -> Vec<(u32, f32)> {
     let m = m.max(1);
-    let mut found: Vec<(u32, f32)> = Vec::with_capacity(2 * m + 1);
     let searched = |pd: usize| prime.is_none_or(|p| p as usize == pd);
+    let tail_n: usize = tail
+        .iter()
+        .enumerate()
+        .filter(|&(pd, _)| searched(pd))
+        .map(|(_, t)| t.len())
+        .sum();
+    let mut found: Vec<(u32, f32)> = Vec::with_capacity(parts.len() * m + tail_n);
     for (pd, part) in parts.iter().enumerate() {
         if let Some(index) = part
             && searched(pd)
@@ -291,8 +390,7 @@ fn search_parts<I: VectorIndex>(
             found.extend(ids.iter().map(|&j| (j, dot(q, db.anchor(AssociationId(j))))));
         }
     }
-    found.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    found.truncate(m);
+    top_m(&mut found, m);
     found
 }
 
@@ -331,20 +429,29 @@ impl<I: VectorIndex + Send + Sync> Threading for Nta<I> {
         frontier.truncate(self.config.threads);
         let mut budget = self.config.threads;
         let mut queries = 0u64;
+        let mut cached = 0u64;
         while budget > 0 && !frontier.is_empty() {
             let round: Vec<u32> = frontier.drain(..frontier.len().min(budget)).collect();
             expanded.extend(&round);
             budget -= round.len();
             queries += round.len() as u64;
-            let (parts, tail, m) = (&self.parts[..], &self.tail[..], self.config.per_thread);
-            let results: Vec<Vec<(u32, f32)>> = round
+            let (parts, tail, m, cache) = (&self.parts[..], &self.tail[..], self.config.per_thread, &self.cache);
+            let key = |s: u32| (s, query.prime_drive, m);
+            let results: Vec<ThreadResult> = round
                 .par_iter()
-                .map(|&s| one_thread(parts, tail, m, db, s, query.prime_drive))
+                .map(|&s| one_thread(parts, tail, n as usize, m, db, s, query.prime_drive, cache.get(&key(s))))
                 .collect();
-            for (j, _) in results.into_iter().flatten() {
-                if j < n && !scored.contains_key(&j) {
-                    scored.insert(j, score(j));
+            cached += round.iter().filter(|&&s| cache.contains_key(&key(s))).count() as u64;
+            if self.cache.len() + round.len() > CACHE_CAP {
+                self.cache.clear();
+            }
+            for (&s, r) in round.iter().zip(results) {
+                for &(j, _) in &r.answer {
+                    if j < n && !scored.contains_key(&j) {
+                        scored.insert(j, score(j));
+                    }
                 }
+                self.cache.insert(key(s), (r.covered, r.top));
             }
             // The next round: the best unexpanded candidates by H2.6.
             let mut next: Vec<(f32, u32)> = scored
@@ -366,6 +473,7 @@ impl<I: VectorIndex + Send + Sync> Threading for Nta<I> {
         self.counters.add(1, queries);
         self.counters.add(2, scored.len() as u64);
         self.counters.add(3, best.len() as u64);
+        self.counters.add(4, cached);
         out.extend(best.into_iter().map(|(_, j)| AssociationId(j)));
     }
 

@@ -165,8 +165,7 @@ impl TrainedStats {
     }
 }
 
-/// Builds one index part for codes of a given width (called on the background thread).
-pub type SharedIndexFactory<I> = Arc<dyn Fn(usize) -> I + Send + Sync>;
+pub use crate::index::SharedIndexFactory;
 
 /// One round's product: what queries are answered from.
 struct Snapshot<I> {

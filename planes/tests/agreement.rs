@@ -71,7 +71,7 @@ fn run_pair(plane: Box<dyn CandidateRetrieval + Send>, probe: Probe, cycles: usi
     }
 }
 
-fn nai_pair<I: VectorIndex + Send + 'static>(nai: Nai<I>, label: &str, cycles: usize) -> Outcome {
+fn nai_pair<I: VectorIndex + Send + Sync + 'static>(nai: Nai<I>, label: &str, cycles: usize) -> Outcome {
     let stats = nai.stats_handle();
     let probe: Probe = Box::new(move || {
         let s = stats.get();
@@ -89,10 +89,12 @@ fn nai_pair<I: VectorIndex + Send + 'static>(nai: Nai<I>, label: &str, cycles: u
     o
 }
 
-/// A tiny mutable segment, so that most associations live in the index segment.
+/// A tiny mutable segment, so that most associations live in the index segment, and no
+/// small-part scan, so that the graph answers.
 fn config() -> NaiConfig {
     NaiConfig {
         segment_cap: 16,
+        scan_ratio: 0,
         hnsw: HnswParams {
             ef_search: 32,
             ..HnswParams::default()

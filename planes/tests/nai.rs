@@ -11,7 +11,7 @@ use xmmm_planes::{Nai, NaiConfig, VectorIndex};
 
 /// `max_misses`: queries (of 480) whose candidates may lack an exact top-k id: 0 for the exact
 /// index, where the certificate is a proof; a few for HNSW, whose certificate inherits its recall.
-fn check<I: VectorIndex + Send>(mut nai: Nai<I>, label: &str, max_misses: usize) {
+fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses: usize) {
     let mut synth = Synth::new(SynthSpec::default(), 21);
     let mut db = synth.empty_db();
     let decay = DecayTable::new(&Params::default());
@@ -60,9 +60,11 @@ fn check<I: VectorIndex + Send>(mut nai: Nai<I>, label: &str, max_misses: usize)
     assert_eq!(s.queries, s.certified + s.fallbacks);
 }
 
+/// The graph itself answers (no small-part scan), so that these tests measure its recall.
 fn config() -> NaiConfig {
     NaiConfig {
         segment_cap: 64,
+        scan_ratio: 0,
         ..NaiConfig::default()
     }
 }
@@ -75,6 +77,17 @@ fn flat_nai_contains_the_exact_top_k() {
 #[test]
 fn hnsw_nai_contains_the_exact_top_k() {
     check(Nai::hnsw(config()), "hnsw", 5);
+}
+
+/// With every part small enough to scan, the HNSW NAI never searches its graph, and must then
+/// miss nothing.
+#[test]
+fn a_scanned_part_gives_the_exact_top_k() {
+    let scan_all = NaiConfig {
+        scan_ratio: 1 << 20,
+        ..config()
+    };
+    check(Nai::hnsw(scan_all), "hnsw, parts scanned", 0);
 }
 
 #[test]

@@ -362,7 +362,7 @@ impl<T: CandidateRetrieval + Send> CandidateRetrieval for Shared<T> {
     }
 }
 
-fn nai_arm<I: VectorIndex + Send + 'static>(name: &str, nai: Nai<I>, emb: fn(&AssociationDb) -> f64) -> Arm {
+fn nai_arm<I: VectorIndex + Send + Sync + 'static>(name: &str, nai: Nai<I>, emb: fn(&AssociationDb) -> f64) -> Arm {
     let counters = Some(nai.stats_handle());
     let shared = std::sync::Arc::new(std::sync::Mutex::new(nai));
     let s2 = std::sync::Arc::clone(&shared);

@@ -8,6 +8,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use xmmm_core::agent::Planes;
+use xmmm_core::association::DecayTable;
+use xmmm_core::seams::AssociationView;
 use xmmm_core::world::MotorAction;
 use xmmm_core::{Agent, AgentState};
 use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
@@ -168,8 +170,8 @@ pub enum Trained {
         params: xmmm_core::Params,
         /// The state.
         state: Box<AgentState>,
-        /// Whether it is the hybrid (planes plugged in).
-        hybrid: bool,
+        /// The hybrid's planes, synced to `state`'s database (`None`: a serial arm).
+        hybrid: Option<Box<HybridPlanes>>,
     },
     /// A Q-table.
     Q(Box<QTable>),
@@ -311,14 +313,74 @@ pub enum Live {
     D(Box<Dqn>, Box<Agent>),
 }
 
-fn xmmm_agent(setting: &Setting, params: &xmmm_core::Params, seed: u64, hybrid: bool) -> Result<Agent, EvalError> {
+/// The hybrid arm's NAI, NGA and NTA, each in its default configuration.
+///
+/// A trained hybrid is tested on every layout of every test set, each from the trained state;
+/// its planes are synced to the trained database once ([`HybridPlanes::synced`]) and each test
+/// agent gets [forks](Nai::fork) of them, which share the indexes built so far instead of
+/// rebuilding an HNSW graph of the whole database for every layout and regime. A fork answers
+/// as freshly built planes would, up to the HNSW graph itself (one graph built once rather than
+/// one per fork; large batches are inserted in parallel, which makes a graph depend on thread
+/// timing).
+pub struct HybridPlanes {
+    nai: Nai,
+    nga: Nga,
+    nta: Nta,
+}
+
+impl HybridPlanes {
+    /// Fresh planes (indexes built as the database grows).
+    pub fn new() -> Self {
+        Self {
+            nai: Nai::hnsw(NaiConfig::default()),
+            nga: Nga::new(NgaConfig::default()),
+            nta: Nta::hnsw(NtaConfig::default()),
+        }
+    }
+
+    /// Planes synced to `state`'s database.
+    pub fn synced(state: &AgentState, params: &xmmm_core::Params) -> Self {
+        let mut p = Self::new();
+        let decay = DecayTable::new(params);
+        p.nai.sync(&AssociationView::new(&state.db, &decay, 0, state.cycle));
+        p.nga.sync(&state.db);
+        p.nta.sync(&state.db);
+        p
+    }
+
+    /// Forks to plug into one more agent.
+    pub fn fork(&self) -> Planes {
+        Planes {
+            retrieval: Some(Box::new(self.nai.fork())),
+            gut_feel: Some(Box::new(self.nga.clone())),
+            threading: Some(Box::new(self.nta.fork())),
+        }
+    }
+
+    fn into_planes(self) -> Planes {
+        Planes {
+            retrieval: Some(Box::new(self.nai)),
+            gut_feel: Some(Box::new(self.nga)),
+            threading: Some(Box::new(self.nta)),
+        }
+    }
+}
+
+impl Default for HybridPlanes {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn xmmm_agent(
+    setting: &Setting,
+    params: &xmmm_core::Params,
+    seed: u64,
+    planes: Option<Planes>,
+) -> Result<Agent, EvalError> {
     let mut a = Agent::new(params.clone(), setting.spec.clone(), setting.percept_spec.clone(), seed)?;
-    if hybrid {
-        a.set_planes(Planes {
-            retrieval: Some(Box::new(Nai::hnsw(NaiConfig::default()))),
-            gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
-            threading: Some(Box::new(Nta::hnsw(NtaConfig::default()))),
-        });
+    if let Some(p) = planes {
+        a.set_planes(p);
     }
     Ok(a)
 }
@@ -363,7 +425,12 @@ impl Live {
             }
             _ => {
                 let params = patch(&setting.template_params, variant)?;
-                let mut a = xmmm_agent(setting, &params, seed, arm == Arm::Hybrid)?;
+                let mut a = xmmm_agent(
+                    setting,
+                    &params,
+                    seed,
+                    (arm == Arm::Hybrid).then(|| HybridPlanes::new().into_planes()),
+                )?;
                 match arm {
                     Arm::SerialFmsi => {
                         let set = setting.fmsi.as_ref().map_err(|why| {
@@ -391,7 +458,7 @@ impl Live {
     pub fn fork(trained: &Trained, setting: &Setting, seed: u64) -> Result<Self, EvalError> {
         Ok(match trained {
             Trained::Xmmm { params, state, hybrid } => {
-                let mut a = xmmm_agent(setting, params, seed, *hybrid)?;
+                let mut a = xmmm_agent(setting, params, seed, hybrid.as_ref().map(|h| h.fork()))?;
                 a.restore_state((**state).clone())?;
                 Live::Xmmm(Box::new(a))
             }
@@ -404,7 +471,8 @@ impl Live {
     }
 
     /// Freeze it into a [`Trained`]; XMMM agents go through a checkpoint file at `path`
-    /// (saved, loaded back and checked equal); `hybrid` re-plugs the planes into each fork.
+    /// (saved, loaded back and checked equal); for the `hybrid`, planes are synced to the
+    /// loaded database once and forked into each test agent.
     pub fn into_trained(self, path: &Path, scenario: &str, seed: u64, hybrid: bool) -> Result<Trained, EvalError> {
         Ok(match self {
             Live::Xmmm(a) => {
@@ -418,11 +486,10 @@ impl Live {
                         path.display()
                     )));
                 }
-                Trained::Xmmm {
-                    params: loaded.params().clone(),
-                    state: Box::new(loaded.state().clone()),
-                    hybrid,
-                }
+                let state = Box::new(loaded.state().clone());
+                let params = loaded.params().clone();
+                let hybrid = hybrid.then(|| Box::new(HybridPlanes::synced(&state, &params)));
+                Trained::Xmmm { params, state, hybrid }
             }
             Live::Q(q, _) => Trained::Q(q),
             Live::D(d, _) => Trained::D(d),
