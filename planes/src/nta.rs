@@ -137,7 +137,7 @@ pub struct Nta<I: VectorIndex = HnswIndex> {
     tail_from: usize,
     /// Thread answers by (seed, prime-drive filter, m): the associations covered (ids below
     /// it) and the top m + 1 among them.
-    cache: HashMap<(u32, Option<u8>, usize), (usize, Vec<(u32, f32)>)>,
+    cache: HashMap<CacheKey, Kept>,
     width: usize,
     indexed: usize,
     first: Vec<f32>,
@@ -295,6 +295,12 @@ fn recency(now: u64, then: u64, tau: f32) -> f32 {
     1.0 / (1.0 + now.saturating_sub(then) as f32 / tau.max(1e-6))
 }
 
+/// A thread cache key: (seed, prime-drive filter, m).
+type CacheKey = (u32, Option<u8>, usize);
+
+/// A kept thread answer: the associations it covered (ids below), and their top m + 1.
+type Kept = (usize, Vec<(u32, f32)>);
+
 /// The thread cache's bound on entries (cleared when full; it is also cleared at every flush).
 const CACHE_CAP: usize = 1 << 16;
 
@@ -320,7 +326,7 @@ fn one_thread<I: VectorIndex>(
     db: &AssociationDb,
     seed: u32,
     prime: Option<u8>,
-    kept: Option<&(usize, Vec<(u32, f32)>)>,
+    kept: Option<&Kept>,
 ) -> ThreadResult {
     let q = db.anchor(AssociationId(seed));
     let top = match kept {

@@ -146,6 +146,15 @@ pub fn prompt(query: &Query, curriculum: &Curriculum, n: usize) -> String {
 
 /// Parse a chat-completions response body into triples, all or nothing.
 pub fn parse_response(body: &[u8]) -> Result<Vec<Triple>, FmError> {
+    let c = content_json(body)?;
+    let schema = |m: &str| FmError::WrongSchema { message: m.to_string() };
+    let obj = c.as_object().ok_or_else(|| schema("content is not a JSON object"))?;
+    triples_of(obj)
+}
+
+/// The JSON of a chat-completions response's first choice, accepted only whole: the body is
+/// JSON, the choice finished (`finish_reason` "length" is truncation), and its content is JSON.
+pub fn content_json(body: &[u8]) -> Result<Value, FmError> {
     let v: Value = serde_json::from_slice(body).map_err(|e| FmError::InvalidJson {
         part: "body",
         message: e.to_string(),
@@ -170,11 +179,15 @@ pub fn parse_response(body: &[u8]) -> Result<Vec<Triple>, FmError> {
         .and_then(|m| m.get("content"))
         .and_then(Value::as_str)
         .ok_or_else(|| schema("choices[0].message.content is not a string"))?;
-    let c: Value = serde_json::from_str(content).map_err(|e| FmError::InvalidJson {
+    serde_json::from_str(content).map_err(|e| FmError::InvalidJson {
         part: "content",
         message: e.to_string(),
-    })?;
-    let obj = c.as_object().ok_or_else(|| schema("content is not a JSON object"))?;
+    })
+}
+
+/// The triples of a response's content object (`{"triples": [...]}`), all or nothing.
+fn triples_of(obj: &serde_json::Map<String, Value>) -> Result<Vec<Triple>, FmError> {
+    let schema = |m: &str| FmError::WrongSchema { message: m.to_string() };
     if let Some(k) = obj.keys().find(|k| k.as_str() != "triples") {
         return Err(schema(&format!("unexpected key `{k}`")));
     }
@@ -296,6 +309,27 @@ impl OpenAiClient {
         Attempt::Done(buf)
     }
 
+    /// One chat completion at temperature 0 that asks for JSON matching `schema` (the strict
+    /// `json_schema` response format), with this client's timeouts and retries: the response
+    /// body, to be read with [`content_json`]. Not counted in [`ClientStats`] (the caller
+    /// knows whether the content is valid).
+    pub fn chat(&mut self, system: &str, user: &str, schema_name: &str, schema: Value) -> Result<Vec<u8>, FmError> {
+        let body = json!({
+            "model": self.config.model,
+            "temperature": 0,
+            "max_tokens": self.config.max_tokens,
+            "messages": [
+                {"role": "system", "content": system},
+                {"role": "user", "content": user}
+            ],
+            "response_format": {
+                "type": "json_schema",
+                "json_schema": {"name": schema_name, "strict": true, "schema": schema}
+            }
+        });
+        self.request(&body)
+    }
+
     fn request(&mut self, body: &Value) -> Result<Vec<u8>, FmError> {
         let mut wait = self.config.backoff;
         let mut attempts = 0;
@@ -318,20 +352,10 @@ impl OpenAiClient {
 
 impl FmClient for OpenAiClient {
     fn ask(&mut self, query: &Query, curriculum: &Curriculum) -> Result<Vec<Triple>, FmError> {
-        let body = json!({
-            "model": self.config.model,
-            "temperature": 0,
-            "max_tokens": self.config.max_tokens,
-            "messages": [
-                {"role": "system", "content": SYSTEM},
-                {"role": "user", "content": prompt(query, curriculum, self.config.triples_per_query)}
-            ],
-            "response_format": {
-                "type": "json_schema",
-                "json_schema": {"name": "seed_triples", "strict": true, "schema": triple_schema()}
-            }
-        });
-        let r = self.request(&body).and_then(|b| parse_response(&b));
+        let user = prompt(query, curriculum, self.config.triples_per_query);
+        let r = self
+            .chat(SYSTEM, &user, "seed_triples", triple_schema())
+            .and_then(|b| parse_response(&b));
         self.stats.count(&r);
         r
     }

@@ -6,10 +6,13 @@
 //! ([`gridworld`]) on which both are checked against the published anchors before they are
 //! trusted on the arena.
 //!
-//! These stand in for the paper's "RLHF-augmented LLM" (S4 Step 5), which cannot run here.
+//! With an OpenAI-compatible endpoint configured, [`llm`] adds a zero-shot LLM policy over the
+//! percept descriptions. These stand in for the paper's "RLHF-augmented LLM" (S4 Step 5),
+//! which cannot run here.
 
 pub mod dqn;
 pub mod gridworld;
+pub mod llm;
 pub mod tabular;
 
 use rand::Rng;

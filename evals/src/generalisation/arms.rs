@@ -3,6 +3,7 @@
 //! format of [`crate::checkpoint`] and loaded back before their tests.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -13,11 +14,13 @@ use xmmm_core::seams::AssociationView;
 use xmmm_core::world::MotorAction;
 use xmmm_core::{Agent, AgentState};
 use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+use xmmm_seeding::openai::OpenAiConfig;
 use xmmm_sim::{SimWorld, TroopyTutor, TutorConfig};
 
 use super::episode::{Driver, EpisodeConfig, EpisodeResult, LearningPolicy, run_episode, shadow_body};
 use super::seeds::SeedSet;
 use crate::baselines::dqn::{Dqn, DqnConfig};
+use crate::baselines::llm::{LlmCounters, LlmPolicy, LlmPolicyConfig};
 use crate::baselines::tabular::{QConfig, QTable};
 use crate::baselines::{EpsilonSchedule, epsilon_greedy};
 use crate::checkpoint;
@@ -93,15 +96,9 @@ impl Arm {
     }
 
     /// Why the arm cannot run in any setting of this build, if it cannot (arm (b) also needs
-    /// the MiniLM model: see [`Setting::fmsi`]).
+    /// the MiniLM model: see [`Setting::fmsi`]; the LLM policy an endpoint: [`Setting::llm`]).
     pub fn unavailable(self) -> Option<&'static str> {
-        match self {
-            Arm::LlmPolicy => Some(
-                "not run: no OpenAI-compatible endpoint is configured (and no LLM client is built into \
-                 this eval)",
-            ),
-            _ => None,
-        }
+        None
     }
 }
 
@@ -160,6 +157,8 @@ pub struct Setting {
     pub epsilon: EpsilonSchedule,
     /// ε of the baselines when evaluated (and while adapting online after training).
     pub epsilon_eval: f64,
+    /// The LLM policy's client and protocol, when an endpoint is configured.
+    pub llm: Option<(OpenAiConfig, LlmPolicyConfig)>,
 }
 
 /// A trained arm, ready to be forked for each test layout.
@@ -177,9 +176,19 @@ pub enum Trained {
     Q(Box<QTable>),
     /// A DQN.
     D(Box<Dqn>),
+    /// The LLM policy (nothing trained): the counters its forks share.
+    L(Arc<LlmCounters>),
 }
 
 impl Trained {
+    /// LLM policy: (chat requests, invalid answers) so far; (0, 0) for every other arm.
+    pub fn llm_counts(&self) -> (u64, u64) {
+        match self {
+            Trained::L(c) => c.get(),
+            _ => (0, 0),
+        }
+    }
+
     /// Parameter count: stored numbers (XMMM: anchor width + emotions + 4 scalars per
     /// association; Q: table entries; DQN: weights).
     pub fn parameters(&self) -> usize {
@@ -190,6 +199,7 @@ impl Trained {
             }
             Trained::Q(q) => q.parameters(),
             Trained::D(d) => d.parameters(),
+            Trained::L(_) => 0,
         }
     }
 
@@ -201,6 +211,7 @@ impl Trained {
         match self {
             Trained::Xmmm { state, .. } => 2.0 * state.db.len() as f64 * state.db.width() as f64,
             Trained::Q(_) => MotorAction::ALL.len() as f64,
+            Trained::L(_) => 0.0,
             Trained::D(d) => {
                 let f = d.forward_macs() as f64;
                 let c = d.config();
@@ -214,7 +225,7 @@ impl Trained {
         match self {
             Trained::Xmmm { state, .. } => state.db.len(),
             Trained::Q(q) => q.states(),
-            Trained::D(_) => 0,
+            Trained::D(_) | Trained::L(_) => 0,
         }
     }
 }
@@ -311,6 +322,8 @@ pub enum Live {
     Q(Box<QTable>, Box<Agent>),
     /// A DQN and its shadow body.
     D(Box<Dqn>, Box<Agent>),
+    /// The LLM policy and its shadow body.
+    L(Box<LlmPolicy>, Box<Agent>),
 }
 
 /// The hybrid arm's NAI, NGA and NTA, each in its default configuration.
@@ -420,9 +433,10 @@ impl Live {
                     Box::new(shadow(setting, seed)?),
                 )
             }
-            Arm::LlmPolicy => {
-                return Err(EvalError::Protocol(format!("arm {} is not available", arm.name())));
-            }
+            Arm::LlmPolicy => Live::L(
+                Box::new(llm_policy(setting, Arc::default())?),
+                Box::new(shadow(setting, seed)?),
+            ),
             _ => {
                 let params = patch(&setting.template_params, variant)?;
                 let mut a = xmmm_agent(
@@ -467,6 +481,10 @@ impl Live {
                 Box::new(d.fork(seed).map_err(baseline_err)?),
                 Box::new(shadow(setting, seed)?),
             ),
+            Trained::L(counters) => Live::L(
+                Box::new(llm_policy(setting, Arc::clone(counters))?),
+                Box::new(shadow(setting, seed)?),
+            ),
         })
     }
 
@@ -493,6 +511,7 @@ impl Live {
             }
             Live::Q(q, _) => Trained::Q(q),
             Live::D(d, _) => Trained::D(d),
+            Live::L(p, _) => Trained::L(p.counters()),
         })
     }
 
@@ -574,7 +593,44 @@ impl Live {
                 };
                 run_episode(world, body, &mut d, &setting.episode, max_cycles)
             }
+            Live::L(p, body) => {
+                let mut p = LlmDriver { p, setting };
+                let mut d = Driver::Policy {
+                    policy: &mut p,
+                    learn: false,
+                    explore: false,
+                };
+                run_episode(world, body, &mut d, &setting.episode, max_cycles)
+            }
         }
+    }
+}
+
+/// An LLM policy for `setting`'s endpoint, counting into `counters`.
+fn llm_policy(setting: &Setting, counters: Arc<LlmCounters>) -> Result<LlmPolicy, EvalError> {
+    let (client, config) = setting
+        .llm
+        .as_ref()
+        .ok_or_else(|| EvalError::Protocol("arm d_llm_policy: no OpenAI-compatible endpoint is configured".into()))?;
+    LlmPolicy::new(client.clone(), config.clone(), counters)
+        .map_err(|e| EvalError::Protocol(format!("d_llm_policy: {e}")))
+}
+
+struct LlmDriver<'a> {
+    p: &'a mut LlmPolicy,
+    setting: &'a Setting,
+}
+
+impl LearningPolicy for LlmDriver<'_> {
+    fn act(&mut self, features: &[f32], _explore: bool) -> Result<MotorAction, EvalError> {
+        let drives: Vec<String> = self.setting.spec.drives.iter().map(|d| d.name.clone()).collect();
+        self.p
+            .act(features, &self.setting.percept_spec, &drives)
+            .map_err(|e| EvalError::Protocol(format!("d_llm_policy: {e}")))
+    }
+
+    fn learn(&mut self, _: &[f32], _: MotorAction, _: f32, _: &[f32], _: bool) -> Result<(), EvalError> {
+        Ok(())
     }
 }
 

@@ -41,6 +41,7 @@ use episode::{Driver, EpisodeConfig, EpisodeResult, random_driver, run_episode, 
 use splits::{Overlap, Split, SplitSpec};
 
 use crate::baselines::EpsilonSchedule;
+use crate::baselines::llm::LlmPolicyConfig;
 use crate::error::EvalError;
 use crate::scenario::Scenario;
 
@@ -109,6 +110,9 @@ pub struct EvalConfig {
     pub epsilon: EpsilonSchedule,
     /// ε of the baselines in test (and the online regime's adaptation).
     pub epsilon_eval: f64,
+    /// The LLM-policy arm's endpoint and protocol (it runs only with an endpoint).
+    #[serde(default)]
+    pub llm_policy: LlmPolicyConfig,
 }
 
 impl EvalConfig {
@@ -129,6 +133,7 @@ impl EvalConfig {
             variants: Variants::default(),
             epsilon: EpsilonSchedule::default(),
             epsilon_eval: 0.05,
+            llm_policy: LlmPolicyConfig::default(),
         };
         match size {
             Size::Full => base,
@@ -217,6 +222,10 @@ pub struct Compute {
     pub tutor_cycles: u64,
     /// Training episodes.
     pub episodes: u64,
+    /// LLM policy: chat requests sent in testing (other arms: 0).
+    pub llm_requests: u64,
+    /// LLM policy: answers that were not a valid action (the held action was kept).
+    pub llm_invalid: u64,
 }
 
 /// A tuning trial.
@@ -290,6 +299,11 @@ fn setting(config: &EvalConfig, train: &Split, out: &Path) -> Result<Setting, Ev
     let oracle = seeds::oracle(template, config.episode.fasted_level, &config.episode.quiet_drives)?;
     let fmsi = seeds::fmsi(&percept_spec, &drive_names, &out.join("fmsi_seeds.jsonl"));
     let placebo = seeds::placebo(fmsi.as_ref().unwrap_or(&oracle), 17);
+    let llm = match config.llm_policy.client_config() {
+        None => None,
+        Some(Ok(client)) => Some((client, config.llm_policy.clone())),
+        Some(Err(e)) => return Err(EvalError::Protocol(format!("[llm_policy]: {e}"))),
+    };
     Ok(Setting {
         template_params: params,
         spec: resolved.spec.clone(),
@@ -302,6 +316,7 @@ fn setting(config: &EvalConfig, train: &Split, out: &Path) -> Result<Setting, Ev
         placebo,
         epsilon: config.epsilon,
         epsilon_eval: config.epsilon_eval,
+        llm,
     })
 }
 
@@ -338,6 +353,14 @@ fn train(
     seed: u64,
 ) -> Result<TrainOutcome, EvalError> {
     let mut live = Live::new(arm, variant, setting, seed)?;
+    if arm == Arm::LlmPolicy {
+        // A zero-shot policy: nothing to train.
+        return Ok(TrainOutcome {
+            live,
+            curve: Vec::new(),
+            steps: 0,
+        });
+    }
     let mut world = world_for(setting, train)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xa5a5);
     let (mut steps, mut ep) = (0u64, 0usize);
@@ -458,6 +481,7 @@ fn variants_for(arm: Arm, config: &EvalConfig) -> Vec<String> {
     let v = match arm {
         Arm::TabularQ => &config.variants.tabular_q,
         Arm::Dqn => &config.variants.dqn,
+        Arm::LlmPolicy => &Vec::new(),
         _ => &config.variants.xmmm,
     };
     let mut v: Vec<String> = v.iter().take(config.tuning_trials.max(1)).cloned().collect();
@@ -645,6 +669,11 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
             .map(str::to_string)
             .or_else(|| match (&setting.fmsi, a) {
                 (Err(why), Arm::SerialFmsi) => Some(format!("not available: {why}")),
+                (_, Arm::LlmPolicy) if setting.llm.is_none() => Some(
+                    "not run: no OpenAI-compatible endpoint is configured (`[llm_policy] base_url` in the \
+                     config, or XMMM_FM_BASE_URL)"
+                        .to_string(),
+                ),
                 _ => None,
             });
         match why {
@@ -720,6 +749,8 @@ pub fn run(config: &EvalConfig, arms: &[Arm], out: &Path, progress: Progress<'_>
                         size: trained.size(),
                         tutor_cycles,
                         episodes,
+                        llm_requests: trained.llm_counts().0,
+                        llm_invalid: trained.llm_counts().1,
                     },
                 ))
             })

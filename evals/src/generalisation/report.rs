@@ -293,12 +293,13 @@ pub fn write_all(results: &EvalResults, out: &Path, machine: &str) -> Result<Sum
     }
     write_text(&out.join("curves.csv"), &cur)?;
     let mut comp = String::from(
-        "arm,seed,train_steps,train_seconds,test_seconds,parameters,ops_per_step,size,tutor_cycles,episodes\n",
+        "arm,seed,train_steps,train_seconds,test_seconds,parameters,ops_per_step,size,tutor_cycles,episodes,\
+         llm_requests,llm_invalid\n",
     );
     for c in &results.compute {
         let _ = writeln!(
             comp,
-            "{},{},{},{:.2},{:.2},{},{:.0},{},{},{}",
+            "{},{},{},{:.2},{:.2},{},{:.0},{},{},{},{},{}",
             c.arm,
             c.seed,
             c.train_steps,
@@ -308,7 +309,9 @@ pub fn write_all(results: &EvalResults, out: &Path, machine: &str) -> Result<Sum
             c.ops_per_step,
             c.size,
             c.tutor_cycles,
-            c.episodes
+            c.episodes,
+            c.llm_requests,
+            c.llm_invalid
         );
     }
     write_text(&out.join("compute.csv"), &comp)?;
