@@ -188,8 +188,9 @@ impl FlatIndex {
     }
 }
 
-/// Sort `(id, sim)` best first (ties: lower id first) and keep `k`.
-fn top_k(mut v: Vec<(u32, f32)>, k: usize) -> Vec<(u32, f32)> {
+/// Sort `(id, sim)` best first (ties: lower id first) and keep `k`: the top k selected, then
+/// only those sorted (a total order, so the same as the first k of a full sort).
+pub(crate) fn top_k(mut v: Vec<(u32, f32)>, k: usize) -> Vec<(u32, f32)> {
     let by = |a: &(u32, f32), b: &(u32, f32)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
     if v.len() > k && k > 0 {
         v.select_nth_unstable_by(k - 1, by);

@@ -50,7 +50,7 @@ use rayon::prelude::*;
 use xmmm_core::association::{AssociationDb, AssociationId, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery, Threading};
 
-use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
+use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex, top_k};
 
 /// NTA parameters.
 #[derive(Debug, Clone, Copy)]
@@ -339,8 +339,7 @@ fn one_thread<I: VectorIndex>(
                     .filter(|&j| prime.is_none_or(|p| pds[j] == p))
                     .map(|j| (j as u32, dot(q, db.anchor(AssociationId(j as u32))))),
             );
-            top_m(&mut found, m + 1);
-            found
+            top_k(found, m + 1)
         }
         None => search_parts(parts, tail, m + 1, db, q, prime),
     };
@@ -351,19 +350,6 @@ fn one_thread<I: VectorIndex>(
         top,
         answer,
     }
-}
-
-/// Keep the best `m` of `found`, best first, ties by lower id. A total order, so selecting
-/// the top m and sorting only those gives exactly the first m of a full sort, in
-/// O(n + m log m) instead of O(n log n).
-fn top_m(found: &mut Vec<(u32, f32)>, m: usize) {
-    let order = |a: &(u32, f32), b: &(u32, f32)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
-    if found.len() > m && m > 0 {
-        found.select_nth_unstable_by(m - 1, order);
-        found.truncate(m);
-    }
-    found.sort_unstable_by(order);
-    found.truncate(m);
 }
 
 /// The top `m` by inner product with `q` over the searched parts and the tail.
@@ -396,8 +382,7 @@ fn search_parts<I: VectorIndex>(
             found.extend(ids.iter().map(|&j| (j, dot(q, db.anchor(AssociationId(j))))));
         }
     }
-    top_m(&mut found, m);
-    found
+    top_k(found, m)
 }
 
 impl<I: VectorIndex + Send + Sync> Threading for Nta<I> {
