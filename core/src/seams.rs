@@ -14,6 +14,7 @@
 //! baseline is as fast as an exact scan can be.
 
 use crate::association::{AssociationDb, AssociationId, DecayTable, dot};
+use std::collections::BinaryHeap;
 
 /// A read-only view of the Association Database at the current cycle.
 #[derive(Clone, Copy)]
@@ -178,6 +179,8 @@ pub fn exact_nearest(
 #[derive(Debug, Default, Clone)]
 pub struct SerialScan {
     sensory_query: Vec<f32>,
+    /// The query's non-zero sensory channels (index, value), scratch of `fill`.
+    active: Vec<(usize, f32)>,
     sensory_dots: Vec<f32>,
     /// A column-major copy of the anchors' sensory part (scratch, rebuilt from the database
     /// as it grows; anchors never change once stored). One query against many rows is then a
@@ -187,8 +190,40 @@ pub struct SerialScan {
     by_prime: Vec<Vec<u32>>,
     /// (len, period) the cache was computed for.
     cached_for: Option<(usize, u32)>,
-    heap: Vec<(f32, u32)>,
+    /// The drive part of the anchors of each `by_prime` list, contiguous and in the list's
+    /// order (scratch, like `columns`).
+    drive_rows: Vec<Vec<f32>>,
+    heap: BinaryHeap<Kept>,
 }
+
+/// A candidate kept by the top-k scan. The order puts the *worst* first (lowest score, then
+/// the higher id), so a max-heap's top is the one to evict and the kept set does not depend on
+/// the order rows are visited in.
+#[derive(Clone, Copy, Debug)]
+struct Kept {
+    score: f32,
+    id: u32,
+}
+
+impl Ord for Kept {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.score.total_cmp(&self.score).then(self.id.cmp(&other.id))
+    }
+}
+
+impl PartialOrd for Kept {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl PartialEq for Kept {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
+impl Eq for Kept {}
 
 impl SerialScan {
     /// A new scanner.
@@ -221,6 +256,7 @@ impl SerialScan {
         if stale {
             self.columns = vec![Vec::new(); ws];
             self.by_prime.clear();
+            self.drive_rows.clear();
         }
         let have = self.columns.first().map_or(0, Vec::len);
         for row in db.anchors()[have * w..].chunks_exact(w) {
@@ -232,36 +268,53 @@ impl SerialScan {
             let pd = pd as usize;
             if self.by_prime.len() <= pd {
                 self.by_prime.resize(pd + 1, Vec::new());
+                self.drive_rows.resize(pd + 1, Vec::new());
             }
             self.by_prime[pd].push(j as u32);
+            self.drive_rows[pd].extend_from_slice(&db.anchors()[j * w + ws..(j + 1) * w]);
         }
     }
 
     /// Fill the cache: the sensory product of every association.
+    ///
+    /// Blocks of rows small enough that their partial sums stay in L1 while every active column
+    /// streams past once (the query's non-zero channels, in index order). Spreading the blocks
+    /// over rayon's pool was measured slower here (two vCPUs, the pass bound by memory: 1,650
+    /// against 1,923 cycles/s at |𝒜| = 10⁵), so the per-cycle pass stays on one thread; the
+    /// benchmark's all-cores figures run queries in parallel instead.
     fn fill(&mut self, view: &AssociationView<'_>, sensory_query: &[f32]) {
+        self.fill_then(view, sensory_query, |_, _| {});
+    }
+
+    /// [`Self::fill`], handing each finished block (its first row, its products) to `then`
+    /// while the block is still in L1.
+    fn fill_then(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], mut then: impl FnMut(usize, &[f32])) {
+        const BLOCK: usize = 1024;
         let db = view.db();
         self.sync_columns(db);
         self.sensory_query.clear();
         self.sensory_query.extend_from_slice(sensory_query);
-        self.sensory_dots.clear();
+        self.active.clear();
+        self.active
+            .extend(sensory_query.iter().copied().enumerate().filter(|&(_, q)| q != 0.0));
+        // Every element is written below, so stale values are never read.
         self.sensory_dots.resize(db.len(), 0.0);
-        // Blocks of rows small enough that their partial sums stay in L1 while every active
-        // column streams past once.
-        const BLOCK: usize = 1024;
-        let active: Vec<(usize, f32)> = sensory_query
-            .iter()
-            .copied()
-            .enumerate()
-            .filter(|&(_, q)| q != 0.0)
-            .collect();
+        let (active, columns) = (&self.active, &self.columns);
         for (b, dots) in self.sensory_dots.chunks_mut(BLOCK).enumerate() {
             let start = b * BLOCK;
-            for &(k, q) in &active {
-                let col = &self.columns[k][start..start + dots.len()];
-                for (s, &x) in dots.iter_mut().zip(col) {
-                    *s += q * x;
+            if let Some((&(k0, q0), rest)) = active.split_first() {
+                for (s, &x) in dots.iter_mut().zip(&columns[k0][start..]) {
+                    *s = q0 * x;
                 }
+                for &(k, q) in rest {
+                    for (s, &x) in dots.iter_mut().zip(&columns[k][start..]) {
+                        *s += q * x;
+                    }
+                }
+            } else {
+                dots.fill(0.0);
             }
+            then(start, dots);
         }
         self.cached_for = Some((db.len(), view.period()));
     }
@@ -277,19 +330,21 @@ impl SerialScan {
 
 impl GutFeel for SerialScan {
     fn gut_feel(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], threshold: f32) -> f32 {
-        self.fill(view, sensory_query);
         let db = view.db();
         let cut = threshold * db.sensory_weight().max(1e-12);
         let autonomic = db.autonomic_raw();
         let (mut acc, mut weight) = (0.0f32, 0.0f32);
-        for (j, &s) in self.sensory_dots.iter().enumerate() {
-            // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
-            if s >= cut {
-                let f = view.impact(AssociationId(j as u32));
-                acc += f * f * autonomic[j];
-                weight += f;
+        // Summed in id order block by block as the cache is filled.
+        self.fill_then(view, sensory_query, |start, dots| {
+            for (j, &s) in (start..).zip(dots) {
+                // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
+                if s >= cut {
+                    let f = view.impact(AssociationId(j as u32));
+                    acc += f * f * autonomic[j];
+                    weight += f;
+                }
             }
-        }
+        });
         gut_feel_from_sums(acc, weight)
     }
 
@@ -310,49 +365,60 @@ pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
 }
 
 impl CandidateRetrieval for SerialScan {
+    /// The exact top `k` by IF · sim under the query's filters, ties going to the lower id.
+    ///
+    /// Rows are visited partition by partition (one prime drive at a time), reading each row's
+    /// drive part from the partition's contiguous copy rather than from the scattered anchor
+    /// rows. The kept set does not depend on the visiting order (see [`Kept`]), so this is the
+    /// same answer as a scan in id order. Once `k` are kept, a row whose bound
+    /// IF · min(1, sensory + 1 − λ_S) cannot beat the worst kept score skips its drive part
+    /// (both anchor parts are weighted unit vectors; the slack covers rounding).
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
         self.ensure(view, query.anchor);
         let db = view.db();
-        let (w, ws) = (db.width(), db.sensory_width());
-        let (pds, cs, anchors) = (db.prime_drives_raw(), db.cs_raw(), db.anchors());
+        let ws = db.sensory_width();
+        let wd = db.width() - ws;
+        let cs = db.cs_raw();
         let k = query.k.max(1);
-        self.heap.clear();
-        let mut worst = f32::NEG_INFINITY;
-        let all = 0..self.sensory_dots.len() as u32;
-        let subset: &[u32] = match query.prime_drive {
-            Some(pd) => self.by_prime.get(pd as usize).map_or(&[], Vec::as_slice),
-            None => &[],
+        let reach = 1.0 - db.sensory_weight() + 1e-5;
+        let q = &query.anchor[ws..];
+        let dots = &self.sensory_dots;
+        let heap = &mut self.heap;
+        heap.clear();
+        let partitions = match query.prime_drive {
+            Some(pd) => pd as usize..(pd as usize + 1).min(self.by_prime.len()),
+            None => 0..self.by_prime.len(),
         };
-        let ids: Box<dyn Iterator<Item = u32> + '_> = if query.prime_drive.is_some() {
-            Box::new(subset.iter().copied())
-        } else {
-            Box::new(all)
-        };
-        for j in ids {
-            let j = j as usize;
-            debug_assert!(query.prime_drive.is_none_or(|pd| pds[j] == pd));
-            let f = view.impact(AssociationId(j as u32));
-            if f < query.min_impact {
-                continue;
-            }
-            let s =
-                (self.sensory_dots[j] + dot(&query.anchor[ws..], &anchors[j * w + ws..(j + 1) * w])).clamp(0.0, 1.0);
-            if s < cs[j] * query.cs_scale {
-                continue;
-            }
-            let score = f * s;
-            if self.heap.len() < k {
-                self.heap.push((score, j as u32));
-                if self.heap.len() == k {
-                    worst = self.heap.iter().map(|e| e.0).fold(f32::INFINITY, f32::min);
+        for p in partitions {
+            let rows = self.drive_rows[p].chunks_exact(wd.max(1));
+            for (&j, row) in self.by_prime[p].iter().zip(rows) {
+                let f = view.impact(AssociationId(j));
+                let sd = dots[j as usize];
+                if f < query.min_impact
+                    || heap.len() == k && heap.peek().is_some_and(|worst| f * (sd + reach).min(1.0) < worst.score)
+                {
+                    continue;
                 }
-            } else if score > worst {
-                let at = self.heap.iter().position(|e| e.0 == worst).unwrap_or(0);
-                self.heap[at] = (score, j as u32);
-                worst = self.heap.iter().map(|e| e.0).fold(f32::INFINITY, f32::min);
+                let s = (sd + dot(q, row)).clamp(0.0, 1.0);
+                if s < cs[j as usize] * query.cs_scale {
+                    continue;
+                }
+                // `+ 0.0` turns a −0 product into +0, so zero scores tie and fall to the id.
+                let kept = Kept { score: f * s + 0.0, id: j };
+                if heap.len() < k {
+                    heap.push(kept);
+                } else if let Some(mut worst) = heap.peek_mut()
+                    && kept < *worst
+                {
+                    *worst = kept;
+                }
             }
         }
-        out.extend(self.heap.iter().map(|&(_, j)| AssociationId(j)));
+        // Best first (the heap's order puts the worst first): a deterministic order for callers.
+        let mut kept = std::mem::take(heap).into_sorted_vec();
+        out.extend(kept.iter().map(|e| AssociationId(e.id)));
+        kept.clear();
+        *heap = BinaryHeap::from(kept);
     }
 
     fn nearest(
@@ -368,19 +434,21 @@ impl CandidateRetrieval for SerialScan {
         }
         let db = view.db();
         let (w, ws) = (db.width(), db.sensory_width());
-        let (pds, acts, anchors) = (db.prime_drives_raw(), db.actions_raw(), db.anchors());
+        let (pds, acts) = (db.prime_drives_raw(), db.actions_raw());
         let (_, _, modifiable) = db.impact_raw();
         // The drive part contributes at most 1 − λ_S: skip rows that cannot reach the bar.
         let reach = 1.0 - db.sensory_weight();
         let mut best: Option<(f32, u32)> = None;
-        let subset = self.by_prime.get(prime_drive as usize).map_or(&[][..], Vec::as_slice);
-        for &j in subset {
+        let p = prime_drive as usize;
+        let subset = self.by_prime.get(p).map_or(&[][..], Vec::as_slice);
+        let rows = self.drive_rows.get(p).map_or(&[][..], Vec::as_slice).chunks_exact((w - ws).max(1));
+        for (&j, row) in subset.iter().zip(rows) {
             let j = j as usize;
             let sd = self.sensory_dots[j];
             if sd + reach < min_similarity || pds[j] != prime_drive || acts[j] != action || !modifiable[j] {
                 continue;
             }
-            let s = sd + dot(&anchor[ws..], &anchors[j * w + ws..(j + 1) * w]);
+            let s = sd + dot(&anchor[ws..], row);
             if s >= min_similarity && best.is_none_or(|(b, _)| s > b) {
                 best = Some((s, j as u32));
             }
@@ -534,6 +602,70 @@ mod tests {
                     exact_nearest(&view, &q, pd, act, 0.5),
                     "round {round}: nearest"
                 );
+            }
+        }
+    }
+
+    /// Candidates come best first, ties to the lower id, whatever `k` (so the bound that skips
+    /// rows never drops one that belongs): every row is stored twice, so the k-th place often
+    /// falls inside a tied pair.
+    #[test]
+    fn candidates_are_ordered_and_ties_go_to_the_lower_id() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let decay = DecayTable::new(&Params::default());
+        let mut db = AssociationDb::new(12, 4, 0.7);
+        let (mut a, emotions) = (Vec::new(), [0.0; 8]);
+        for j in 0..400 {
+            let s: Vec<f32> = (0..12)
+                .map(|_| if rng.random::<f32>() < 0.4 { rng.random() } else { 0.0 })
+                .collect();
+            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            db.build_anchor(&s, &d, &mut a);
+            let snap = Snapshot {
+                anchor: &a,
+                action: MotorAction::ALL[j % 4],
+                prime_drive: (j % 2) as u8,
+                autonomic: 0.0,
+                emotions: &emotions,
+            };
+            let (f, cs) = (rng.random::<f32>(), rng.random::<f32>() * 0.3);
+            for _ in 0..2 {
+                db.insert(&snap, f, cs, 0, 0, Origin::Experience);
+            }
+        }
+        let view = AssociationView::new(&db, &decay, 0, 0);
+        let mut scan = SerialScan::new();
+        for round in 0..10 {
+            let s: Vec<f32> = (0..12)
+                .map(|_| if rng.random::<f32>() < 0.5 { rng.random() } else { 0.0 })
+                .collect();
+            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            let mut q = Vec::new();
+            db.build_anchor(&s, &d, &mut q);
+            for pd in [None, Some(1u8)] {
+                // The reference computes each score as the scan does (sensory part, then the
+                // drive part), so equal rows give bit-equal scores.
+                let mut want: Vec<(f32, u32)> = (0..db.len() as u32)
+                    .filter_map(|j| {
+                        let id = AssociationId(j);
+                        let r = db.anchor(id);
+                        let sim = (dot(&q[..12], &r[..12]) + dot(&q[12..], &r[12..])).clamp(0.0, 1.0);
+                        let f = view.impact(id);
+                        let ok = pd.is_none_or(|p| db.prime_drive(id) == p)
+                            && f >= 0.05
+                            && sim >= db.correlation_sensitivity(id) * 0.5;
+                        ok.then_some((f * sim + 0.0, j))
+                    })
+                    .collect();
+                want.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                for k in [1, 3, 7, 10, 25, 2000] {
+                    let query = ContextQuery { anchor: &q, prime_drive: pd, cs_scale: 0.5, min_impact: 0.05, k };
+                    let mut out = Vec::new();
+                    scan.candidates(&view, &query, &mut out);
+                    let got: Vec<u32> = out.iter().map(|i| i.0).collect();
+                    let want: Vec<u32> = want.iter().take(k).map(|e| e.1).collect();
+                    assert_eq!(got, want, "round {round}, filter {pd:?}, k {k}");
+                }
             }
         }
     }
