@@ -6,7 +6,8 @@
 //! as invalid, and the answers steer the robot (some episodes succeed). A bad endpoint in the
 //! configuration is refused up front.
 
-use std::io::{BufRead, BufReader, Read, Write};
+mod common;
+
 use std::net::TcpListener;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -41,25 +42,7 @@ fn serve() -> (String, Arc<Served>) {
     std::thread::spawn(move || {
         for stream in listener.incoming() {
             let Ok(stream) = stream else { continue };
-            let mut reader = BufReader::new(stream.try_clone().expect("clone"));
-            let (mut len, mut line) = (0usize, String::new());
-            loop {
-                line.clear();
-                if reader.read_line(&mut line).unwrap_or(0) == 0 {
-                    break;
-                }
-                let l = line.trim_end();
-                if l.is_empty() {
-                    break;
-                }
-                if let Some(v) = l.to_ascii_lowercase().strip_prefix("content-length:") {
-                    len = v.trim().parse().unwrap_or(0);
-                }
-            }
-            let mut body = vec![0u8; len];
-            if reader.read_exact(&mut body).is_err() {
-                continue;
-            }
+            let Some((_, body)) = common::read_request(&stream) else { continue };
             let req: Value = serde_json::from_slice(&body).unwrap_or(Value::Null);
             let n = s.requests.fetch_add(1, Ordering::SeqCst) + 1;
             s.first.lock().expect("lock").get_or_insert_with(|| req.clone());
@@ -70,18 +53,7 @@ fn serve() -> (String, Arc<Served>) {
             } else {
                 json!({"action": policy(user)}).to_string()
             };
-            let reply = json!({
-                "id": "cmpl", "object": "chat.completion", "model": "scripted",
-                "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}]
-            })
-            .to_string();
-            let mut stream = stream;
-            let _ = write!(
-                stream,
-                "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{reply}",
-                reply.len()
-            );
-            let _ = stream.flush();
+            common::write_response(&stream, 200, &common::chat_completion(&content, "stop"));
         }
     });
     (url, served)

@@ -3,12 +3,12 @@
 //! truncated, wrong-schema, slow (→ timeout) and error (500 then success, for the retry).
 //! Each is handled as specified, and nothing malformed reaches the Association Database.
 
-use std::io::{BufRead, BufReader, Read, Write};
+mod common;
+
 use std::net::TcpListener;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use serde_json::json;
 use xmmm_core::association::Origin;
 use xmmm_evals::seed::{ground_all, world_agent};
 use xmmm_seeding::FmError;
@@ -36,11 +36,7 @@ fn canned(status: u16, body: String) -> Canned {
 }
 
 fn chat(content: &str, finish: &str) -> String {
-    json!({
-        "id": "cmpl-1", "object": "chat.completion", "model": "test",
-        "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": finish}]
-    })
-    .to_string()
+    common::chat_completion(content, finish)
 }
 
 const VALID: &str = r#"{"triples":[{"context":"hungry, brown seen ahead","action":"approach and move toward the thing in view","outcome":"hunger relieved, food eaten","confidence":0.8,"valence":0.9}]}"#;
@@ -54,41 +50,11 @@ fn serve(script: Vec<Canned>) -> (String, JoinHandle<Vec<serde_json::Value>>) {
         let mut bodies = Vec::new();
         for c in script {
             let Ok((stream, _)) = listener.accept() else { break };
-            let mut reader = BufReader::new(stream.try_clone().expect("clone"));
-            let mut len = 0usize;
-            let mut line = String::new();
-            let mut path = String::new();
-            loop {
-                line.clear();
-                if reader.read_line(&mut line).unwrap_or(0) == 0 {
-                    break;
-                }
-                if path.is_empty() {
-                    path = line.split_whitespace().nth(1).unwrap_or("").to_string();
-                }
-                let l = line.trim_end();
-                if l.is_empty() {
-                    break;
-                }
-                if let Some(v) = l.to_ascii_lowercase().strip_prefix("content-length:") {
-                    len = v.trim().parse().unwrap_or(0);
-                }
-            }
-            let mut body = vec![0u8; len];
-            let _ = reader.read_exact(&mut body);
+            let (path, body) = common::read_request(&stream).unwrap_or_default();
             assert_eq!(path, "/v1/chat/completions", "the client posts to the chat endpoint");
             bodies.push(serde_json::from_slice(&body).unwrap_or(serde_json::Value::Null));
             std::thread::sleep(c.delay);
-            let mut stream = stream;
-            let reason = if c.status == 200 { "OK" } else { "Error" };
-            let _ = write!(
-                stream,
-                "HTTP/1.1 {} {reason}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{}",
-                c.status,
-                c.body.len(),
-                c.body
-            );
-            let _ = stream.flush();
+            common::write_response(&stream, c.status, &c.body);
         }
         bodies
     });

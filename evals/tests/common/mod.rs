@@ -68,3 +68,51 @@ pub fn pin(report: &Report, verdicts: &[bool]) {
     );
     assert_eq!(report.passed, verdicts.iter().all(|v| *v));
 }
+
+/// One HTTP/1.1 request read from a loopback test server's connection: the request path and
+/// the body (`Content-Length` bytes). `None` when the connection ends before the body does.
+pub fn read_request(stream: &std::net::TcpStream) -> Option<(String, Vec<u8>)> {
+    use std::io::{BufRead, BufReader, Read};
+    let mut reader = BufReader::new(stream.try_clone().ok()?);
+    let (mut len, mut line, mut path) = (0usize, String::new(), None);
+    loop {
+        line.clear();
+        if reader.read_line(&mut line).ok()? == 0 {
+            break;
+        }
+        if path.is_none() {
+            path = Some(line.split_whitespace().nth(1).unwrap_or("").to_string());
+        }
+        let l = line.trim_end();
+        if l.is_empty() {
+            break;
+        }
+        if let Some(v) = l.to_ascii_lowercase().strip_prefix("content-length:") {
+            len = v.trim().parse().unwrap_or(0);
+        }
+    }
+    let mut body = vec![0u8; len];
+    reader.read_exact(&mut body).ok()?;
+    Some((path.unwrap_or_default(), body))
+}
+
+/// Write a JSON response with `status` and close the exchange (`Connection: close`).
+pub fn write_response(mut stream: &std::net::TcpStream, status: u16, body: &str) {
+    use std::io::Write;
+    let reason = if status == 200 { "OK" } else { "Error" };
+    let _ = write!(
+        stream,
+        "HTTP/1.1 {status} {reason}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    );
+    let _ = stream.flush();
+}
+
+/// An OpenAI chat-completions response whose assistant message is `content`.
+pub fn chat_completion(content: &str, finish_reason: &str) -> String {
+    serde_json::json!({
+        "id": "cmpl-1", "object": "chat.completion", "model": "test",
+        "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": finish_reason}]
+    })
+    .to_string()
+}
