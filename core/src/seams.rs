@@ -173,9 +173,13 @@ pub fn exact_nearest(
 /// The serial reference for every seam: exact linear scans.
 ///
 /// Within one cycle, [`GutFeel::gut_feel`] computes every association's sensory inner
-/// product and current IF once; [`CandidateRetrieval::candidates`] and `nearest` reuse them
-/// when their query's sensory part is the same, computing only the drive part for the
-/// associations that pass the cheap filters (prime drive, IF floor, action) first.
+/// product once (summing the gut feel block by block as it goes); [`CandidateRetrieval::candidates`]
+/// and `nearest` reuse them when their query's sensory part is the same, and read the drive
+/// part only of the associations that pass the cheap filters (prime drive, IF floor, action,
+/// a score bound), from per-prime-drive contiguous copies. At |𝒜| = 10⁵ in `xmmm run`'s
+/// scenario this made the cycle 2.3× faster than scattered reads of the anchor rows
+/// (`examples/scaling.rs`: 824 → 1,863 cycles/s, same session); the pass over the sensory
+/// columns is what remains (≈ 280 µs there).
 #[derive(Debug, Default, Clone)]
 pub struct SerialScan {
     sensory_query: Vec<f32>,
