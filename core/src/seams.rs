@@ -275,7 +275,13 @@ impl SerialScan {
                 self.drive_rows.resize(pd + 1, Vec::new());
             }
             self.by_prime[pd].push(j as u32);
-            self.drive_rows[pd].extend_from_slice(&db.anchors()[j * w + ws..(j + 1) * w]);
+            if w > ws {
+                self.drive_rows[pd].extend_from_slice(&db.anchors()[j * w + ws..(j + 1) * w]);
+            } else {
+                // No drive part: one placeholder per row keeps the rows aligned with the ids
+                // (the scans read rows of max(1, width) and the empty query part ignores it).
+                self.drive_rows[pd].push(0.0);
+            }
         }
     }
 
@@ -672,5 +678,32 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// An anchor with no drive part (a database of zero drives) is still scanned: every row is
+    /// a candidate, by its sensory similarity alone.
+    #[test]
+    fn candidates_without_a_drive_part() {
+        let decay = DecayTable::new(&Params::default());
+        let mut db = AssociationDb::new(3, 0, 1.0);
+        let mut a = Vec::new();
+        for (j, s) in [[1.0, 0.0, 0.0], [0.6, 0.8, 0.0], [0.0, 0.0, 1.0]].iter().enumerate() {
+            db.build_anchor(s, &[], &mut a);
+            let snap = Snapshot {
+                anchor: &a,
+                action: MotorAction::ALL[0],
+                prime_drive: 0,
+                autonomic: 0.0,
+                emotions: &[],
+            };
+            db.insert(&snap, 0.5 + 0.1 * j as f32, 0.0, 0, 0, Origin::Experience);
+        }
+        let view = AssociationView::new(&db, &decay, 0, 0);
+        let mut q = Vec::new();
+        db.build_anchor(&[1.0, 0.0, 0.0], &[], &mut q);
+        let query = ContextQuery { anchor: &q, prime_drive: Some(0), cs_scale: 1.0, min_impact: 0.0, k: 3 };
+        let mut out = Vec::new();
+        SerialScan::new().candidates(&view, &query, &mut out);
+        assert_eq!(out, [AssociationId(0), AssociationId(1), AssociationId(2)]);
     }
 }

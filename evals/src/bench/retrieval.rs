@@ -401,8 +401,9 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
             retrieval: Box::new(SerialScan::new()),
             counters: None,
             sync: None,
-            // The column-major copy of the sensory part plus the prime-drive id lists.
-            embedding_bytes: |db| (db.sensory_width() * 4 + 4) as f64,
+            // The column-major copy of the sensory part, the per-prime-drive copy of the drive
+            // part (together the whole anchor width) and the prime-drive id lists.
+            embedding_bytes: |db| (db.width() * 4 + 4) as f64,
         }),
         "nai-flat" => Some(nai_arm(name, Nai::flat(nai_cfg), |db| (db.width() * 4 + 4 + 1) as f64)),
         // hnsw_rs keeps its own copy of each (augmented, d + 1) vector.
