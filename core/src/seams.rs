@@ -414,7 +414,10 @@ impl CandidateRetrieval for SerialScan {
                     continue;
                 }
                 // `+ 0.0` turns a −0 product into +0, so zero scores tie and fall to the id.
-                let kept = Kept { score: f * s + 0.0, id: j };
+                let kept = Kept {
+                    score: f * s + 0.0,
+                    id: j,
+                };
                 if heap.len() < k {
                     heap.push(kept);
                 } else if let Some(mut worst) = heap.peek_mut()
@@ -451,7 +454,11 @@ impl CandidateRetrieval for SerialScan {
         let mut best: Option<(f32, u32)> = None;
         let p = prime_drive as usize;
         let subset = self.by_prime.get(p).map_or(&[][..], Vec::as_slice);
-        let rows = self.drive_rows.get(p).map_or(&[][..], Vec::as_slice).chunks_exact((w - ws).max(1));
+        let rows = self
+            .drive_rows
+            .get(p)
+            .map_or(&[][..], Vec::as_slice)
+            .chunks_exact((w - ws).max(1));
         for (&j, row) in subset.iter().zip(rows) {
             let j = j as usize;
             let sd = self.sensory_dots[j];
@@ -669,7 +676,13 @@ mod tests {
                     .collect();
                 want.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
                 for k in [1, 3, 7, 10, 25, 2000] {
-                    let query = ContextQuery { anchor: &q, prime_drive: pd, cs_scale: 0.5, min_impact: 0.05, k };
+                    let query = ContextQuery {
+                        anchor: &q,
+                        prime_drive: pd,
+                        cs_scale: 0.5,
+                        min_impact: 0.05,
+                        k,
+                    };
                     let mut out = Vec::new();
                     scan.candidates(&view, &query, &mut out);
                     let got: Vec<u32> = out.iter().map(|i| i.0).collect();
@@ -701,7 +714,13 @@ mod tests {
         let view = AssociationView::new(&db, &decay, 0, 0);
         let mut q = Vec::new();
         db.build_anchor(&[1.0, 0.0, 0.0], &[], &mut q);
-        let query = ContextQuery { anchor: &q, prime_drive: Some(0), cs_scale: 1.0, min_impact: 0.0, k: 3 };
+        let query = ContextQuery {
+            anchor: &q,
+            prime_drive: Some(0),
+            cs_scale: 1.0,
+            min_impact: 0.0,
+            k: 3,
+        };
         let mut out = Vec::new();
         SerialScan::new().candidates(&view, &query, &mut out);
         assert_eq!(out, [AssociationId(0), AssociationId(1), AssociationId(2)]);

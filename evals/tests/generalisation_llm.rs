@@ -42,7 +42,9 @@ fn serve() -> (String, Arc<Served>) {
     std::thread::spawn(move || {
         for stream in listener.incoming() {
             let Ok(stream) = stream else { continue };
-            let Some((_, body)) = common::read_request(&stream) else { continue };
+            let Some((_, body)) = common::read_request(&stream) else {
+                continue;
+            };
             let req: Value = serde_json::from_slice(&body).unwrap_or(Value::Null);
             let n = s.requests.fetch_add(1, Ordering::SeqCst) + 1;
             s.first.lock().expect("lock").get_or_insert_with(|| req.clone());
