@@ -9,11 +9,12 @@ use xmmm_core::seams::{AssociationView, ContextQuery};
 use xmmm_core::world::MotorAction;
 use xmmm_evals::bench::cli::{loop_markdown, retrieval_markdown};
 use xmmm_evals::bench::cycle::{LoopConfig, run_loop};
+use xmmm_evals::bench::data::BenchQuery;
 use xmmm_evals::bench::data::{ExperienceModel, record_experience};
 use xmmm_evals::bench::machine::measure_bandwidth;
 use xmmm_evals::bench::peers::ratios;
 use xmmm_evals::bench::retrieval::{
-    ARMS, OUR_LIBS, RetrievalConfig, exact_top_k, exact_top_k_par, rescore, run_retrieval,
+    ARMS, OUR_LIBS, RetrievalConfig, exact_top_k, exact_top_k_par, measure_gut_feel, rescore, run_retrieval,
 };
 use xmmm_evals::bench::stats::{decision_agrees, recall_at_k};
 
@@ -128,10 +129,27 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     );
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
     assert_eq!(
-        report.unavailable.len() + ARMS.len(),
+        report.unavailable.len() + ARMS.len() + 1,
         8,
-        "every arm the issue names is accounted for"
+        "every arm the issue names is accounted for (the NGA in its own table)"
     );
+    // The gut-feel table: serial and NGA per size; the serial row is the reference (error 0,
+    // agreement 1); `gut_feel_table_against_a_hand_computed_sum` checks the values themselves.
+    assert_eq!(report.gut_feel.len(), 2 * cfg.sizes.len());
+    for r in &report.gut_feel {
+        assert!(r.p50_ms.is_finite() && r.p50_ms >= 0.0 && r.p99_ms >= r.p50_ms, "{r:?}");
+        assert!((0.0..=1.0).contains(&r.sign_agreement), "{r:?}");
+        assert!(r.err_p50 <= r.err_p99 && r.err_p99 <= r.err_max, "{r:?}");
+        if r.arm == "serial" {
+            assert_eq!((r.err_max, r.sign_agreement), (0.0, 1.0), "{r:?}");
+        } else {
+            assert_eq!(r.arm, "nga");
+            assert!(
+                r.err_max < 0.05,
+                "the NGA's default gate stays near the serial sum: {r:?}"
+            );
+        }
+    }
     for r in &report.rows {
         for v in [r.p50_us, r.p99_us, r.qps_one, r.build_s, r.insert_per_s, r.bytes_total] {
             assert!(v.is_finite() && v >= 0.0, "{}: {v}", r.arm);
@@ -172,4 +190,56 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     assert!((0.0..=1.0).contains(&rows[1].agreement));
     assert!(rows.iter().all(|r| r.p50_ms > 0.0 && r.cycles_per_s > 0.0));
     assert!(loop_markdown(&rows, rec.seconds_per_cycle).contains("| 1000 | hybrid |"));
+}
+
+/// The gut-feel table on a database whose S3.3 sum is known by hand: rows at sensory cosine 1,
+/// 0.707 and 0 to the query (threshold 0.6), IF 0.9 / 0.5 / 1.0, autonomic 0.5 / −1 / −1, so
+/// GF = (0.9²·0.5 − 0.5²) / (0.9 + 0.5) = 0.1107; the NGA's error is |GF_NGA − GF|.
+#[test]
+fn gut_feel_table_against_a_hand_computed_sum() {
+    let mut db = AssociationDb::new(4, 2, 0.7);
+    let (mut a, emotions) = (Vec::new(), [0.0; 4]);
+    for (s, f, autonomic) in [
+        ([1.0, 0.0, 0.0, 0.0], 0.9, 0.5),
+        ([1.0, 1.0, 0.0, 0.0], 0.5, -1.0),
+        ([0.0, 1.0, 0.0, 0.0], 1.0, -1.0),
+    ] {
+        db.build_anchor(&s, &[1.0, 0.0], &mut a);
+        let snap = Snapshot {
+            anchor: &a,
+            action: MotorAction::ALL[0],
+            prime_drive: 0,
+            autonomic,
+            emotions: &emotions,
+        };
+        db.insert(&snap, f, 0.0, 0, 0, Origin::Experience);
+    }
+    let decay = DecayTable::new(&Params::default());
+    let mut q = Vec::new();
+    db.build_anchor(&[1.0, 0.0, 0.0, 0.0], &[1.0, 0.0], &mut q);
+    let rows = measure_gut_feel(
+        &db,
+        &decay,
+        &[BenchQuery {
+            anchor: q,
+            prime_drive: Some(0),
+        }],
+    );
+    let [serial, nga] = &rows[..] else {
+        panic!("two rows: {rows:?}")
+    };
+    assert_eq!((serial.arm.as_str(), nga.arm.as_str()), ("serial", "nga"));
+    let want = (0.81 * 0.5 - 0.25) / 1.4;
+    assert!(
+        (serial.mean_gf - want).abs() < 1e-5,
+        "serial GF {} against {want}",
+        serial.mean_gf
+    );
+    assert_eq!((serial.err_max, serial.sign_agreement), (0.0, 1.0));
+    assert!(
+        (nga.err_max - (nga.mean_gf - serial.mean_gf).abs()).abs() < 1e-9,
+        "{nga:?}"
+    );
+    assert!(nga.err_max < 0.1, "the NGA's soft gate stays near the sum: {nga:?}");
+    assert_eq!(nga.sign_agreement, 1.0, "{nga:?}");
 }

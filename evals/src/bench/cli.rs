@@ -237,6 +237,7 @@ pub fn write_retrieval(dir: &Path, r: &RetrievalReport, pr: &[PeerRatio]) -> Res
     write_json(&dir.join("retrieval.json"), &(r, pr))?;
     write_csv(&dir.join("retrieval.csv"), &r.rows)?;
     write_csv(&dir.join("scan.csv"), &r.scans)?;
+    write_csv(&dir.join("gut_feel.csv"), &r.gut_feel)?;
     write_csv(&dir.join("ann.csv"), &r.ann)?;
     write_csv(&dir.join("peers_ratio.csv"), pr)?;
     write_text(&dir.join("summary.md"), &retrieval_markdown(r, pr))?;
@@ -388,6 +389,27 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
             x.all_cores_gbs,
             x.one_thread_pct,
             x.all_cores_pct
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nGut feel (S3.3) on each query's sensory part, S-match threshold {}: the serial sum and the NGA (sigmoid gate, f16 keys); error and sign agreement against the serial sum:\n\n| \\|A\\| | arm | p50 ms | p99 ms | \\|GF error\\| p50 / p99 / max | sign agreement | B/assoc (own copy) | first sync s |\n|---|---|---|---|---|---|---|---|",
+        xmmm_core::Params::default().s_match_threshold
+    );
+    for x in &r.gut_feel {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.1e} / {:.1e} / {:.1e} | {:.4} | {:.0} | {} |",
+            x.size,
+            x.arm,
+            fmt(Some(x.p50_ms)),
+            fmt(Some(x.p99_ms)),
+            x.err_p50,
+            x.err_p99,
+            x.err_max,
+            x.sign_agreement,
+            x.key_bytes,
+            fmt(Some(x.sync_s))
         );
     }
     if !r.ann.is_empty() {

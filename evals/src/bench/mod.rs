@@ -26,17 +26,14 @@ pub mod scale;
 pub mod stats;
 
 /// Which retrieval arms exist in this build, by name, and the arms the issue asks for that do
-/// not (reported as "not available", never faked).
+/// not (reported as "not available", never faked). The NGA is not a retrieval arm: it has its
+/// own table (`RetrievalReport::gut_feel`, GF error and sign agreement against the serial sum).
 pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str)>) {
     let have = vec!["serial", "exact-scan", "nai-flat", "nai-hnsw", "nai-usearch"];
     let missing = vec![
         (
             "nai-trained",
             "TrainedNai exists in xmmm-planes but is not wired into this benchmark yet",
-        ),
-        (
-            "nga",
-            "NGA exists; in this table only through the hybrid agent of `xmmm bench loop` (GF error not measured here yet)",
         ),
         (
             "nta",

@@ -31,9 +31,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan};
 use xmmm_planes::nai::NaiCounters;
-use xmmm_planes::{HnswIndex, HnswParams, Nai, NaiConfig, UsearchIndex, UsearchParams, VectorIndex};
+use xmmm_planes::{HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, UsearchIndex, UsearchParams, VectorIndex};
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
 use super::machine::{Bandwidth, rss_bytes};
@@ -187,6 +187,93 @@ pub struct ScanRow {
     pub all_cores_pct: f64,
 }
 
+/// The gut-feel pass (S3.3) on one database: the serial S-match sum or the NGA, on every
+/// query's sensory part, against the serial sum as the reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct GutFeelRow {
+    /// |A|.
+    pub size: usize,
+    /// `serial` (the core's S-match sum) or `nga` (the default sigmoid gate, f16 keys).
+    pub arm: String,
+    /// Median ms per query, one call at a time.
+    pub p50_ms: f64,
+    /// 99th percentile ms per query.
+    pub p99_ms: f64,
+    /// |GF − serial GF|: median, 99th percentile and maximum over the queries.
+    pub err_p50: f64,
+    /// See `err_p50`.
+    pub err_p99: f64,
+    /// See `err_p50`.
+    pub err_max: f64,
+    /// Mean GF over the queries.
+    pub mean_gf: f64,
+    /// Fraction of queries whose GF has the serial GF's sign — relief or recalled stress, the
+    /// only way GF enters a decision (S0 Eq. 3); |GF| < [`GF_NEUTRAL`] counts as neutral.
+    pub sign_agreement: f64,
+    /// Bytes per association of the arm's own copy (the serial sensory columns; NGA's f16 keys).
+    pub key_bytes: f64,
+    /// First sync (building the copy from the database), seconds.
+    pub sync_s: f64,
+}
+
+/// Below this |GF| a gut feel counts as neutral when signs are compared.
+pub const GF_NEUTRAL: f32 = 1e-3;
+
+/// The gut-feel table for `db`: the serial sum and the NGA on the sensory part of every query,
+/// with the default S-match threshold.
+pub fn measure_gut_feel(db: &AssociationDb, decay: &DecayTable, queries: &[BenchQuery]) -> Vec<GutFeelRow> {
+    let view = AssociationView::new(db, decay, 0, 0);
+    let threshold = Params::default().s_match_threshold;
+    let ws = db.sensory_width();
+    let sensory: Vec<&[f32]> = queries.iter().map(|q| &q.anchor[..ws]).collect();
+    let mut serial = SerialScan::new();
+    let t = Instant::now();
+    serial.gut_feel(&view, sensory.first().copied().unwrap_or(&[]), threshold);
+    let serial_sync = t.elapsed().as_secs_f64();
+    let mut nga = Nga::new(NgaConfig::default());
+    let t = Instant::now();
+    nga.sync(db);
+    let nga_sync = t.elapsed().as_secs_f64();
+    let sign = |g: f32| if g.abs() < GF_NEUTRAL { 0 } else { g.signum() as i8 };
+    let mut reference = Vec::with_capacity(sensory.len());
+    let mut rows = Vec::new();
+    for arm in ["serial", "nga"] {
+        let (mut ms, mut err, mut agree, mut sum) = (Vec::new(), Vec::new(), 0usize, 0.0f64);
+        for (i, q) in sensory.iter().enumerate() {
+            let t = Instant::now();
+            let g = match arm {
+                "serial" => serial.gut_feel(&view, q, threshold),
+                _ => nga.gut_feel(&view, q, threshold),
+            };
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+            if arm == "serial" {
+                reference.push(g);
+            }
+            err.push(f64::from((g - reference[i]).abs()));
+            sum += f64::from(g);
+            agree += usize::from(sign(g) == sign(reference[i]));
+        }
+        let (key_bytes, sync_s) = match arm {
+            "serial" => ((ws * 4) as f64, serial_sync),
+            _ => (nga.key_bytes() as f64 / db.len().max(1) as f64, nga_sync),
+        };
+        rows.push(GutFeelRow {
+            size: db.len(),
+            arm: arm.to_string(),
+            p50_ms: median(&ms),
+            p99_ms: percentile(&ms, 0.99),
+            err_p50: median(&err),
+            err_p99: percentile(&err, 0.99),
+            err_max: percentile(&err, 1.0),
+            mean_gf: sum / sensory.len().max(1) as f64,
+            sign_agreement: agree as f64 / sensory.len().max(1) as f64,
+            key_bytes,
+            sync_s,
+        });
+    }
+    rows
+}
+
 /// One point of the index-level sweep.
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct AnnRow {
@@ -237,6 +324,8 @@ pub struct RetrievalReport {
     pub rows: Vec<ArmRow>,
     /// Full-scan bandwidth rows.
     pub scans: Vec<ScanRow>,
+    /// Gut-feel rows (serial and NGA) per size.
+    pub gut_feel: Vec<GutFeelRow>,
     /// Index-level sweep rows (ours; the peers append theirs).
     pub ann: Vec<AnnRow>,
     /// Arms asked for by the issue that this build lacks, with the reason.
@@ -817,6 +906,7 @@ pub fn run_retrieval(
     };
     let mut rows = Vec::new();
     let mut scans = Vec::new();
+    let mut gut_feel = Vec::new();
     let mut ann = Vec::new();
     let mut id_by_size = Vec::new();
     let recorded_db = model.database(model.recorded_len(), cfg.seed);
@@ -831,6 +921,7 @@ pub fn run_retrieval(
             .map(|q| exact_top_k(&view, &context(q, cfg)))
             .collect();
         scans.push(measure_scan(&db, &decay, &queries, &bandwidth));
+        gut_feel.extend(measure_gut_feel(&db, &decay, &queries));
         for name in &arms {
             if let Some(arm) = make_arm(name, cfg, n) {
                 rows.push(measure_arm(arm, &db, model, &queries, &exact, &decay, cfg));
@@ -862,6 +953,7 @@ pub fn run_retrieval(
         id_by_size,
         rows,
         scans,
+        gut_feel,
         ann,
         unavailable: missing
             .into_iter()
