@@ -129,10 +129,34 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     );
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
     assert_eq!(
-        report.unavailable.len() + ARMS.len() + 1,
+        report.unavailable.len() + ARMS.len() + 2,
         8,
-        "every arm the issue names is accounted for (the NGA in its own table)"
+        "every arm the issue names is accounted for (the NGA and the NTA in their own tables)"
     );
+    // The threading table: serial step and NTA per size up to `ann_max`; the serial step scores
+    // every row of the query's prime drive, and the NTA runs its K threads.
+    assert_eq!(report.threading.len(), 2 * cfg.sizes.len());
+    for (pair, &n) in report.threading.chunks(2).zip(&cfg.sizes) {
+        let [serial, nta] = pair else { unreachable!() };
+        assert_eq!(
+            (serial.arm.as_str(), nta.arm.as_str(), serial.size, nta.size),
+            ("serial step", "nta", n, n)
+        );
+        assert_eq!(serial.queries_per_call, 1.0);
+        assert!(
+            serial.explored_per_call > 0.0 && serial.explored_per_call <= n as f64,
+            "{serial:?}"
+        );
+        assert_eq!(nta.threads, 100);
+        assert!(nta.queries_per_call >= 1.0 && nta.queries_per_call <= 100.0, "{nta:?}");
+        assert!(nta.explored_per_call >= 1.0 && nta.build_s > 0.0, "{nta:?}");
+        for r in pair {
+            assert!(
+                r.p50_ms.is_finite() && r.p99_ms >= r.p50_ms && r.explored_per_s > 0.0,
+                "{r:?}"
+            );
+        }
+    }
     // The gut-feel table: serial and NGA per size; the serial row is the reference (error 0,
     // agreement 1); `gut_feel_table_against_a_hand_computed_sum` checks the values themselves.
     assert_eq!(report.gut_feel.len(), 2 * cfg.sizes.len());

@@ -238,6 +238,7 @@ pub fn write_retrieval(dir: &Path, r: &RetrievalReport, pr: &[PeerRatio]) -> Res
     write_csv(&dir.join("retrieval.csv"), &r.rows)?;
     write_csv(&dir.join("scan.csv"), &r.scans)?;
     write_csv(&dir.join("gut_feel.csv"), &r.gut_feel)?;
+    write_csv(&dir.join("threading.csv"), &r.threading)?;
     write_csv(&dir.join("ann.csv"), &r.ann)?;
     write_csv(&dir.join("peers_ratio.csv"), pr)?;
     write_text(&dir.join("summary.md"), &retrieval_markdown(r, pr))?;
@@ -411,6 +412,29 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
             x.key_bytes,
             fmt(Some(x.sync_s))
         );
+    }
+    if !r.threading.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nThreading from each query's exact top {} (the Threading Cache): the serial step (one association, an exact scan from the first seed) and the NTA (K threads of m = 10, hnsw_rs):\n\n| \\|A\\| | arm | K | build s | p50 ms | p99 ms | threads / call | of them from the cache | scored / call | scored / s |\n|---|---|---|---|---|---|---|---|---|---|",
+            r.config.k
+        );
+        for x in &r.threading {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.0} | {} |",
+                x.size,
+                x.arm,
+                x.threads,
+                fmt(Some(x.build_s)),
+                fmt(Some(x.p50_ms)),
+                fmt(Some(x.p99_ms)),
+                x.queries_per_call,
+                x.cached_per_call,
+                x.explored_per_call,
+                fmt(Some(x.explored_per_s))
+            );
+        }
     }
     if !r.ann.is_empty() {
         let _ = writeln!(

@@ -26,19 +26,15 @@ pub mod scale;
 pub mod stats;
 
 /// Which retrieval arms exist in this build, by name, and the arms the issue asks for that do
-/// not (reported as "not available", never faked). The NGA is not a retrieval arm: it has its
-/// own table (`RetrievalReport::gut_feel`, GF error and sign agreement against the serial sum).
+/// not (reported as "not available", never faked). The NGA and the NTA are not retrieval
+/// arms: each has its own table (`RetrievalReport::gut_feel`: GF error and sign agreement
+/// against the serial sum; `RetrievalReport::threading`: latency and associations scored per
+/// second against the serial step).
 pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str)>) {
     let have = vec!["serial", "exact-scan", "nai-flat", "nai-hnsw", "nai-usearch"];
-    let missing = vec![
-        (
-            "nai-trained",
-            "TrainedNai exists in xmmm-planes but is not wired into this benchmark yet",
-        ),
-        (
-            "nta",
-            "NTA exists; in this table only through the hybrid agent of `xmmm bench loop` (candidates/s not measured here yet)",
-        ),
-    ];
+    let missing = vec![(
+        "nai-trained",
+        "TrainedNai exists in xmmm-planes but is not wired into this benchmark yet",
+    )];
     (have, missing)
 }

@@ -31,9 +31,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
-use xmmm_planes::{HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, UsearchIndex, UsearchParams, VectorIndex};
+use xmmm_planes::{
+    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, UsearchIndex, UsearchParams, VectorIndex,
+};
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
 use super::machine::{Bandwidth, rss_bytes};
@@ -274,6 +276,117 @@ pub fn measure_gut_feel(db: &AssociationDb, decay: &DecayTable, queries: &[Bench
     rows
 }
 
+/// Threading (S0 M8.3; S4 Plane 3) on one database, seeded with each query's exact top k (what
+/// the Threading Cache holds after a cycle): the serial step (one association per step, an
+/// exact scan from the first seed) against the NTA (K threads of m = 10 on hnsw_rs).
+#[derive(Debug, Clone, Serialize)]
+pub struct ThreadingRow {
+    /// |A|.
+    pub size: usize,
+    /// `serial step` or `nta`.
+    pub arm: String,
+    /// Threads per call (K; the serial step follows one).
+    pub threads: usize,
+    /// Index build (first sync), seconds (0 for the serial step).
+    pub build_s: f64,
+    /// Median ms per call.
+    pub p50_ms: f64,
+    /// 99th percentile ms per call.
+    pub p99_ms: f64,
+    /// Threads run per call, each an ANN query or a thread-cache answer (the serial step: one
+    /// exact scan).
+    pub queries_per_call: f64,
+    /// Of those, threads answered from the NTA's thread cache (no index search; the queries
+    /// share seeds, as consecutive cycles do).
+    pub cached_per_call: f64,
+    /// Associations scored per call (the serial step: every row of the prime drive above the
+    /// IF floor).
+    pub explored_per_call: f64,
+    /// Associations scored per second of threading.
+    pub explored_per_s: f64,
+}
+
+/// The threading table for `db` (see [`ThreadingRow`]).
+pub fn measure_threading(
+    db: &AssociationDb,
+    decay: &DecayTable,
+    queries: &[BenchQuery],
+    cfg: &RetrievalConfig,
+) -> Vec<ThreadingRow> {
+    let view = AssociationView::new(db, decay, 0, 0);
+    let mut serial = SerialScan::new();
+    let seeds: Vec<Vec<AssociationId>> = queries
+        .iter()
+        .map(|q| {
+            let mut out = Vec::new();
+            serial.candidates(&view, &context(q, cfg), &mut out);
+            out
+        })
+        .collect();
+    let scored = |q: &BenchQuery| {
+        (0..db.len() as u32)
+            .filter(|&j| {
+                let id = AssociationId(j);
+                q.prime_drive.is_none_or(|pd| db.prime_drive(id) == pd) && view.impact(id) >= cfg.min_impact
+            })
+            .count() as f64
+    };
+    let row = |arm: &str, threads: usize, build_s: f64, ms: &[f64], (queries_n, cached): (f64, f64), explored: f64| {
+        ThreadingRow {
+            size: db.len(),
+            arm: arm.to_string(),
+            threads,
+            build_s,
+            p50_ms: median(ms),
+            p99_ms: percentile(ms, 0.99),
+            queries_per_call: queries_n / ms.len().max(1) as f64,
+            cached_per_call: cached / ms.len().max(1) as f64,
+            explored_per_call: explored / ms.len().max(1) as f64,
+            explored_per_s: explored / (ms.iter().sum::<f64>() / 1e3).max(1e-12),
+        }
+    };
+    let (mut ms, mut explored) = (Vec::new(), 0.0);
+    for (q, s) in queries.iter().zip(&seeds) {
+        let mut out = Vec::new();
+        let t = Instant::now();
+        serial.thread(&view, s, &context(q, cfg), &mut out);
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+        explored += if s.is_empty() { 0.0 } else { scored(q) };
+    }
+    let mut rows = vec![row("serial step", 1, 0.0, &ms, (ms.len() as f64, 0.0), explored)];
+    let mut nta = Nta::hnsw(NtaConfig {
+        hnsw: HnswParams {
+            capacity: db.len().max(1),
+            ..NtaConfig::default().hnsw
+        },
+        ..NtaConfig::default()
+    });
+    let t = Instant::now();
+    nta.sync(db);
+    let build_s = t.elapsed().as_secs_f64();
+    let before = nta.stats();
+    let mut ms = Vec::new();
+    for (q, s) in queries.iter().zip(&seeds) {
+        let mut out = Vec::new();
+        let t = Instant::now();
+        nta.thread(&view, s, &context(q, cfg), &mut out);
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let after = nta.stats();
+    rows.push(row(
+        "nta",
+        nta.config().threads,
+        build_s,
+        &ms,
+        (
+            (after.queries - before.queries) as f64,
+            (after.cached - before.cached) as f64,
+        ),
+        (after.explored - before.explored) as f64,
+    ));
+    rows
+}
+
 /// One point of the index-level sweep.
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct AnnRow {
@@ -326,6 +439,8 @@ pub struct RetrievalReport {
     pub scans: Vec<ScanRow>,
     /// Gut-feel rows (serial and NGA) per size.
     pub gut_feel: Vec<GutFeelRow>,
+    /// Threading rows (serial step and NTA) per size up to `ann_max`.
+    pub threading: Vec<ThreadingRow>,
     /// Index-level sweep rows (ours; the peers append theirs).
     pub ann: Vec<AnnRow>,
     /// Arms asked for by the issue that this build lacks, with the reason.
@@ -907,6 +1022,7 @@ pub fn run_retrieval(
     let mut rows = Vec::new();
     let mut scans = Vec::new();
     let mut gut_feel = Vec::new();
+    let mut threading = Vec::new();
     let mut ann = Vec::new();
     let mut id_by_size = Vec::new();
     let recorded_db = model.database(model.recorded_len(), cfg.seed);
@@ -928,6 +1044,7 @@ pub fn run_retrieval(
             }
         }
         if n <= cfg.ann_max {
+            threading.extend(measure_threading(&db, &decay, &queries, cfg));
             let base = distinct_vectors(&db);
             let qv: Vec<Vec<f32>> = queries.iter().map(|q| q.anchor.clone()).collect();
             let truth = exact_ip(&base, &qv, 10);
@@ -954,6 +1071,7 @@ pub fn run_retrieval(
         rows,
         scans,
         gut_feel,
+        threading,
         ann,
         unavailable: missing
             .into_iter()
