@@ -524,15 +524,28 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    /// A random sensory part (12 channels, each lit with probability `density`) and drive
+    /// part (4 drives in [−1, 1]).
+    fn random_parts(rng: &mut ChaCha8Rng, density: f32) -> (Vec<f32>, Vec<f32>) {
+        let s = (0..12)
+            .map(|_| {
+                if rng.random::<f32>() < density {
+                    rng.random()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let d = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+        (s, d)
+    }
+
     fn random_db(n: usize, rng: &mut ChaCha8Rng) -> AssociationDb {
         let mut db = AssociationDb::new(12, 4, 0.7);
         let mut a = Vec::new();
         let emotions = [0.0; 8];
         for j in 0..n {
-            let s: Vec<f32> = (0..12)
-                .map(|_| if rng.random::<f32>() < 0.4 { rng.random() } else { 0.0 })
-                .collect();
-            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            let (s, d) = random_parts(rng, 0.4);
             db.build_anchor(&s, &d, &mut a);
             let snap = Snapshot {
                 anchor: &a,
@@ -565,10 +578,7 @@ mod tests {
         for round in 0..20 {
             let db = random_db(300 + 37 * round, &mut rng);
             let view = AssociationView::new(&db, &decay, 4, 2400);
-            let s: Vec<f32> = (0..12)
-                .map(|_| if rng.random::<f32>() < 0.5 { rng.random() } else { 0.0 })
-                .collect();
-            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            let (s, d) = random_parts(&mut rng, 0.5);
             let mut q = Vec::new();
             db.build_anchor(&s, &d, &mut q);
             // Gut feel.
@@ -633,10 +643,7 @@ mod tests {
         let mut db = AssociationDb::new(12, 4, 0.7);
         let (mut a, emotions) = (Vec::new(), [0.0; 8]);
         for j in 0..400 {
-            let s: Vec<f32> = (0..12)
-                .map(|_| if rng.random::<f32>() < 0.4 { rng.random() } else { 0.0 })
-                .collect();
-            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            let (s, d) = random_parts(&mut rng, 0.4);
             db.build_anchor(&s, &d, &mut a);
             let snap = Snapshot {
                 anchor: &a,
@@ -653,10 +660,7 @@ mod tests {
         let view = AssociationView::new(&db, &decay, 0, 0);
         let mut scan = SerialScan::new();
         for round in 0..10 {
-            let s: Vec<f32> = (0..12)
-                .map(|_| if rng.random::<f32>() < 0.5 { rng.random() } else { 0.0 })
-                .collect();
-            let d: Vec<f32> = (0..4).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+            let (s, d) = random_parts(&mut rng, 0.5);
             let mut q = Vec::new();
             db.build_anchor(&s, &d, &mut q);
             for pd in [None, Some(1u8)] {
