@@ -214,7 +214,8 @@ pub struct GutFeelRow {
     pub sign_agreement: f64,
     /// Bytes per association of the arm's own copy (the serial sensory columns; NGA's f16 keys).
     pub key_bytes: f64,
-    /// First sync (building the copy from the database), seconds.
+    /// First sync, seconds: the NGA's f16 key build; for the serial sum its first call (the
+    /// column copy plus one pass).
     pub sync_s: f64,
 }
 
