@@ -85,7 +85,12 @@ pub struct Snapshot<'a> {
 }
 
 /// The Association Database 𝒜, struct-of-arrays.
+///
+/// Serialised as its [`AssociationColumns`] and deserialised through
+/// [`AssociationDb::from_columns`], so a deserialised database is checked and its derived
+/// parts (the non-modifiable partition, the [`ImpactTiers`]) are rebuilt.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "AssociationColumns", into = "AssociationColumns")]
 pub struct AssociationDb {
     sensory_width: usize,
     drive_count: usize,
@@ -107,6 +112,8 @@ pub struct AssociationDb {
     non_modifiable: Vec<u32>,
     /// An upper bound on every association's current IF (the largest IF ever written).
     impact_bound: f32,
+    /// Who has a high written IF, per prime drive (derived from `impact`).
+    tiers: ImpactTiers,
 }
 
 impl AssociationDb {
@@ -131,6 +138,7 @@ impl AssociationDb {
             provenance: BTreeMap::new(),
             non_modifiable: Vec::new(),
             impact_bound: 0.0,
+            tiers: ImpactTiers::new(sensory_width + drive_count),
         }
     }
 
@@ -261,6 +269,11 @@ impl AssociationDb {
         self.impact_bound
     }
 
+    /// Which associations have a written IF above each tier threshold, per prime drive.
+    pub fn impact_tiers(&self) -> &ImpactTiers {
+        &self.tiers
+    }
+
     /// The IF stored at the last write, before decay.
     pub fn impact_written(&self, id: AssociationId) -> f32 {
         self.impact[id.index()]
@@ -297,6 +310,8 @@ impl AssociationDb {
         self.autonomic.reserve(additional);
         self.modifiable.reserve(additional);
         self.origin.reserve(additional);
+        self.tiers.tier.reserve(additional);
+        self.tiers.pos.reserve(additional);
     }
 
     /// Append a new association with the given IF (S0 Eq. 13).
@@ -329,6 +344,8 @@ impl AssociationDb {
             self.non_modifiable.push(id.0);
         }
         self.impact_bound = self.impact_bound.max(impact.clamp(0.0, 1.0));
+        self.tiers
+            .push(snapshot.prime_drive, impact.clamp(0.0, 1.0), snapshot.anchor);
         id
     }
 
@@ -359,6 +376,9 @@ impl AssociationDb {
         self.impact[i] = v;
         self.written_period[i] = period;
         self.impact_bound = self.impact_bound.max(v);
+        let w = self.sensory_width + self.drive_count;
+        self.tiers
+            .set(id.0, self.prime_drive[i], v, &self.anchors[i * w..(i + 1) * w]);
         v
     }
 
@@ -409,7 +429,7 @@ impl AssociationDb {
 
 /// Every column of an [`AssociationDb`], owned: what a checkpoint writes and reads back
 /// (the checkpoint format itself lives outside the core, which does no IO).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct AssociationColumns {
     /// Sensory channels per anchor.
     pub sensory_width: usize,
@@ -588,6 +608,10 @@ impl AssociationDb {
             .filter(|(_, m)| !**m)
             .map(|(i, _)| i as u32)
             .collect();
+        let mut tiers = ImpactTiers::new(w);
+        for (j, (&pd, &v)) in c.prime_drive.iter().zip(&c.impact).enumerate() {
+            tiers.push(pd, v, &c.anchors[j * w..(j + 1) * w]);
+        }
         Ok(Self {
             sensory_width: c.sensory_width,
             drive_count: c.drive_count,
@@ -607,7 +631,244 @@ impl AssociationDb {
             provenance: c.provenance,
             non_modifiable,
             impact_bound: c.impact_bound,
+            tiers,
         })
+    }
+
+    /// Every column, owned.
+    pub fn into_columns(self) -> AssociationColumns {
+        AssociationColumns {
+            sensory_width: self.sensory_width,
+            drive_count: self.drive_count,
+            sensory_weight: self.sensory_weight,
+            anchors: self.anchors,
+            impact: self.impact,
+            written_period: self.written_period,
+            cs: self.cs,
+            cycle: self.cycle,
+            created: self.created,
+            action: self.action,
+            prime_drive: self.prime_drive,
+            autonomic: self.autonomic,
+            emotions: self.emotions,
+            modifiable: self.modifiable,
+            origin: self.origin,
+            provenance: self.provenance,
+            impact_bound: self.impact_bound,
+        }
+    }
+}
+
+impl TryFrom<AssociationColumns> for AssociationDb {
+    type Error = SpecError;
+
+    fn try_from(c: AssociationColumns) -> Result<Self, SpecError> {
+        Self::from_columns(c)
+    }
+}
+
+impl From<AssociationDb> for AssociationColumns {
+    fn from(db: AssociationDb) -> Self {
+        db.into_columns()
+    }
+}
+
+/// Which associations have a high Impact Factor, per prime drive: a derived index that the
+/// database keeps exact on every IF write, so that a retrieval plane can bound the score of
+/// every association it has not looked at by far less than the database-wide
+/// [`AssociationDb::impact_bound`] (the NAI's tier certificate; spec-notes §26).
+///
+/// Tier t (0 ≤ t < [`ImpactTiers::COUNT`]) has the threshold θ_t = 2^−(t+1)/2 (0.707, 0.5,
+/// 0.354, …, 2^−8). An association is in tier t when θ_t is the largest threshold its written
+/// IF exceeds, and in no tier when its IF is at most θ_15 = 2^−8. The decayed IF (Eq. 15) is
+/// never above the written one, so every association outside tiers 0..=t has a current IF of
+/// at most θ_t.
+///
+/// Storage: one byte and one position per association, and per (prime drive, tier) a list of
+/// ids (9 bytes per association in all). The members of the first [`ImpactTiers::COPIED`]
+/// tiers (IF > 0.25) also have their anchors copied, row-major in list order, so that a
+/// plane reads them as one stream instead of one cache miss each; in experience-shaped data
+/// they are 1–2 % of the database. An IF write that changes an association's tier moves it
+/// between lists in O(1) (swap-remove, rows with it), so membership is always a function of
+/// the written IFs alone; equality compares that membership, not the lists' order.
+#[derive(Clone, Debug, Default)]
+pub struct ImpactTiers {
+    /// Tier per association ([`Self::NONE`]: below every threshold).
+    tier: Vec<u8>,
+    /// Position of each association in its tier's list.
+    pos: Vec<u32>,
+    /// Per prime drive, per tier: the ids in it.
+    lists: Vec<[Vec<u32>; ImpactTiers::COUNT]>,
+    /// Per prime drive, per copied tier: the members' anchors in list order.
+    rows: Vec<[Vec<f32>; ImpactTiers::COPIED]>,
+    /// Anchor width.
+    width: usize,
+}
+
+impl PartialEq for ImpactTiers {
+    fn eq(&self, other: &Self) -> bool {
+        self.tier == other.tier
+    }
+}
+
+impl ImpactTiers {
+    /// Number of tiers.
+    pub const COUNT: usize = 16;
+    /// Tiers 0..COPIED keep a copy of their members' anchors.
+    pub const COPIED: usize = 4;
+    /// The tier of an association whose IF is at most every threshold.
+    pub const NONE: u8 = u8::MAX;
+    /// θ_t = 2^−(t+1)/2, written out so that membership is the same on every platform.
+    const THRESHOLDS: [f32; Self::COUNT] = [
+        0.707_106_77,
+        0.5,
+        0.353_553_38,
+        0.25,
+        0.176_776_69,
+        0.125,
+        0.088_388_346,
+        0.0625,
+        0.044_194_173,
+        0.031_25,
+        0.022_097_087,
+        0.015_625,
+        0.011_048_543,
+        0.007_812_5,
+        0.005_524_271_6,
+        0.003_906_25,
+    ];
+
+    /// Empty, for anchors of `width`.
+    pub fn new(width: usize) -> Self {
+        Self {
+            width,
+            ..Self::default()
+        }
+    }
+
+    /// θ_t.
+    pub fn threshold(t: usize) -> f32 {
+        Self::THRESHOLDS[t]
+    }
+
+    /// The tier of a written IF `v`.
+    pub fn tier_of(v: f32) -> u8 {
+        Self::THRESHOLDS
+            .iter()
+            .position(|&th| v > th)
+            .map_or(Self::NONE, |t| t as u8)
+    }
+
+    /// Associations covered (the database's length).
+    pub fn len(&self) -> usize {
+        self.tier.len()
+    }
+
+    /// Whether none are covered.
+    pub fn is_empty(&self) -> bool {
+        self.tier.is_empty()
+    }
+
+    /// The tier of association `id`.
+    pub fn tier(&self, id: AssociationId) -> u8 {
+        self.tier[id.index()]
+    }
+
+    /// Ids of prime drive `pd` in tier `t` (written IF in (θ_t, θ_{t−1}], θ_{−1} = ∞).
+    pub fn members(&self, pd: u8, t: usize) -> &[u32] {
+        self.lists.get(pd as usize).map_or(&[], |l| &l[t])
+    }
+
+    /// The anchors of [`Self::members`]`(pd, t)`, row-major in the same order, for the copied
+    /// tiers (`t < COPIED`); `None` for the others.
+    pub fn member_anchors(&self, pd: u8, t: usize) -> Option<&[f32]> {
+        (t < Self::COPIED).then(|| self.rows.get(pd as usize).map_or(&[][..], |r| &r[t][..]))
+    }
+
+    /// Bytes held (ids, positions, tiers and the copied anchors).
+    pub fn bytes(&self) -> usize {
+        let ids: usize = self.lists.iter().flatten().map(Vec::len).sum();
+        let rows: usize = self.rows.iter().flatten().map(Vec::len).sum();
+        self.tier.len() * 5 + ids * 4 + rows * 4
+    }
+
+    /// Ids of prime drive `pd` whose written IF exceeds θ_t (tiers 0..=t), highest tier first.
+    pub fn above(&self, pd: u8, t: usize) -> impl Iterator<Item = AssociationId> + '_ {
+        let lists = self
+            .lists
+            .get(pd as usize)
+            .map_or(&[][..], |l| &l[..=t.min(Self::COUNT - 1)]);
+        lists.iter().flatten().map(|&i| AssociationId(i))
+    }
+
+    /// How many ids [`Self::above`] yields.
+    pub fn count_above(&self, pd: u8, t: usize) -> usize {
+        self.lists
+            .get(pd as usize)
+            .map_or(0, |l| l[..=t.min(Self::COUNT - 1)].iter().map(Vec::len).sum())
+    }
+
+    /// Append `id` (with its anchor, for a copied tier) to tier `t` of prime drive `pd`;
+    /// returns its position.
+    fn add(&mut self, pd: u8, t: u8, id: u32, anchor: &[f32]) -> u32 {
+        let p = pd as usize;
+        if self.lists.len() <= p {
+            self.lists.resize_with(p + 1, Default::default);
+            self.rows.resize_with(p + 1, Default::default);
+        }
+        let list = &mut self.lists[p][t as usize];
+        list.push(id);
+        if (t as usize) < Self::COPIED {
+            self.rows[p][t as usize].extend_from_slice(anchor);
+        }
+        (list.len() - 1) as u32
+    }
+
+    /// Remove the entry at `at` of tier `t` of prime drive `pd` (swap-remove).
+    fn remove(&mut self, pd: u8, t: u8, at: usize) {
+        let (p, w) = (pd as usize, self.width);
+        let list = &mut self.lists[p][t as usize];
+        list.swap_remove(at);
+        if let Some(&moved) = list.get(at) {
+            self.pos[moved as usize] = at as u32;
+        }
+        if (t as usize) < Self::COPIED {
+            let rows = &mut self.rows[p][t as usize];
+            let last = rows.len() / w.max(1) - 1;
+            if at != last {
+                rows.copy_within(last * w..(last + 1) * w, at * w);
+            }
+            rows.truncate(last * w);
+        }
+    }
+
+    /// Account for a new association (the next id) of prime drive `pd` with IF `v`.
+    fn push(&mut self, pd: u8, v: f32, anchor: &[f32]) {
+        let id = self.tier.len() as u32;
+        let t = Self::tier_of(v);
+        self.tier.push(t);
+        let at = if t == Self::NONE {
+            0
+        } else {
+            self.add(pd, t, id, anchor)
+        };
+        self.pos.push(at);
+    }
+
+    /// Association `id` of prime drive `pd` (anchor `anchor`) now has the written IF `v`.
+    fn set(&mut self, id: u32, pd: u8, v: f32, anchor: &[f32]) {
+        let i = id as usize;
+        let (old, new) = (self.tier[i], Self::tier_of(v));
+        if old == new {
+            return;
+        }
+        if old != Self::NONE {
+            self.remove(pd, old, self.pos[i] as usize);
+        }
+        self.tier[i] = new;
+        if new != Self::NONE {
+            self.pos[i] = self.add(pd, new, id, anchor);
+        }
     }
 }
 
@@ -737,6 +998,84 @@ mod tests {
             db.insert(&s, 0.5, 0.1, 0, 0, Origin::Experience);
         }
         (db, DecayTable::new(&Params::default()))
+    }
+
+    /// The tiers after random inserts and IF writes (both directions, three prime drives)
+    /// hold exactly the associations a brute-force pass over the written IFs puts there, and
+    /// a database rebuilt from its columns (or through serde) has the same tiers.
+    #[test]
+    fn impact_tiers_track_every_write() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let decay = DecayTable::new(&Params::default());
+        let mut db = AssociationDb::new(2, 3, 0.5);
+        let mut a = Vec::new();
+        for step in 0..4000 {
+            if db.is_empty() || rng.random_bool(0.3) {
+                db.build_anchor(&[1.0, rng.random()], &[-0.5, 0.1, 0.0], &mut a);
+                let s = Snapshot {
+                    anchor: &a,
+                    action: MotorAction::Forward,
+                    prime_drive: rng.random_range(0..3u8),
+                    autonomic: 0.0,
+                    emotions: &[0.0; 6],
+                };
+                // Mostly low IFs, a few high ones, some exactly on a threshold.
+                let v = match rng.random_range(0..4) {
+                    0 => ImpactTiers::threshold(rng.random_range(0..ImpactTiers::COUNT)),
+                    1 => rng.random::<f32>(),
+                    _ => rng.random::<f32>() * 0.02,
+                };
+                db.insert(&s, v, 0.1, step, 0, Origin::Experience);
+            } else {
+                let id = AssociationId(rng.random_range(0..db.len() as u32));
+                if rng.random_bool(0.5) {
+                    db.backpropagate(id, rng.random::<f32>() * 0.5, &decay, 0);
+                } else {
+                    db.reinforce(id, rng.random::<f32>() * 0.1, 0.5, &decay, 0);
+                }
+            }
+        }
+        let tiers = db.impact_tiers();
+        assert_eq!(tiers.len(), db.len());
+        let mut listed = 0;
+        for pd in 0..3u8 {
+            for t in 0..ImpactTiers::COUNT {
+                let mut got: Vec<u32> = tiers.above(pd, t).map(|i| i.0).collect();
+                got.sort_unstable();
+                let want: Vec<u32> = (0..db.len() as u32)
+                    .filter(|&j| {
+                        let id = AssociationId(j);
+                        db.prime_drive(id) == pd && db.impact_written(id) > ImpactTiers::threshold(t)
+                    })
+                    .collect();
+                assert_eq!(got, want, "prime drive {pd}, tier {t}");
+                assert_eq!(tiers.count_above(pd, t), want.len());
+                if let Some(rows) = tiers.member_anchors(pd, t) {
+                    let ids = tiers.members(pd, t);
+                    assert_eq!(rows.len(), ids.len() * db.width());
+                    for (&j, row) in ids.iter().zip(rows.chunks_exact(db.width())) {
+                        assert_eq!(
+                            row,
+                            db.anchor(AssociationId(j)),
+                            "prime drive {pd}, tier {t}: copied anchor"
+                        );
+                    }
+                }
+                listed += want.len();
+            }
+        }
+        assert!(listed > 1000, "the writes reached the tiers ({listed})");
+        let rebuilt = AssociationDb::from_columns(db.clone().into_columns()).unwrap();
+        assert_eq!(rebuilt, db);
+        assert_eq!(rebuilt.impact_tiers(), db.impact_tiers());
+        let text = serde_json::to_string(&db).unwrap();
+        let back: AssociationDb = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, db);
+        assert_eq!(back.impact_tiers().len(), db.len());
+        assert_eq!(ImpactTiers::tier_of(0.5), 2, "on a threshold is not above it");
+        assert_eq!(ImpactTiers::tier_of(1.0), 0);
+        assert_eq!(ImpactTiers::tier_of(0.003), ImpactTiers::NONE);
     }
 
     #[test]

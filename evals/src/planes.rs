@@ -12,6 +12,7 @@
 //! [planes.nai]             # NaiConfig and HnswParams
 //! segment_cap = 1024
 //! ef_search = 64
+//! tier_scan = 0.25         # IF-tier certificate budget (fraction of the searched part; 0: off)
 //!
 //! [planes.nga]             # NgaConfig
 //! gate = "sigmoid"         # "threshold" | "sigmoid" | "softmax"
@@ -170,6 +171,8 @@ pub struct NaiSection {
     pub exact_fallback: bool,
     /// Scan an index part exactly when it holds at most `scan_ratio · k′` entries (0: never).
     pub scan_ratio: usize,
+    /// The IF-tier certificate reads at most this fraction of the searched part (0: never).
+    pub tier_scan: f32,
     /// HNSW M.
     pub max_connections: usize,
     /// HNSW ef at construction.
@@ -188,6 +191,7 @@ impl Default for NaiSection {
             max_fetch: c.max_fetch,
             exact_fallback: c.exact_fallback,
             scan_ratio: c.scan_ratio,
+            tier_scan: c.tier_scan,
             max_connections: h.max_connections,
             ef_construction: h.ef_construction,
             ef_search: h.ef_search,
@@ -214,6 +218,7 @@ impl NaiSection {
             max_fetch: self.max_fetch,
             exact_fallback: self.exact_fallback,
             scan_ratio: self.scan_ratio,
+            tier_scan: self.tier_scan,
             hnsw: self.hnsw(),
             usearch: self.usearch(),
             ..NaiConfig::default()
@@ -238,6 +243,7 @@ impl NaiSection {
             over_fetch: self.over_fetch,
             max_fetch: self.max_fetch,
             exact_fallback: self.exact_fallback,
+            tier_scan: self.tier_scan,
             ..TrainedConfig::default()
         }
     }
@@ -378,6 +384,12 @@ impl PlanesSection {
         positive("nai.max_connections", self.nai.max_connections)?;
         positive("nai.ef_construction", self.nai.ef_construction)?;
         positive("nai.ef_search", self.nai.ef_search)?;
+        if !(self.nai.tier_scan.is_finite() && (0.0..=1.0).contains(&self.nai.tier_scan)) {
+            return Err((
+                "nai.tier_scan".into(),
+                format!("`planes.nai.tier_scan` = {} must be in [0, 1]", self.nai.tier_scan),
+            ));
+        }
         pos_f("nga.sharpness", self.nga.sharpness)?;
         pos_f("nga.temperature", self.nga.temperature)?;
         if !(self.nga.sink.is_finite() && self.nga.sink >= 0.0) {

@@ -178,9 +178,17 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
         for v in [r.p50_us, r.p99_us, r.qps_one, r.build_s, r.insert_per_s, r.bytes_total] {
             assert!(v.is_finite() && v >= 0.0, "{}: {v}", r.arm);
         }
-        for v in [r.recall, r.agreement, r.self_reach, r.certified, r.fallbacks] {
+        for v in [
+            r.recall,
+            r.agreement,
+            r.self_reach,
+            r.certified,
+            r.fallbacks,
+            r.tier_proofs,
+        ] {
             assert!((0.0..=1.0).contains(&v), "{}: {v}", r.arm);
         }
+        assert!(r.tier_proofs <= r.certified, "{}: proofs are certificates", r.arm);
         assert!(r.bytes.anchors == (model.width() * 4) as f64);
         // Exact arms (and the NAI on the exact index, whose certificates are proofs) find the
         // exact top-k.
@@ -197,7 +205,8 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     }
     assert!(ratios(&report.ann, &[0.9]).is_empty(), "no peers ran");
     let md = retrieval_markdown(&report, &[]);
-    assert!(md.contains("| 10000 | nai-hnsw |") && md.contains("not available"));
+    assert!(md.contains("| 10000 | nai-hnsw |") && md.contains("| 10000 | nai-trained |"));
+    assert!(!md.contains("not available"), "every retrieval arm ran");
     assert_eq!(
         xmmm_evals::bench::report::csv_lines(&report.rows).len(),
         report.rows.len() + 1

@@ -30,7 +30,22 @@
 //! The certificate is exact for an exact index ([`crate::FlatIndex`]). For HNSW it is
 //! conditional on the index having returned the true top-k′ by similarity (its recall, which
 //! `tests/recall.rs` measures); a point HNSW cannot reach is never returned at any ef. An
-//! index answer shorter than `k′` that does not cover the whole index is never certified.
+//! index answer shorter than `k′` that does not cover the whole index is never certified by
+//! this bound.
+//!
+//! # The IF-tier certificate
+//!
+//! The bound above uses the largest IF in the database, and experience is skewed: in the
+//! benchmark's data 1–2 % of associations have IF near 1 and 90 % about 0.01, so the bound
+//! almost never falls below the k-th score. The core keeps [`ImpactTiers`]: per prime drive,
+//! who has a written IF above θ_t = 2^−(t+1)/2. Every association outside tiers 0..=t scores
+//! at most θ_t · min(1, s_last), so when that is below the k-th best score found, reading the
+//! members of tiers 0..=t exactly completes the exact top k ([`NaiStats::tier_certified`]).
+//! Taking the similarity bound as 1 gives a *proof* that does not depend on the index's
+//! recall ([`NaiStats::tier_proofs`]); it is tried first, then the form with s_last. A
+//! member set larger than [`NaiConfig::tier_scan`] × the searched part is not read (the
+//! query widens or falls back instead). IF updates still never touch the index: the tiers
+//! are the core's, kept exact on every IF write.
 //!
 //! Per-query outcomes are counted in [`NaiStats`], readable through a shared handle
 //! ([`Nai::stats_handle`]) after the NAI has been boxed into the agent's `Planes`.
@@ -44,7 +59,7 @@ use std::hash::{DefaultHasher, Hash, Hasher};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use xmmm_core::association::{AssociationDb, AssociationId, dot};
+use xmmm_core::association::{AssociationDb, AssociationId, ImpactTiers, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
@@ -74,6 +89,9 @@ pub struct NaiConfig {
     /// Margin added to the last similarity before the certificate comparison (f32 rounding
     /// in the index's distances).
     pub epsilon: f32,
+    /// The IF-tier certificate may read at most this fraction of the searched index part's
+    /// size in high-IF associations (0: never; see the module doc).
+    pub tier_scan: f32,
     /// HNSW parameters (for [`Nai::hnsw`]).
     pub hnsw: HnswParams,
     /// USearch parameters (for [`Nai::usearch`]).
@@ -90,6 +108,7 @@ impl Default for NaiConfig {
             exact_fallback: true,
             scan_ratio: 16,
             epsilon: 1e-5,
+            tier_scan: 0.25,
             hnsw: HnswParams::default(),
             usearch: UsearchParams::default(),
         }
@@ -101,8 +120,13 @@ impl Default for NaiConfig {
 pub struct NaiStats {
     /// `candidates` calls.
     pub queries: u64,
-    /// … whose result was certified (or complete).
+    /// … whose result was certified (or complete), the tier certificates included.
     pub certified: u64,
+    /// … certified by the IF tiers (the high-IF associations read exactly).
+    pub tier_certified: u64,
+    /// … of which proofs: every association outside the tiers read scores below the k-th
+    /// best whatever its similarity, so the index's recall does not matter.
+    pub tier_proofs: u64,
     /// … that fell back to the exact scan.
     pub fallbacks: u64,
     /// … returned uncertified (only with `exact_fallback` off).
@@ -131,7 +155,7 @@ impl NaiStats {
 /// Shared counters behind [`NaiStats`].
 #[derive(Debug, Default)]
 pub struct NaiCounters {
-    c: [AtomicU64; 8],
+    c: [AtomicU64; 10],
 }
 
 impl NaiCounters {
@@ -151,6 +175,8 @@ impl NaiCounters {
             nearest_queries: g(5),
             nearest_certified: g(6),
             nearest_fallbacks: g(7),
+            tier_certified: g(8),
+            tier_proofs: g(9),
         }
     }
 }
@@ -163,6 +189,8 @@ const SEARCHES: usize = 4;
 const N_QUERIES: usize = 5;
 const N_CERTIFIED: usize = 6;
 const N_FALLBACKS: usize = 7;
+const TIER_CERTIFIED: usize = 8;
+const TIER_PROOFS: usize = 9;
 
 /// The Neural Association Index over index backend `I`.
 pub struct Nai<I: VectorIndex = HnswIndex> {
@@ -214,6 +242,127 @@ pub(crate) fn dedup_found(found: &mut Vec<(u32, f32)>, before: usize) {
         found.sort_unstable_by_key(|f| f.0);
         found.dedup_by_key(|f| f.0);
     }
+}
+
+/// Score `found` (ids with exact similarities) under `query`'s filters (prime drive,
+/// IF ≥ min_impact, sim ≥ CS_j · cs_scale), appending the ids that pass to `out` and their
+/// IF · sim to `scores`; returns the k-th best score (−∞ when fewer than k pass).
+pub(crate) fn score_found(
+    view: &AssociationView<'_>,
+    query: &ContextQuery<'_>,
+    found: &[(u32, f32)],
+    out: &mut Vec<AssociationId>,
+    scores: &mut Vec<f32>,
+) -> f32 {
+    let db = view.db();
+    for &(id, sim) in found {
+        let a = AssociationId(id);
+        if query.prime_drive.is_some_and(|pd| db.prime_drive(a) != pd) {
+            continue;
+        }
+        let f = view.impact(a);
+        let s = sim.clamp(0.0, 1.0);
+        if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
+            continue;
+        }
+        out.push(a);
+        scores.push(f * s);
+    }
+    kth_best(scores, query.k.max(1))
+}
+
+fn kth_best(scores: &mut [f32], k: usize) -> f32 {
+    if scores.len() >= k {
+        scores.select_nth_unstable_by(k - 1, |a, b| b.total_cmp(a));
+        scores[k - 1]
+    } else {
+        f32::NEG_INFINITY
+    }
+}
+
+/// The IF-tier certificate (spec-notes §26). `found` holds what a search returned and
+/// `scores` the scores of those that passed the filters ([`score_found`]); `unseen` bounds the
+/// exact similarity of every association the search did not return (`+∞`: unknown).
+///
+/// Tiers are read best first, each member scored exactly (those that pass the filters and
+/// could still enter the top k are appended to `out` and `scores`). Once tiers 0..=t are read, every other association has
+/// IF ≤ θ_t and so scores at most θ_t · min(1, unseen⁺): when that is below the k-th best
+/// score, the exact top k is in hand. With the similarity bound taken as 1 this is a *proof*,
+/// independent of the index; reading goes on for one while the members read stay within
+/// `budget`, and otherwise the first form that held with `unseen` is returned. `None`: no
+/// certificate within the budget (the caller drops what was appended).
+pub(crate) fn tier_certificate(
+    view: &AssociationView<'_>,
+    query: &ContextQuery<'_>,
+    found: &[(u32, f32)],
+    scores: &mut Vec<f32>,
+    unseen: f32,
+    budget: usize,
+    out: &mut Vec<AssociationId>,
+) -> Option<bool> {
+    if budget == 0 {
+        return None;
+    }
+    let k = query.k.max(1);
+    let db = view.db();
+    let tiers = db.impact_tiers();
+    let drives: Vec<u8> = match query.prime_drive {
+        Some(pd) => vec![pd],
+        None => (0..db.drive_count().min(256)).map(|d| d as u8).collect(),
+    };
+    let s_unseen = if unseen.is_finite() {
+        unseen.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    // Found ids by (tier, id): a member of tier t can only repeat a found id of tier t, and
+    // few found ids share a high tier.
+    let mut seen: Vec<(u8, u32)> = found.iter().map(|f| (tiers.tier(AssociationId(f.0)), f.0)).collect();
+    seen.sort_unstable();
+    let (mut read, mut conditional) = (0, false);
+    let mut kth = kth_best(scores, k);
+    for t in 0..ImpactTiers::COUNT {
+        let n: usize = drives.iter().map(|&pd| tiers.members(pd, t).len()).sum();
+        if read + n > budget {
+            break;
+        }
+        read += n;
+        // A member of tier t has IF ≤ θ_{t−1}: one whose similarity cannot lift that above
+        // the k-th score already held is not a top-k candidate, and its IF and CS are not read.
+        let ceiling = if t == 0 { 1.0 } else { ImpactTiers::threshold(t - 1) };
+        let w = db.width();
+        let seen = {
+            let lo = seen.partition_point(|x| x.0 < t as u8);
+            let hi = seen.partition_point(|x| x.0 <= t as u8);
+            &seen[lo..hi]
+        };
+        for &pd in &drives {
+            let rows = tiers.member_anchors(pd, t);
+            for (m, &j) in tiers.members(pd, t).iter().enumerate() {
+                if seen.binary_search(&(t as u8, j)).is_ok() {
+                    continue;
+                }
+                let a = AssociationId(j);
+                let anchor = rows.map_or_else(|| db.anchor(a), |r| &r[m * w..(m + 1) * w]);
+                let s = dot(query.anchor, anchor).clamp(0.0, 1.0);
+                if ceiling * s < kth {
+                    continue;
+                }
+                let f = view.impact(a);
+                if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
+                    continue;
+                }
+                out.push(a);
+                scores.push(f * s);
+            }
+        }
+        kth = kth_best(scores, k);
+        if ImpactTiers::threshold(t) < kth {
+            return Some(true);
+        }
+        conditional |= ImpactTiers::threshold(t) * s_unseen < kth;
+    }
+    conditional.then_some(false)
 }
 
 /// What one widened search found.
@@ -501,38 +650,27 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
         self.counters.bump(QUERIES);
         self.sync(view);
-        let db = view.db();
-        let k = query.k.max(1);
-        let bound = db.impact_bound();
-        let mut fetch = self.first_fetch(k);
+        let bound = view.db().impact_bound();
+        let mut fetch = self.first_fetch(query.k.max(1));
         let mut scores: Vec<f32> = Vec::new();
         loop {
             let found = self.search(view, query.anchor, fetch, query.prime_drive);
             scores.clear();
             let before = out.len();
-            for &(id, sim) in &self.found {
-                let a = AssociationId(id);
-                if query.prime_drive.is_some_and(|pd| db.prime_drive(a) != pd) {
-                    continue;
-                }
-                let f = view.impact(a);
-                let s = sim.clamp(0.0, 1.0);
-                if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
-                    continue;
-                }
-                out.push(a);
-                scores.push(f * s);
-            }
-            let kth = if scores.len() >= k {
-                scores.select_nth_unstable_by(k - 1, |a, b| b.total_cmp(a));
-                scores[k - 1]
-            } else {
-                f32::NEG_INFINITY
-            };
+            let kth = score_found(view, query, &self.found, out, &mut scores);
             let certified =
                 found.unseen == f32::NEG_INFINITY || (found.unseen.is_finite() && bound * found.unseen.max(0.0) < kth);
             if certified {
                 self.counters.bump(CERTIFIED);
+                return;
+            }
+            let budget = (found.largest as f32 * self.config.tier_scan) as usize;
+            if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, found.unseen, budget, out) {
+                self.counters.bump(CERTIFIED);
+                self.counters.bump(TIER_CERTIFIED);
+                if proof {
+                    self.counters.bump(TIER_PROOFS);
+                }
                 return;
             }
             if fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY {

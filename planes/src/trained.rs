@@ -41,10 +41,14 @@
 //!   with that bound (widening, exact fallback), and `nearest` is certified the same way.
 //!   The learned term reorders the search; the anchor term keeps it certifiable.
 //!
-//! For HNSW-class backends either certificate is still conditional on the index's recall, as
-//! for [`crate::Nai`]. [`TrainedConfig::audit_every`] runs the exact scan beside every n-th
-//! query and counts audits whose candidates miss an exact top-k id: an online measurement of
-//! what the certificate cannot see.
+//! - **Either mode**: the IF-tier proof of [`crate::Nai`] (the high-IF associations read
+//!   exactly; every other one scores below the k-th best whatever its similarity) does not
+//!   depend on the codes, so a pure-code result it covers is certified too.
+//!
+//! For HNSW-class backends the similarity-bound certificates are still conditional on the
+//! index's recall (the tier proof is not), as for [`crate::Nai`]. [`TrainedConfig::audit_every`]
+//! runs the exact scan beside every n-th query and counts audits whose candidates miss an
+//! exact top-k id: an online measurement of what the certificate cannot see.
 
 use std::collections::HashMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
@@ -58,7 +62,7 @@ use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Serial
 use xmmm_models::{AssociationEncoder, Corpus, EncoderConfig, FrozenEncoder, ModelError, QueryInput, TrainConfig};
 
 use crate::index::{FlatIndex, VectorIndex};
-use crate::nai::{dedup_found, push_with_aliases};
+use crate::nai::{dedup_found, push_with_aliases, score_found, tier_certificate};
 
 /// Parameters of the trained-encoder NAI.
 #[derive(Debug, Clone, Copy)]
@@ -90,6 +94,9 @@ pub struct TrainedConfig {
     pub exact_fallback: bool,
     /// Certificate margin for f32 rounding.
     pub epsilon: f32,
+    /// The IF-tier certificate may read at most this fraction of the searched part's size in
+    /// high-IF associations (0: never; [`crate::NaiConfig::tier_scan`]).
+    pub tier_scan: f32,
     /// Run the exact scan beside every n-th query and count misses (0: never).
     pub audit_every: u64,
 }
@@ -110,6 +117,7 @@ impl Default for TrainedConfig {
             max_fetch: 1024,
             exact_fallback: true,
             epsilon: 1e-5,
+            tier_scan: 0.25,
             audit_every: 0,
         }
     }
@@ -120,8 +128,13 @@ impl Default for TrainedConfig {
 pub struct TrainedStats {
     /// `candidates` calls.
     pub queries: u64,
-    /// … certified (see the module doc for what that means per mode).
+    /// … certified (see the module doc for what that means per mode), the tier certificates
+    /// included.
     pub certified: u64,
+    /// … certified by the IF tiers ([`crate::NaiStats::tier_certified`]).
+    pub tier_certified: u64,
+    /// … of which proofs, independent of the learned codes.
+    pub tier_proofs: u64,
     /// … returned uncertified.
     pub uncertified: u64,
     /// … answered by the exact scan (mixed codes, widening exhausted).
@@ -688,36 +701,26 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
     fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
         self.bump(|s| s.queries += 1);
         self.sync(view);
-        let db = view.db();
         let k = query.k.max(1);
-        let bound = db.impact_bound();
+        let bound = view.db().impact_bound();
         let mut fetch = (self.config.over_fetch * k).max(self.config.initial_fetch).max(1);
         let mut scores: Vec<f32> = Vec::new();
         loop {
             let (unseen, largest) = self.search(view, query.anchor, query.prime_drive, fetch);
             scores.clear();
             let before = out.len();
-            for &(id, sim) in &self.found {
-                let a = AssociationId(id);
-                if query.prime_drive.is_some_and(|pd| db.prime_drive(a) != pd) {
-                    continue;
-                }
-                let f = view.impact(a);
-                let s = sim.clamp(0.0, 1.0);
-                if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
-                    continue;
-                }
-                out.push(a);
-                scores.push(f * s);
-            }
-            let kth = if scores.len() >= k {
-                scores.select_nth_unstable_by(k - 1, |a, b| b.total_cmp(a));
-                scores[k - 1]
-            } else {
-                f32::NEG_INFINITY
-            };
+            let kth = score_found(view, query, &self.found, out, &mut scores);
             if unseen == f32::NEG_INFINITY || (unseen.is_finite() && bound * unseen.max(0.0) < kth) {
                 self.bump(|s| s.certified += 1);
+                break;
+            }
+            let budget = (largest as f32 * self.config.tier_scan) as usize;
+            if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, unseen, budget, out) {
+                self.bump(|s| {
+                    s.certified += 1;
+                    s.tier_certified += 1;
+                    s.tier_proofs += u64::from(proof);
+                });
                 break;
             }
             let can_widen =

@@ -121,3 +121,124 @@ fn a_swapped_database_is_reindexed() {
         assert_eq!(nai.indexed(), db.len());
     }
 }
+
+/// An index that answers with arbitrary stored ids, each claimed at similarity 1: it never
+/// helps and, since it claims the largest similarity, never lets a similarity bound certify.
+struct Unhelpful {
+    ids: Vec<u32>,
+}
+
+impl VectorIndex for Unhelpful {
+    fn insert(&mut self, id: u32, _v: &[f32]) {
+        self.ids.push(id);
+    }
+
+    fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {
+        let start = (q[0].to_bits() as usize) % self.ids.len().max(1);
+        self.ids
+            .iter()
+            .cycle()
+            .skip(start)
+            .take(k.min(self.ids.len()))
+            .map(|&i| (i, 1.0))
+            .collect()
+    }
+
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    fn is_exact(&self) -> bool {
+        false
+    }
+}
+
+/// A database shaped like recorded experience: 2 % of associations with IF in [0.8, 1], the
+/// rest in [0.005, 0.025] (the benchmark's data: 1–2 % near 1, 90 % about 0.01).
+fn skewed_db(n: usize, seed: u64) -> (Synth, xmmm_core::AssociationDb) {
+    use rand::{Rng, SeedableRng};
+    use xmmm_core::MotorAction;
+    use xmmm_core::association::{Origin, Snapshot};
+    let mut synth = Synth::new(SynthSpec::default(), seed);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut db = synth.empty_db();
+    let emotions = vec![0.0; 2 * SynthSpec::default().drives];
+    for _ in 0..n {
+        let a = synth.anchor(&db);
+        let snap = Snapshot {
+            anchor: &a,
+            action: MotorAction::ALL[rng.random_range(0..MotorAction::ALL.len())],
+            prime_drive: rng.random_range(0..SynthSpec::default().prime_drives),
+            autonomic: 0.0,
+            emotions: &emotions,
+        };
+        let f = if rng.random_bool(0.02) {
+            0.8 + 0.2 * rng.random::<f32>()
+        } else {
+            0.005 + 0.02 * rng.random::<f32>()
+        };
+        db.insert(&snap, f, 0.1 * rng.random::<f32>(), 0, 0, Origin::Experience);
+    }
+    (synth, db)
+}
+
+/// On skewed IFs the database-wide bound (max IF · s_last) cannot certify; the IF-tier
+/// certificate reads the 2 % high-IF associations instead. With an index that returns
+/// nothing useful, every certified answer is a tier proof, and every answer still holds the
+/// exact top k; with the exact flat index, tiers turn fallbacks into certificates.
+#[test]
+fn tier_proofs_hold_whatever_the_index_returns() {
+    let (mut synth, db) = skewed_db(6000, 5);
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(&db, &decay, 0, 0);
+    // A widening limit well under the partitions' size (≈ 1,500), as at large |A|.
+    let base = NaiConfig {
+        segment_cap: 64,
+        scan_ratio: 0,
+        max_fetch: 128,
+        ..NaiConfig::default()
+    };
+    let mut unhelpful = Nai::with_index(base, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
+    let mut flat = Nai::flat(base);
+    let mut flat_no_tiers = Nai::flat(NaiConfig { tier_scan: 0.0, ..base });
+    let mut serial = SerialScan::new();
+    for qn in 0..200 {
+        let q = synth.anchor(&db);
+        let query = ContextQuery {
+            anchor: &q,
+            prime_drive: Some((qn % SynthSpec::default().prime_drives as usize) as u8),
+            cs_scale: 0.5,
+            min_impact: 0.0,
+            k: 10,
+        };
+        let mut want = Vec::new();
+        serial.candidates(&view, &query, &mut want);
+        for (label, nai) in [
+            ("unhelpful", &mut unhelpful as &mut dyn CandidateRetrieval),
+            ("flat", &mut flat),
+            ("flat, no tiers", &mut flat_no_tiers),
+        ] {
+            let mut got = Vec::new();
+            nai.candidates(&view, &query, &mut got);
+            assert!(
+                want.iter().all(|w| got.contains(w)),
+                "{label}, query {qn}: an exact top-k id is missing"
+            );
+        }
+    }
+    let (u, f, n) = (unhelpful.stats(), flat.stats(), flat_no_tiers.stats());
+    eprintln!("unhelpful {u:?}\nflat {f:?}\nflat, no tiers {n:?}");
+    assert_eq!(
+        u.tier_certified, u.tier_proofs,
+        "the unhelpful index certifies only by proof"
+    );
+    assert_eq!(u.certified, u.tier_proofs);
+    assert!(u.tier_proofs >= 180, "tier proofs on most queries: {u:?}");
+    assert!(u.searches <= 2 * u.queries, "the proofs need no widening: {u:?}");
+    assert_eq!(n.tier_certified, 0);
+    assert!(n.fallbacks >= 100, "without tiers most queries fall back: {n:?}");
+    assert!(
+        f.fallbacks * 10 <= n.fallbacks,
+        "tiers remove most fallbacks: {f:?} against {n:?}"
+    );
+}

@@ -341,14 +341,17 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     );
     let _ = writeln!(
         s,
-        "| \\|A\\| | arm | p50 µs | p99 µs | q/s 1 thr | q/s all | recall@k | agree | self-reach | certified | fallback | build s | inserts/s | p99 µs under inserts | B/assoc (anch+emb+graph+meta) | fits in 20 GiB |"
+        "| \\|A\\| | arm | p50 µs | p99 µs | q/s 1 thr | q/s all | recall@k | agree | self-reach | certified | tier proofs | fallback | build s | inserts/s | p99 µs under inserts | B/assoc (anch+emb+graph+meta) | fits in 20 GiB |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for x in &r.rows {
         let b = x.bytes;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} ({}+{}+{}+{}) | {} |",
+            "| {} | {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} ({}+{}+{}+{}) | {} |",
             x.size,
             x.arm,
             fmt(Some(x.p50_us)),
@@ -359,6 +362,7 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
             x.agreement,
             x.self_reach,
             x.certified,
+            x.tier_proofs,
             x.fallbacks,
             fmt(Some(x.build_s)),
             fmt(Some(x.insert_per_s)),
@@ -372,7 +376,7 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
         );
     }
     for (a, why) in &r.unavailable {
-        let _ = writeln!(s, "| all | {a} | not available: {why} |||||||||||||||");
+        let _ = writeln!(s, "| all | {a} | not available: {why} ||||||||||||||||");
     }
     let _ = writeln!(
         s,

@@ -13,7 +13,7 @@ use std::time::Instant;
 use serde::Serialize;
 use xmmm_core::world::NoTutor;
 use xmmm_core::{Agent, Planes};
-use xmmm_planes::{HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+use xmmm_planes::{HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, UsearchParams};
 
 use super::data::{ExperienceModel, Recording};
 use super::machine::rss_bytes;
@@ -32,7 +32,7 @@ pub struct LoopConfig {
     pub sizes: Vec<usize>,
     /// Timed cycles per size and agent.
     pub cycles: usize,
-    /// HNSW parameters of the hybrid's NAI.
+    /// Graph parameters of the hybrid's NAI (M, ef at construction and at search).
     #[serde(skip)]
     pub hnsw: HnswParams,
     /// Seed.
@@ -77,12 +77,17 @@ pub struct LoopRow {
     pub rss_mb: f64,
 }
 
-/// The hybrid agent's planes, and their names.
+/// The hybrid agent's planes, and their names: the planes a scenario with `retrieval = "nai"`,
+/// `gut_feel = "nga"` and `threading = "nta"` gets by default (the NAI on USearch f16 with the
+/// graph parameters `hnsw`, room reserved for `capacity` associations).
 pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
-    let nai = Nai::hnsw(NaiConfig {
-        hnsw: HnswParams {
+    let nai = Nai::usearch(NaiConfig {
+        usearch: UsearchParams {
+            connectivity: hnsw.max_connections,
+            expansion_add: hnsw.ef_construction,
+            expansion_search: hnsw.ef_search,
             capacity: capacity.max(1),
-            ..hnsw
+            ..UsearchParams::default()
         },
         ..NaiConfig::default()
     });
@@ -92,7 +97,7 @@ pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
             gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
             threading: Some(Box::new(Nta::hnsw(NtaConfig::default()))),
         },
-        "nai-hnsw + nga + nta".into(),
+        "nai-usearch + nga + nta".into(),
     )
 }
 

@@ -31,10 +31,13 @@ pub mod stats;
 /// against the serial sum; `RetrievalReport::threading`: latency and associations scored per
 /// second against the serial step).
 pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str)>) {
-    let have = vec!["serial", "exact-scan", "nai-flat", "nai-hnsw", "nai-usearch"];
-    let missing = vec![(
+    let have = vec![
+        "serial",
+        "exact-scan",
+        "nai-flat",
+        "nai-hnsw",
+        "nai-usearch",
         "nai-trained",
-        "TrainedNai exists in xmmm-planes but is not wired into this benchmark yet",
-    )];
-    (have, missing)
+    ];
+    (have, Vec::new())
 }

@@ -10,6 +10,8 @@
 //! - `nai-flat`: the NAI over the exact flat index (its certificates are proofs).
 //! - `nai-hnsw`: the NAI over `hnsw_rs`.
 //! - `nai-usearch`: the NAI over USearch (f16 storage).
+//! - `nai-trained`: the trained-encoder NAI (`nai_backend = "trained"`: mixed codes on
+//!   USearch f16, one synchronous training round at the first sync).
 //!
 //! Per size × arm: per-query latency p50/p99 and queries/s on one thread; queries/s on all
 //! cores where the arm can be shared across threads; tie-aware recall@k of the arm's
@@ -34,7 +36,8 @@ use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
-    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, UsearchIndex, UsearchParams, VectorIndex,
+    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, TrainedNai, UsearchIndex, UsearchParams,
+    VectorIndex,
 };
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
@@ -103,7 +106,14 @@ impl Default for RetrievalConfig {
 }
 
 /// The retrieval arms this build has.
-pub const ARMS: [&str; 5] = ["exact-scan", "serial", "nai-flat", "nai-hnsw", "nai-usearch"];
+pub const ARMS: [&str; 6] = [
+    "exact-scan",
+    "serial",
+    "nai-flat",
+    "nai-hnsw",
+    "nai-usearch",
+    "nai-trained",
+];
 
 /// Bytes per association, per part.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -154,6 +164,8 @@ pub struct ArmRow {
     pub certified: f64,
     /// Fraction of queries that fell back to the exact scan.
     pub fallbacks: f64,
+    /// Fraction of queries certified by an IF-tier proof (independent of the index's recall).
+    pub tier_proofs: f64,
     /// Build (first sync) seconds.
     pub build_s: f64,
     /// Associations inserted per second (database insert + the arm's sync), queries interleaved.
@@ -451,8 +463,10 @@ pub struct RetrievalReport {
 /// Bytes per association of the database's non-anchor columns (from their types).
 pub fn metadata_bytes(db: &AssociationDb) -> f64 {
     // impact f32, written period u32, CS f32, cycle u64, created u64, action u8, prime drive
-    // u8, autonomic f32, modifiable bool, origin (1 byte), emotions 2·N f32.
-    (4 + 4 + 4 + 8 + 8 + 1 + 1 + 4 + 1 + 1 + 2 * db.drive_count() * 4) as f64
+    // u8, autonomic f32, modifiable bool, origin (1 byte), emotions 2·N f32; and the IF tiers
+    // as held (ids, positions, the copied anchors of the top tiers).
+    let tiers = db.impact_tiers().bytes() as f64 / db.len().max(1) as f64;
+    (4 + 4 + 4 + 8 + 8 + 1 + 1 + 4 + 1 + 1 + 2 * db.drive_count() * 4) as f64 + tiers
 }
 
 /// The exact top-k by IF · sim (clipped) under the query's filters, by a streaming scan of
@@ -549,7 +563,7 @@ pub struct Arm {
     /// The retrieval.
     pub retrieval: Box<dyn CandidateRetrieval + Send>,
     /// The NAI's counters, if it is one.
-    pub counters: Option<std::sync::Arc<NaiCounters>>,
+    pub counters: Option<CountsFn>,
     /// Whether it syncs an index (timed as the build).
     sync: Option<SyncFn>,
     /// Bytes per association of the vectors it copies (given its width).
@@ -567,17 +581,90 @@ impl<T: CandidateRetrieval + Send> CandidateRetrieval for Shared<T> {
     }
 }
 
+/// What the benchmark reads from an NAI's counters (either kind), a snapshot.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ArmCounts {
+    /// `candidates` calls.
+    pub queries: u64,
+    /// … certified.
+    pub certified: u64,
+    /// … answered by the exact scan.
+    pub fallbacks: u64,
+    /// … certified by an IF-tier proof.
+    pub tier_proofs: u64,
+    /// `nearest` calls answered by the exact scan.
+    pub nearest_fallbacks: u64,
+}
+
+/// Reads an arm's counters.
+pub type CountsFn = Box<dyn Fn() -> ArmCounts + Send>;
+
+/// [`ArmCounts`] from either NAI's stats (`NaiStats`, `TrainedStats`: same field names).
+macro_rules! arm_counts {
+    ($s:expr) => {{
+        let s = $s;
+        ArmCounts {
+            queries: s.queries,
+            certified: s.certified,
+            fallbacks: s.fallbacks,
+            tier_proofs: s.tier_proofs,
+            nearest_fallbacks: s.nearest_fallbacks,
+        }
+    }};
+}
+
+fn nai_counts(c: std::sync::Arc<NaiCounters>) -> CountsFn {
+    Box::new(move || arm_counts!(c.get()))
+}
+
 fn nai_arm<I: VectorIndex + Send + Sync + 'static>(name: &str, nai: Nai<I>, emb: fn(&AssociationDb) -> f64) -> Arm {
-    let counters = Some(nai.stats_handle());
-    let shared = std::sync::Arc::new(std::sync::Mutex::new(nai));
+    let counters = nai_counts(nai.stats_handle());
+    shared_arm(name, nai, Nai::sync, counters, emb)
+}
+
+/// The trained-encoder NAI as a scenario with `nai_backend = "trained"` builds it (mixed codes,
+/// m = 0.05, on USearch f16; rounds synchronous, so the first sync trains one round on the
+/// whole database and indexes its codes).
+fn trained_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Arm {
+    let p = UsearchParams {
+        connectivity: cfg.hnsw.max_connections,
+        expansion_add: cfg.hnsw.ef_construction,
+        expansion_search: cfg.hnsw.ef_search,
+        capacity: capacity.max(1),
+        ..UsearchParams::default()
+    };
+    let config = crate::planes::NaiSection::default().trained();
+    let nai = TrainedNai::new(
+        config,
+        std::sync::Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("usearch index: {e}"))),
+    );
+    let handle = nai.stats_handle();
+    let counters: CountsFn = Box::new(move || arm_counts!(*handle.lock().unwrap_or_else(|e| e.into_inner())));
+    // The mixed code [a, √m·e] (+ the MIPS coordinate) in f16, and the mirror of the anchors
+    // the rounds train on.
+    let emb = |db: &AssociationDb| {
+        ((db.width() + crate::planes::NaiSection::default().trained().dim + 1) * 2 + db.width() * 4) as f64
+    };
+    shared_arm(name, nai, TrainedNai::sync, counters, emb)
+}
+
+/// An arm around a plane that the benchmark syncs (timed as the build) and queries.
+fn shared_arm<T: CandidateRetrieval + Send + 'static>(
+    name: &str,
+    plane: T,
+    sync: fn(&mut T, &AssociationView<'_>),
+    counters: CountsFn,
+    emb: fn(&AssociationDb) -> f64,
+) -> Arm {
+    let shared = std::sync::Arc::new(std::sync::Mutex::new(plane));
     let s2 = std::sync::Arc::clone(&shared);
     Arm {
         name: name.into(),
         retrieval: Box::new(Shared(shared)),
-        counters,
+        counters: Some(counters),
         sync: Some(Box::new(move |v| {
             if let Ok(mut g) = s2.lock() {
-                g.sync(v);
+                sync(&mut g, v);
             }
         })),
         embedding_bytes: emb,
@@ -615,6 +702,7 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
         "nai-hnsw" => Some(nai_arm(name, Nai::hnsw(nai_cfg), |db| ((db.width() + 1) * 4) as f64)),
         // USearch with f16 storage (the default) of the augmented vector.
         "nai-usearch" => Some(nai_arm(name, Nai::usearch(nai_cfg), |db| ((db.width() + 1) * 2) as f64)),
+        "nai-trained" => Some(trained_arm(name, cfg, capacity)),
         _ => None,
     }
 }
@@ -668,7 +756,7 @@ pub fn measure_arm(
     let build_s = t.elapsed().as_secs_f64();
     let grown = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
     pb.finish_and_clear();
-    let stats0 = arm.counters.as_ref().map(|c| c.get());
+    let stats0 = arm.counters.as_ref().map(|c| c());
     // Queries.
     let pb = bar(
         cfg.progress,
@@ -691,16 +779,17 @@ pub fn measure_arm(
     }
     pb.finish_and_clear();
     let m = queries.len().max(1) as f64;
-    let (certified, fallbacks) = match (&arm.counters, stats0) {
+    let (certified, fallbacks, tier_proofs) = match (&arm.counters, stats0) {
         (Some(c), Some(s0)) => {
-            let s = c.get();
+            let s = c();
             let qn = (s.queries - s0.queries).max(1) as f64;
             (
                 (s.certified - s0.certified) as f64 / qn,
                 (s.fallbacks - s0.fallbacks) as f64 / qn,
+                (s.tier_proofs - s0.tier_proofs) as f64 / qn,
             )
         }
-        _ => (1.0, 0.0),
+        _ => (1.0, 0.0, 0.0),
     };
     // All cores: arms that are plain functions of the view can run one instance per thread.
     let qps_all = match arm.name.as_str() {
@@ -743,13 +832,13 @@ pub fn measure_arm(
         let (pd, act) = (db.prime_drive(id), db.action(id) as u8);
         let floor = 0.98 * dot(a, a);
         let want = xmmm_core::seams::exact_nearest(&view, a, pd, act, floor).map(|w| dot(a, db.anchor(w)));
-        let before = arm.counters.as_ref().map(|c| c.get().fallbacks);
+        let before = arm.counters.as_ref().map(|c| c().nearest_fallbacks);
         let got = arm
             .retrieval
             .nearest(&view, a, pd, act, floor)
             .map(|g| dot(a, db.anchor(g)));
         let fell_back = match (&arm.counters, before) {
-            (Some(c), Some(b)) => c.get().fallbacks > b,
+            (Some(c), Some(b)) => c().nearest_fallbacks > b,
             _ => false,
         };
         let found = match (got, want) {
@@ -809,6 +898,7 @@ pub fn measure_arm(
         },
         certified,
         fallbacks,
+        tier_proofs,
         build_s,
         insert_per_s: cfg.inserts as f64 / insert_s.max(1e-12),
         insert_query_p99_us: percentile(&qlat, 0.99),
