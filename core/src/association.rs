@@ -376,7 +376,7 @@ impl AssociationDb {
         self.impact[i] = v;
         self.written_period[i] = period;
         self.impact_bound = self.impact_bound.max(v);
-        let w = self.sensory_width + self.drive_count;
+        let w = self.width();
         self.tiers
             .set(id.0, self.prime_drive[i], v, &self.anchors[i * w..(i + 1) * w]);
         v

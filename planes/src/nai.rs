@@ -653,6 +653,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
         let bound = view.db().impact_bound();
         let mut fetch = self.first_fetch(query.k.max(1));
         let mut scores: Vec<f32> = Vec::new();
+        let mut tier_tried = false;
         loop {
             let found = self.search(view, query.anchor, fetch, query.prime_drive);
             scores.clear();
@@ -664,16 +665,23 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                 self.counters.bump(CERTIFIED);
                 return;
             }
-            let budget = (found.largest as f32 * self.config.tier_scan) as usize;
-            if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, found.unseen, budget, out) {
-                self.counters.bump(CERTIFIED);
-                self.counters.bump(TIER_CERTIFIED);
-                if proof {
-                    self.counters.bump(TIER_PROOFS);
+            let last = fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY;
+            // The tiers are read after the first search and, if that failed, once more before
+            // falling back (a failed read can cost up to the budget; widening rarely changes it).
+            if !tier_tried || last {
+                tier_tried = true;
+                let budget = (found.largest as f32 * self.config.tier_scan) as usize;
+                if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, found.unseen, budget, out)
+                {
+                    self.counters.bump(CERTIFIED);
+                    self.counters.bump(TIER_CERTIFIED);
+                    if proof {
+                        self.counters.bump(TIER_PROOFS);
+                    }
+                    return;
                 }
-                return;
             }
-            if fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY {
+            if last {
                 if self.config.exact_fallback {
                     out.truncate(before);
                     self.counters.bump(FALLBACKS);

@@ -705,6 +705,7 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
         let bound = view.db().impact_bound();
         let mut fetch = (self.config.over_fetch * k).max(self.config.initial_fetch).max(1);
         let mut scores: Vec<f32> = Vec::new();
+        let mut tier_tried = false;
         loop {
             let (unseen, largest) = self.search(view, query.anchor, query.prime_drive, fetch);
             scores.clear();
@@ -714,17 +715,21 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
                 self.bump(|s| s.certified += 1);
                 break;
             }
-            let budget = (largest as f32 * self.config.tier_scan) as usize;
-            if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, unseen, budget, out) {
-                self.bump(|s| {
-                    s.certified += 1;
-                    s.tier_certified += 1;
-                    s.tier_proofs += u64::from(proof);
-                });
-                break;
-            }
             let can_widen =
                 unseen.is_finite() && self.config.mix.is_some() && fetch < self.config.max_fetch && fetch < largest;
+            // As in `crate::Nai`: the tiers after the first search and once more at the end.
+            if !tier_tried || !can_widen {
+                tier_tried = true;
+                let budget = (largest as f32 * self.config.tier_scan) as usize;
+                if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, unseen, budget, out) {
+                    self.bump(|s| {
+                        s.certified += 1;
+                        s.tier_certified += 1;
+                        s.tier_proofs += u64::from(proof);
+                    });
+                    break;
+                }
+            }
             if can_widen {
                 out.truncate(before);
                 fetch = (fetch * 2).min(self.config.max_fetch);
