@@ -792,22 +792,6 @@ impl ImpactTiers {
         self.tier.len() * 5 + ids * 4 + rows * 4
     }
 
-    /// Ids of prime drive `pd` whose written IF exceeds θ_t (tiers 0..=t), highest tier first.
-    pub fn above(&self, pd: u8, t: usize) -> impl Iterator<Item = AssociationId> + '_ {
-        let lists = self
-            .lists
-            .get(pd as usize)
-            .map_or(&[][..], |l| &l[..=t.min(Self::COUNT - 1)]);
-        lists.iter().flatten().map(|&i| AssociationId(i))
-    }
-
-    /// How many ids [`Self::above`] yields.
-    pub fn count_above(&self, pd: u8, t: usize) -> usize {
-        self.lists
-            .get(pd as usize)
-            .map_or(0, |l| l[..=t.min(Self::COUNT - 1)].iter().map(Vec::len).sum())
-    }
-
     /// Append `id` (with its anchor, for a copied tier) to tier `t` of prime drive `pd`;
     /// returns its position.
     fn add(&mut self, pd: u8, t: u8, id: u32, anchor: &[f32]) -> u32 {
@@ -1041,7 +1025,7 @@ mod tests {
         let mut listed = 0;
         for pd in 0..3u8 {
             for t in 0..ImpactTiers::COUNT {
-                let mut got: Vec<u32> = tiers.above(pd, t).map(|i| i.0).collect();
+                let mut got: Vec<u32> = (0..=t).flat_map(|u| tiers.members(pd, u).iter().copied()).collect();
                 got.sort_unstable();
                 let want: Vec<u32> = (0..db.len() as u32)
                     .filter(|&j| {
@@ -1050,7 +1034,6 @@ mod tests {
                     })
                     .collect();
                 assert_eq!(got, want, "prime drive {pd}, tier {t}");
-                assert_eq!(tiers.count_above(pd, t), want.len());
                 if let Some(rows) = tiers.member_anchors(pd, t) {
                     let ids = tiers.members(pd, t);
                     assert_eq!(rows.len(), ids.len() * db.width());

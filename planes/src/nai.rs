@@ -315,9 +315,7 @@ pub(crate) fn tier_certificate(
     } else {
         1.0
     };
-    // Found ids by (tier, id): a member of tier t can only repeat a found id of tier t, and
-    // few found ids share a high tier.
-    let mut seen: Vec<(u8, u32)> = found.iter().map(|f| (tiers.tier(AssociationId(f.0)), f.0)).collect();
+    let mut seen: Vec<u32> = found.iter().map(|f| f.0).collect();
     seen.sort_unstable();
     let (mut read, mut conditional) = (0, false);
     let mut kth = kth_best(scores, k);
@@ -331,15 +329,10 @@ pub(crate) fn tier_certificate(
         // the k-th score already held is not a top-k candidate, and its IF and CS are not read.
         let ceiling = if t == 0 { 1.0 } else { ImpactTiers::threshold(t - 1) };
         let w = db.width();
-        let seen = {
-            let lo = seen.partition_point(|x| x.0 < t as u8);
-            let hi = seen.partition_point(|x| x.0 <= t as u8);
-            &seen[lo..hi]
-        };
         for &pd in &drives {
             let rows = tiers.member_anchors(pd, t);
             for (m, &j) in tiers.members(pd, t).iter().enumerate() {
-                if seen.binary_search(&(t as u8, j)).is_ok() {
+                if seen.binary_search(&j).is_ok() {
                     continue;
                 }
                 let a = AssociationId(j);
