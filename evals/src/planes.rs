@@ -21,7 +21,8 @@
 //! [planes.nta]             # NtaConfig
 //! threads = 100
 //! per_thread = 10
-//! backend = "hnsw"         # "hnsw" | "flat"
+//! backend = "usearch"      # "usearch" | "hnsw" | "flat"
+//! storage = "f32"          # "f32" | "f16" (USearch; `[planes.nai]` has its own, default f16)
 //! ```
 //!
 //! A value outside the allowed set is an error naming the key and the allowed values; the
@@ -33,7 +34,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use xmmm_core::agent::Planes;
 use xmmm_core::seams::{CandidateRetrieval, GutFeel, Threading};
 use xmmm_planes::{
-    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, TrainedConfig, TrainedNai, UsearchIndex,
+    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, Storage, TrainedConfig, TrainedNai, UsearchIndex,
     UsearchParams,
 };
 
@@ -147,11 +148,34 @@ choice!(
 
 choice!(
     /// The NTA's index backend.
-    NtaBackend, "planes.nta.backend", default Hnsw, {
+    NtaBackend, "planes.nta.backend", default Usearch, {
         /// `hnsw_rs`.
         Hnsw = "hnsw",
+        /// USearch (f16 storage).
+        Usearch = "usearch",
         /// The exact flat index.
         Flat = "flat",
+    }
+);
+
+choice!(
+    /// The vector storage of the NAI's USearch index (`xmmm_planes::Storage`; also the trained
+    /// NAI's).
+    NaiStorage, "planes.nai.storage", default F16, {
+        /// Half precision.
+        F16 = "f16",
+        /// Single precision.
+        F32 = "f32",
+    }
+);
+
+choice!(
+    /// The vector storage of the NTA's USearch index (`xmmm_planes::Storage`).
+    NtaStorage, "planes.nta.storage", default F32, {
+        /// Half precision.
+        F16 = "f16",
+        /// Single precision.
+        F32 = "f32",
     }
 );
 
@@ -179,6 +203,8 @@ pub struct NaiSection {
     pub ef_construction: usize,
     /// HNSW ef at search.
     pub ef_search: usize,
+    /// USearch vector storage.
+    pub storage: NaiStorage,
 }
 
 impl Default for NaiSection {
@@ -195,6 +221,7 @@ impl Default for NaiSection {
             max_connections: h.max_connections,
             ef_construction: h.ef_construction,
             ef_search: h.ef_search,
+            storage: NaiStorage::default(),
         }
     }
 }
@@ -230,6 +257,10 @@ impl NaiSection {
             connectivity: self.max_connections,
             expansion_add: self.ef_construction,
             expansion_search: self.ef_search,
+            storage: match self.storage {
+                NaiStorage::F16 => Storage::F16,
+                NaiStorage::F32 => Storage::F32,
+            },
             ..UsearchParams::default()
         }
     }
@@ -320,8 +351,11 @@ pub struct NtaSection {
     pub segment_cap: usize,
     /// The index backend.
     pub backend: NtaBackend,
-    /// HNSW ef at search (the NTA's own index; M and ef_construction from `[planes.nai]`).
+    /// ef at search of the NTA's own index (either backend; M and ef_construction from
+    /// `[planes.nai]`).
     pub ef_search: usize,
+    /// USearch vector storage of the NTA's own index.
+    pub storage: NtaStorage,
 }
 
 impl Default for NtaSection {
@@ -333,8 +367,9 @@ impl Default for NtaSection {
             keep: c.keep,
             recency_cycles: c.recency_cycles,
             segment_cap: c.segment_cap,
-            backend: NtaBackend::Hnsw,
+            backend: NtaBackend::default(),
             ef_search: c.hnsw.ef_search,
+            storage: NtaStorage::default(),
         }
     }
 }
@@ -419,6 +454,14 @@ impl PlanesSection {
                 ef_search: self.nta.ef_search,
                 ..self.nai.hnsw()
             },
+            usearch: UsearchParams {
+                expansion_search: self.nta.ef_search,
+                storage: match self.nta.storage {
+                    NtaStorage::F16 => Storage::F16,
+                    NtaStorage::F32 => Storage::F32,
+                },
+                ..self.nai.usearch()
+            },
         }
     }
 
@@ -461,6 +504,7 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
         ThreadingArm::Serial => None,
         ThreadingArm::Nta => Some(match section.nta.backend {
             NtaBackend::Hnsw => Box::new(Nta::hnsw(section.nta_config())) as Box<dyn Threading + Send>,
+            NtaBackend::Usearch => Box::new(Nta::usearch(section.nta_config())),
             NtaBackend::Flat => Box::new(Nta::flat(section.nta_config())),
         }),
     };

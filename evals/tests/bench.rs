@@ -130,27 +130,27 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
     assert_eq!(
         report.unavailable.len() + ARMS.len() + 2,
-        8,
-        "every arm the issue names is accounted for (the NGA and the NTA in their own tables)"
+        9,
+        "every arm the issue names (USearch with both storages) is accounted for (the NGA and the NTA in their own tables)"
     );
-    // The threading table: serial step and NTA per size up to `ann_max`; the serial step scores
-    // every row of the query's prime drive, and the NTA runs its K threads.
-    assert_eq!(report.threading.len(), 2 * cfg.sizes.len());
-    for (pair, &n) in report.threading.chunks(2).zip(&cfg.sizes) {
-        let [serial, nta] = pair else { unreachable!() };
-        assert_eq!(
-            (serial.arm.as_str(), nta.arm.as_str(), serial.size, nta.size),
-            ("serial step", "nta", n, n)
-        );
+    // The threading table: the serial step and the NTA on each backend per size up to
+    // `ann_max`; the serial step scores every row of the query's prime drive, and each NTA runs
+    // its K threads.
+    assert_eq!(report.threading.len(), 3 * cfg.sizes.len());
+    for (group, &n) in report.threading.chunks(3).zip(&cfg.sizes) {
+        let [serial, ntas @ ..] = group else { unreachable!() };
+        assert_eq!((serial.arm.as_str(), serial.size), ("serial step", n));
         assert_eq!(serial.queries_per_call, 1.0);
         assert!(
             serial.explored_per_call > 0.0 && serial.explored_per_call <= n as f64,
             "{serial:?}"
         );
-        assert_eq!(nta.threads, 100);
-        assert!(nta.queries_per_call >= 1.0 && nta.queries_per_call <= 100.0, "{nta:?}");
-        assert!(nta.explored_per_call >= 1.0 && nta.build_s > 0.0, "{nta:?}");
-        for r in pair {
+        for (nta, arm) in ntas.iter().zip(["nta-hnsw", "nta-usearch"]) {
+            assert_eq!((nta.arm.as_str(), nta.size, nta.threads), (arm, n, 100));
+            assert!(nta.queries_per_call >= 1.0 && nta.queries_per_call <= 100.0, "{nta:?}");
+            assert!(nta.explored_per_call >= 1.0 && nta.build_s > 0.0, "{nta:?}");
+        }
+        for r in group {
             assert!(
                 r.p50_ms.is_finite() && r.p99_ms >= r.p50_ms && r.explored_per_s > 0.0,
                 "{r:?}"

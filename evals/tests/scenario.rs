@@ -173,6 +173,8 @@ fn hybrid_planes_scenario_runs_and_resolves() {
         "threads = 12",
         "[planes.nai]",
         "ef_search = ",
+        "storage = \"f16\"",
+        "storage = \"f32\"",
     ] {
         assert!(written.contains(key), "resolved scenario lacks {key}:\n{written}");
     }
@@ -199,6 +201,14 @@ fn bad_planes_value_names_the_key() {
     let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
     assert!(
         msg.contains("planes.nai_backend") && msg.contains("\"hnsw\", \"flat\""),
+        "{msg}"
+    );
+    let text = "world = \"troopy\"\ncycles = 10\n[planes.nta]\nbackend = \"usearch\"\nstorage = \"i8\"\n";
+    let err = Scenario::from_toml_str(text, "p.toml").unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, EvalError::Scenario { line: 5, .. }), "{msg}");
+    assert!(
+        msg.contains("planes.nta.storage") && msg.contains("\"f16\", \"f32\"") && msg.contains("i8"),
         "{msg}"
     );
     let text = "world = \"troopy\"\ncycles = 10\n[planes.nta]\nper_thread = 4\nthreads = 0\n";

@@ -51,6 +51,7 @@ use xmmm_core::association::{AssociationDb, AssociationId, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery, Threading};
 
 use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex, top_k};
+use crate::usearch_index::{Storage, UsearchIndex, UsearchParams};
 
 /// NTA parameters.
 #[derive(Debug, Clone, Copy)]
@@ -67,6 +68,8 @@ pub struct NtaConfig {
     pub segment_cap: usize,
     /// HNSW parameters (for [`Nta::hnsw`]).
     pub hnsw: HnswParams,
+    /// USearch parameters (for [`Nta::usearch`]; f32 storage by default).
+    pub usearch: UsearchParams,
 }
 
 impl Default for NtaConfig {
@@ -81,6 +84,13 @@ impl Default for NtaConfig {
             hnsw: HnswParams {
                 ef_search: 32,
                 ..HnswParams::default()
+            },
+            // f32: on recorded experience f16 rounding halves a small beam's recall (at 10⁵,
+            // ef = 32: 0.65 against 0.94; docs/benchmarks.md), and a thread has no certificate.
+            usearch: UsearchParams {
+                expansion_search: 32,
+                storage: Storage::F32,
+                ..UsearchParams::default()
             },
         }
     }
@@ -149,6 +159,18 @@ impl Nta<HnswIndex> {
     pub fn hnsw(config: NtaConfig) -> Self {
         let p = config.hnsw;
         Self::with_index(config, Arc::new(move |d| HnswIndex::new(d, p)))
+    }
+}
+
+impl Nta<UsearchIndex> {
+    /// An NTA on USearch (with `config.usearch`: f32 storage by default). Panics if USearch cannot create an index
+    /// (it fails only on allocation).
+    pub fn usearch(config: NtaConfig) -> Self {
+        let p = config.usearch;
+        Self::with_index(
+            config,
+            Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
+        )
     }
 }
 

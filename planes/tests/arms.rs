@@ -1,6 +1,6 @@
 //! One test body, run for every retrieval arm (STYLE "a simple reference path beside every
-//! fast path"): the serial reference, the NAI on each backend (flat, HNSW), the NGA, the NTA,
-//! and the NAI with the NTA. For each arm:
+//! fast path"): the serial reference, the NAI on each backend (flat, HNSW, USearch), the NGA,
+//! the NTA on each approximate backend (HNSW, USearch), and the NAI with the NTA. For each arm:
 //!
 //! 1. **Decision agreement** at default settings: a serial agent and an agent with the arm's
 //!    planes see the same percepts of the core's scripted corridor world (driven by the serial
@@ -9,7 +9,7 @@
 //!    source.
 //! 2. At |A| = 10⁴ and 10⁵ (clustered synthetic databases): the arm's own quality measure
 //!    against the exact reference — recall@10 of the exact top-10 (NAI: candidates; NTA: the
-//!    NTA on HNSW against the same NTA on the exact flat index), the decision agreement
+//!    approximate NTA against the same NTA on the exact flat index), the decision agreement
 //!    (the exact best candidate returned), self-reachability (an association is found by its
 //!    own anchor), and for the NGA the GF error against the serial S-match sum.
 //!
@@ -24,15 +24,17 @@ use xmmm_core::agent::Planes;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::synth::{Synth, SynthSpec};
-use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, VectorIndex};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Arm {
     Serial,
     NaiFlat,
     NaiHnsw,
+    NaiUsearch,
     Nga,
     Nta,
+    NtaUsearch,
     NaiHnswNta,
 }
 
@@ -48,12 +50,20 @@ fn planes(arm: Arm) -> Planes {
             retrieval: Some(nai_hnsw()),
             ..Planes::default()
         },
+        Arm::NaiUsearch => Planes {
+            retrieval: Some(Box::new(Nai::usearch(NaiConfig::default()))),
+            ..Planes::default()
+        },
         Arm::Nga => Planes {
             gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
             ..Planes::default()
         },
         Arm::Nta => Planes {
             threading: Some(Box::new(Nta::hnsw(NtaConfig::default()))),
+            ..Planes::default()
+        },
+        Arm::NtaUsearch => Planes {
+            threading: Some(Box::new(Nta::usearch(NtaConfig::default()))),
             ..Planes::default()
         },
         Arm::NaiHnswNta => Planes {
@@ -141,10 +151,11 @@ fn synthetic(arm: Arm, n: usize, queries: usize) -> Quality {
     let probes: Vec<u32> = (0..200).map(|i| ((i * 7919 + 13) % n) as u32).collect();
     let mut quality = Quality::default();
     match arm {
-        Arm::Serial | Arm::NaiFlat | Arm::NaiHnsw => {
+        Arm::Serial | Arm::NaiFlat | Arm::NaiHnsw | Arm::NaiUsearch => {
             let mut plane: Box<dyn CandidateRetrieval> = match arm {
                 Arm::Serial => Box::new(SerialScan::new()),
                 Arm::NaiFlat => Box::new(Nai::flat(NaiConfig::default())),
+                Arm::NaiUsearch => Box::new(Nai::usearch(NaiConfig::default())),
                 _ => Box::new(Nai::hnsw(NaiConfig::default())),
             };
             let (mut hit, mut total, mut agree) = (0usize, 0usize, 0usize);
@@ -189,40 +200,56 @@ fn synthetic(arm: Arm, n: usize, queries: usize) -> Quality {
             quality.self_reach = 1.0;
         }
         Arm::Nta | Arm::NaiHnswNta => {
-            let config = NtaConfig::default();
-            let mut approx = Nta::hnsw(config);
-            let mut exact = Nta::flat(config);
-            let (mut hit, mut total, mut agree) = (0usize, 0usize, 0usize);
-            let nq = if n > 50_000 { 15 } else { 40 };
-            for (i, a) in anchors.iter().take(nq).enumerate() {
-                let q = ContextQuery {
-                    anchor: a,
-                    prime_drive: Some((i % 4) as u8),
-                    cs_scale: 0.5,
-                    min_impact: 0.05,
-                    k: 10,
-                };
-                // The seeds: the Threading Cache a directed query would leave (its exact top-10).
-                let mut seeds = Vec::new();
-                serial.candidates(&view, &q, &mut seeds);
-                let (mut want, mut got) = (Vec::new(), Vec::new());
-                exact.thread(&view, &seeds, &q, &mut want);
-                approx.thread(&view, &seeds, &q, &mut got);
-                total += want.len();
-                hit += want.iter().filter(|x| got.contains(x)).count();
-                agree += usize::from(exact_best(&view, &q, &want) == exact_best(&view, &q, &got));
-            }
-            quality.recall = hit as f64 / total.max(1) as f64;
-            quality.agreement = agree as f64 / nq as f64;
-            let mut reach = 0;
-            for &j in &probes {
-                let id = AssociationId(j);
-                let found = approx.similar(&db, db.anchor(id), Some(db.prime_drive(id)), 10);
-                reach += usize::from(found.iter().any(|f| f.0 == j || same_anchor(&db, f.0, j)));
-            }
-            quality.self_reach = reach as f64 / probes.len() as f64;
+            quality = nta_quality(Nta::hnsw(NtaConfig::default()), &db, &view, &anchors, &probes, n);
+        }
+        Arm::NtaUsearch => {
+            quality = nta_quality(Nta::usearch(NtaConfig::default()), &db, &view, &anchors, &probes, n);
         }
     }
+    quality
+}
+
+/// The NTA's synthetic quality: its threads against the same NTA on the exact flat index.
+fn nta_quality<I: VectorIndex + Send + Sync>(
+    mut approx: Nta<I>,
+    db: &AssociationDb,
+    view: &AssociationView<'_>,
+    anchors: &[Vec<f32>],
+    probes: &[u32],
+    n: usize,
+) -> Quality {
+    let mut serial = SerialScan::new();
+    let mut quality = Quality::default();
+    let mut exact = Nta::flat(*approx.config());
+    let (mut hit, mut total, mut agree) = (0usize, 0usize, 0usize);
+    let nq = if n > 50_000 { 15 } else { 40 };
+    for (i, a) in anchors.iter().take(nq).enumerate() {
+        let q = ContextQuery {
+            anchor: a,
+            prime_drive: Some((i % 4) as u8),
+            cs_scale: 0.5,
+            min_impact: 0.05,
+            k: 10,
+        };
+        // The seeds: the Threading Cache a directed query would leave (its exact top-10).
+        let mut seeds = Vec::new();
+        serial.candidates(view, &q, &mut seeds);
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        exact.thread(view, &seeds, &q, &mut want);
+        approx.thread(view, &seeds, &q, &mut got);
+        total += want.len();
+        hit += want.iter().filter(|x| got.contains(x)).count();
+        agree += usize::from(exact_best(view, &q, &want) == exact_best(view, &q, &got));
+    }
+    quality.recall = hit as f64 / total.max(1) as f64;
+    quality.agreement = agree as f64 / nq as f64;
+    let mut reach = 0;
+    for &j in probes {
+        let id = AssociationId(j);
+        let found = approx.similar(db, db.anchor(id), Some(db.prime_drive(id)), 10);
+        reach += usize::from(found.iter().any(|f| f.0 == j || same_anchor(db, f.0, j)));
+    }
+    quality.self_reach = reach as f64 / probes.len() as f64;
     quality
 }
 
@@ -296,6 +323,16 @@ fn arm_nga() {
 #[test]
 fn arm_nta() {
     check(Arm::Nta);
+}
+
+#[test]
+fn arm_nai_usearch() {
+    check(Arm::NaiUsearch);
+}
+
+#[test]
+fn arm_nta_usearch() {
+    check(Arm::NtaUsearch);
 }
 
 #[test]

@@ -420,7 +420,7 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     if !r.threading.is_empty() {
         let _ = writeln!(
             s,
-            "\nThreading from each query's exact top {} (the Threading Cache): the serial step (one association, an exact scan from the first seed) and the NTA (K threads of m = 10, hnsw_rs):\n\n| \\|A\\| | arm | K | build s | p50 ms | p99 ms | threads / call | of them from the cache | scored / call | scored / s |\n|---|---|---|---|---|---|---|---|---|---|",
+            "\nThreading from each query's exact top {} (the Threading Cache): the serial step (one association, an exact scan from the first seed) and the NTA (K threads of m = 10) on hnsw_rs and on USearch:\n\n| \\|A\\| | arm | K | build s | p50 ms | p99 ms | threads / call | of them from the cache | scored / call | scored / s |\n|---|---|---|---|---|---|---|---|---|---|",
             r.config.k
         );
         for x in &r.threading {

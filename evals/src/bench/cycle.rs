@@ -78,26 +78,35 @@ pub struct LoopRow {
 }
 
 /// The hybrid agent's planes, and their names: the planes a scenario with `retrieval = "nai"`,
-/// `gut_feel = "nga"` and `threading = "nta"` gets by default (the NAI on USearch f16 with the
-/// graph parameters `hnsw`, room reserved for `capacity` associations).
+/// `gut_feel = "nga"` and `threading = "nta"` gets by default (the NAI on USearch f16 and the
+/// NTA on USearch f32, both with the graph parameters `hnsw`, room reserved for `capacity`
+/// associations).
 pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
+    let graph = |p: UsearchParams| UsearchParams {
+        connectivity: hnsw.max_connections,
+        expansion_add: hnsw.ef_construction,
+        capacity: capacity.max(1),
+        ..p
+    };
     let nai = Nai::usearch(NaiConfig {
-        usearch: UsearchParams {
-            connectivity: hnsw.max_connections,
-            expansion_add: hnsw.ef_construction,
+        usearch: graph(UsearchParams {
             expansion_search: hnsw.ef_search,
-            capacity: capacity.max(1),
             ..UsearchParams::default()
-        },
+        }),
         ..NaiConfig::default()
+    });
+    let nta_config = NtaConfig::default();
+    let nta = Nta::usearch(NtaConfig {
+        usearch: graph(nta_config.usearch),
+        ..nta_config
     });
     (
         Planes {
             retrieval: Some(Box::new(nai)),
             gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
-            threading: Some(Box::new(Nta::hnsw(NtaConfig::default()))),
+            threading: Some(Box::new(nta)),
         },
-        "nai-usearch + nga + nta".into(),
+        "nai-usearch + nga + nta-usearch".into(),
     )
 }
 

@@ -37,6 +37,7 @@ pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str
         "nai-flat",
         "nai-hnsw",
         "nai-usearch",
+        "nai-usearch-f32",
         "nai-trained",
     ];
     (have, Vec::new())

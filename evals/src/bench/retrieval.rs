@@ -10,6 +10,7 @@
 //! - `nai-flat`: the NAI over the exact flat index (its certificates are proofs).
 //! - `nai-hnsw`: the NAI over `hnsw_rs`.
 //! - `nai-usearch`: the NAI over USearch (f16 storage).
+//! - `nai-usearch-f32`: the same with f32 storage.
 //! - `nai-trained`: the trained-encoder NAI (`nai_backend = "trained"`: mixed codes on
 //!   USearch f16, one synchronous training round at the first sync).
 //!
@@ -36,8 +37,8 @@ use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
-    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, TrainedNai, UsearchIndex, UsearchParams,
-    VectorIndex,
+    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, Storage, TrainedNai, UsearchIndex,
+    UsearchParams, VectorIndex,
 };
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
@@ -106,12 +107,13 @@ impl Default for RetrievalConfig {
 }
 
 /// The retrieval arms this build has.
-pub const ARMS: [&str; 6] = [
+pub const ARMS: [&str; 7] = [
     "exact-scan",
     "serial",
     "nai-flat",
     "nai-hnsw",
     "nai-usearch",
+    "nai-usearch-f32",
     "nai-trained",
 ];
 
@@ -291,12 +293,12 @@ pub fn measure_gut_feel(db: &AssociationDb, decay: &DecayTable, queries: &[Bench
 
 /// Threading (S0 M8.3; S4 Plane 3) on one database, seeded with each query's exact top k (what
 /// the Threading Cache holds after a cycle): the serial step (one association per step, an
-/// exact scan from the first seed) against the NTA (K threads of m = 10 on hnsw_rs).
+/// exact scan from the first seed) against the NTA (K threads of m = 10) on each backend.
 #[derive(Debug, Clone, Serialize)]
 pub struct ThreadingRow {
     /// |A|.
     pub size: usize,
-    /// `serial step` or `nta`.
+    /// `serial step`, `nta-hnsw` or `nta-usearch`.
     pub arm: String,
     /// Threads per call (K; the serial step follows one).
     pub threads: usize,
@@ -367,37 +369,63 @@ pub fn measure_threading(
         explored += if s.is_empty() { 0.0 } else { scored(q) };
     }
     let mut rows = vec![row("serial step", 1, 0.0, &ms, (ms.len() as f64, 0.0), explored)];
-    let mut nta = Nta::hnsw(NtaConfig {
+    let capacity = db.len().max(1);
+    let config = NtaConfig::default();
+    let hnsw = Nta::hnsw(NtaConfig {
         hnsw: HnswParams {
-            capacity: db.len().max(1),
-            ..NtaConfig::default().hnsw
+            capacity,
+            ..config.hnsw
         },
-        ..NtaConfig::default()
+        ..config
     });
+    let usearch = Nta::usearch(NtaConfig {
+        usearch: UsearchParams {
+            capacity,
+            ..config.usearch
+        },
+        ..config
+    });
+    for (arm, (threads, build_s, ms, counts, explored)) in [
+        ("nta-hnsw", time_nta(hnsw, db, &view, queries, &seeds, cfg)),
+        ("nta-usearch", time_nta(usearch, db, &view, queries, &seeds, cfg)),
+    ] {
+        rows.push(row(arm, threads, build_s, &ms, counts, explored));
+    }
+    rows
+}
+
+/// One NTA's part of the threading table: (K, build s, ms per call, (threads run, of them from
+/// the cache), associations scored), the build being the first sync.
+fn time_nta<I: VectorIndex + Send + Sync>(
+    mut nta: Nta<I>,
+    db: &AssociationDb,
+    view: &AssociationView<'_>,
+    queries: &[BenchQuery],
+    seeds: &[Vec<AssociationId>],
+    cfg: &RetrievalConfig,
+) -> (usize, f64, Vec<f64>, (f64, f64), f64) {
     let t = Instant::now();
     nta.sync(db);
     let build_s = t.elapsed().as_secs_f64();
     let before = nta.stats();
     let mut ms = Vec::new();
-    for (q, s) in queries.iter().zip(&seeds) {
+    for (q, s) in queries.iter().zip(seeds) {
         let mut out = Vec::new();
         let t = Instant::now();
-        nta.thread(&view, s, &context(q, cfg), &mut out);
+        nta.thread(view, s, &context(q, cfg), &mut out);
         ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let after = nta.stats();
-    rows.push(row(
-        "nta",
+    (
         nta.config().threads,
         build_s,
-        &ms,
+        ms,
         (
             (after.queries - before.queries) as f64,
             (after.cached - before.cached) as f64,
         ),
         (after.explored - before.explored) as f64,
-    ));
-    rows
+    )
 }
 
 /// One point of the index-level sweep.
@@ -702,6 +730,16 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
         "nai-hnsw" => Some(nai_arm(name, Nai::hnsw(nai_cfg), |db| ((db.width() + 1) * 4) as f64)),
         // USearch with f16 storage (the default) of the augmented vector.
         "nai-usearch" => Some(nai_arm(name, Nai::usearch(nai_cfg), |db| ((db.width() + 1) * 2) as f64)),
+        "nai-usearch-f32" => {
+            let config = NaiConfig {
+                usearch: UsearchParams {
+                    storage: Storage::F32,
+                    ..nai_cfg.usearch
+                },
+                ..nai_cfg
+            };
+            Some(nai_arm(name, Nai::usearch(config), |db| ((db.width() + 1) * 4) as f64))
+        }
         "nai-trained" => Some(trained_arm(name, cfg, capacity)),
         _ => None,
     }
@@ -967,23 +1005,28 @@ pub fn exact_ip(base: &[Vec<f32>], queries: &[Vec<f32>], k: usize) -> Vec<Vec<(u
 /// Our index libraries in the index-level sweep: the name each row carries, and how the index
 /// is built for `dim` and `n` points at sweep point ef = 1 (a search for k′ results then runs at
 /// ef = k′, so each sweep point asks for max(ef, 10) and keeps the best 10).
-pub const OUR_LIBS: [&str; 2] = ["xmmm hnsw_rs", "xmmm usearch f16"];
+/// USearch runs with both storages, so that what f16 rounding costs the graph shows beside
+/// what the graph costs.
+pub const OUR_LIBS: [&str; 3] = ["xmmm hnsw_rs", "xmmm usearch f16", "xmmm usearch f32"];
 
 fn our_index(lib: &str, dim: usize, n: usize, cfg: &RetrievalConfig) -> Box<dyn VectorIndex + Sync> {
+    let usearch = |storage| {
+        UsearchIndex::new(
+            dim,
+            UsearchParams {
+                connectivity: cfg.hnsw.max_connections,
+                expansion_add: cfg.hnsw.ef_construction,
+                expansion_search: 1,
+                storage,
+                capacity: n.max(1),
+                ..UsearchParams::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("usearch index: {e}"))
+    };
     match lib {
-        "xmmm usearch f16" => Box::new(
-            UsearchIndex::new(
-                dim,
-                UsearchParams {
-                    connectivity: cfg.hnsw.max_connections,
-                    expansion_add: cfg.hnsw.ef_construction,
-                    expansion_search: 1,
-                    capacity: n.max(1),
-                    ..UsearchParams::default()
-                },
-            )
-            .unwrap_or_else(|e| panic!("usearch index: {e}")),
-        ),
+        "xmmm usearch f16" => Box::new(usearch(Storage::F16)),
+        "xmmm usearch f32" => Box::new(usearch(Storage::F32)),
         _ => Box::new(HnswIndex::new(
             dim,
             HnswParams {
