@@ -6,7 +6,7 @@
 //! [planes]
 //! retrieval = "nai"        # "serial" | "nai"          (Plane 1)
 //! nai_backend = "usearch"  # "usearch" | "hnsw" | "flat" | "trained"
-//! gut_feel = "nga"         # "serial" | "nga"          (Plane 2)
+//! gut_feel = "nga"         # "serial" | "nga" | "nga-device" (Plane 2; device: candle, CUDA)
 //! threading = "nta"        # "serial" | "nta"          (Plane 3)
 //!
 //! [planes.nai]             # NaiConfig and HnswParams
@@ -34,8 +34,8 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use xmmm_core::agent::Planes;
 use xmmm_core::seams::{CandidateRetrieval, GutFeel, Threading};
 use xmmm_planes::{
-    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, Storage, TrainedConfig, TrainedNai, UsearchIndex,
-    UsearchParams,
+    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig, Storage, TrainedConfig, TrainedNai,
+    UsearchIndex, UsearchParams,
 };
 
 /// A string-valued choice whose parse error names its key and the allowed values.
@@ -119,8 +119,11 @@ choice!(
     GutFeelArm, "planes.gut_feel", default Serial, {
         /// The core's S-match sum.
         Serial = "serial",
-        /// Plane 2, the Neural Gut-Feel Aggregator.
+        /// Plane 2, the Neural Gut-Feel Aggregator (the fused CPU kernel).
         Nga = "nga",
+        /// Plane 2 in candle, on the first CUDA device when built with the `cuda` feature,
+        /// else on the CPU (threshold or sigmoid gate).
+        NgaDevice = "nga-device",
     }
 );
 
@@ -434,6 +437,12 @@ impl PlanesSection {
             ));
         }
         positive("nga.chunk_rows", self.nga.chunk_rows)?;
+        if self.gut_feel == GutFeelArm::NgaDevice && self.nga.gate == GateKind::Softmax {
+            return Err((
+                "nga.gate".into(),
+                "`planes.nga.gate` = \"softmax\" is not allowed with `gut_feel = \"nga-device\"`; expected \"threshold\" or \"sigmoid\"".into(),
+            ));
+        }
         positive("nta.threads", self.nta.threads)?;
         positive("nta.per_thread", self.nta.per_thread)?;
         pos_f("nta.recency_cycles", self.nta.recency_cycles)?;
@@ -499,6 +508,12 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
     let gut_feel = match section.gut_feel {
         GutFeelArm::Serial => None,
         GutFeelArm::Nga => Some(Box::new(Nga::new(section.nga.config())) as Box<dyn GutFeel + Send>),
+        // `validate` refused the softmax gate here; a device that fails to open falls back to
+        // the CPU kernel, which computes the same form.
+        GutFeelArm::NgaDevice => Some(match NgaDevice::best_available(section.nga.config()) {
+            Ok(nga) => Box::new(nga) as Box<dyn GutFeel + Send>,
+            Err(_) => Box::new(Nga::new(section.nga.config())),
+        }),
     };
     let threading = match section.threading {
         ThreadingArm::Serial => None,

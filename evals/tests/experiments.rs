@@ -16,6 +16,7 @@ fn the_registry_lists_every_issue_experiment_and_marks_the_missing_ones() {
     for n in [
         "navigation",
         "problem-solving",
+        "nta-validation",
         "fear",
         "bonding-dominant",
         "bonding-naturalistic",
@@ -82,6 +83,23 @@ fn problem_solving_search_after_the_button_moves() {
     // "button panel" with "try another button" (docs/experiments.md).
     // Directed threading does try many stored candidates (the pin's one pass).
     pin(&r, &[false, true, false]);
+}
+
+#[test]
+fn nta_validation_completion_and_latency() {
+    let r = quick("nta-validation", 3);
+    // The NTA only adds candidates that the Linking Algorithm re-scores beside the exact top-k,
+    // so its task completion equals the serial agent's on every task (the three completion
+    // criteria pass, and every seed's two arms run identical trials); the ≥ 10× latency
+    // criterion fails at these database sizes (a few thousand associations), where one serial
+    // step is a scan of microseconds and K = 100 index queries are not.
+    pin(&r, &[true, true, true, false]);
+    let identical = r
+        .metrics
+        .iter()
+        .find(|m| m.name == "seeds whose two arms ran identical trials")
+        .expect("the identity metric");
+    assert_eq!(identical.mean, 1.0, "{identical:?}");
 }
 
 #[test]

@@ -14,9 +14,13 @@
 //! - [`Corpus`] is an owned copy of the association columns the training needs, and
 //!   [`AssociationEncoder::train`] runs InfoNCE over pairs mined from it (see [`train`]).
 //!
+//! - [`attention::DeviceKeys`] is the Neural Gut-Feel Aggregator's gated attention pass as
+//!   candle tensor operations, on the CPU or (with the `cuda` feature) a CUDA device.
+//!
 //! This crate knows nothing of the core's types (it takes plain slices); the planes crate
 //! builds a [`Corpus`] from the read-only database view.
 
+pub mod attention;
 pub mod train;
 
 use std::collections::HashMap;

@@ -2,7 +2,8 @@
 //! Association Index ([`nai::Nai`]): a [`xmmm_core::seams::CandidateRetrieval`] that serves
 //! the Linking Algorithm's candidate sets from a vector index instead of an exact scan;
 //! Plane 2, the Neural Gut-Feel Aggregator ([`nga::Nga`], a [`xmmm_core::seams::GutFeel`]: one
-//! fused attention pass over f16 keys); and Plane 3, the Neural Threading Accelerator
+//! fused attention pass over f16 keys; [`nga_device::NgaDevice`], the same pass in candle
+//! for a GPU); and Plane 3, the Neural Threading Accelerator
 //! ([`nta::Nta`], a [`xmmm_core::seams::Threading`]: K parallel ANN threads).
 //!
 //! A plane is a search engine, never a decision-maker: it sees the database only through the
@@ -13,6 +14,7 @@ pub mod encoder;
 pub mod index;
 pub mod nai;
 pub mod nga;
+pub mod nga_device;
 pub mod nta;
 pub mod synth;
 pub mod trained;
@@ -22,6 +24,7 @@ pub use encoder::{AnchorEncoder, Encoder};
 pub use index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
 pub use nai::{Nai, NaiConfig, NaiStats};
 pub use nga::{Gate, Nga, NgaConfig};
+pub use nga_device::{NgaDevice, NgaDeviceError};
 pub use nta::{Nta, NtaConfig, NtaStats};
 pub use trained::{TrainedConfig, TrainedNai, TrainedStats};
 pub use usearch_index::{Storage, UsearchIndex, UsearchParams};

@@ -110,7 +110,7 @@ impl Default for NgaConfig {
 
 /// Gate logits below this (a weight below e⁻²⁰ ≈ 2·10⁻⁹ of the largest possible) are
 /// dropped: the soft gates get compact support, so the far tail costs no IF read.
-const CUTOFF: f32 = -20.0;
+pub(crate) const CUTOFF: f32 = -20.0;
 
 /// Rows per block: the block's f32 scratch (a few queries × `BLOCK`) stays in L1.
 const BLOCK: usize = 512;

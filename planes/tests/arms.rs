@@ -1,5 +1,6 @@
 //! One test body, run for every retrieval arm (STYLE "a simple reference path beside every
-//! fast path"): the serial reference, the NAI on each backend (flat, HNSW, USearch), the NGA,
+//! fast path"): the serial reference, the NAI on each backend (flat, HNSW, USearch), the NGA
+//! (the CPU kernel, and the candle pass on the CPU device),
 //! the NTA on each approximate backend (HNSW, USearch), and the NAI with the NTA. For each arm:
 //!
 //! 1. **Decision agreement** at default settings: a serial agent and an agent with the arm's
@@ -23,8 +24,9 @@ use xmmm_core::Params;
 use xmmm_core::agent::Planes;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
+use xmmm_models::attention::{DType, Device};
 use xmmm_planes::synth::{Synth, SynthSpec};
-use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, VectorIndex};
+use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig, VectorIndex};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Arm {
@@ -33,9 +35,15 @@ enum Arm {
     NaiHnsw,
     NaiUsearch,
     Nga,
+    NgaDevice,
     Nta,
     NtaUsearch,
     NaiHnswNta,
+}
+
+/// The NGA in candle on the CPU, with f16 keys like the CPU kernel's.
+fn nga_device() -> NgaDevice {
+    NgaDevice::new(NgaConfig::default(), Device::Cpu, DType::F16).expect("the sigmoid gate")
 }
 
 fn planes(arm: Arm) -> Planes {
@@ -56,6 +64,10 @@ fn planes(arm: Arm) -> Planes {
         },
         Arm::Nga => Planes {
             gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
+            ..Planes::default()
+        },
+        Arm::NgaDevice => Planes {
+            gut_feel: Some(Box::new(nga_device())),
             ..Planes::default()
         },
         Arm::Nta => Planes {
@@ -185,8 +197,12 @@ fn synthetic(arm: Arm, n: usize, queries: usize) -> Quality {
             }
             quality.self_reach = reach as f64 / probes.len() as f64;
         }
-        Arm::Nga => {
-            let mut nga = Nga::new(NgaConfig::default());
+        Arm::Nga | Arm::NgaDevice => {
+            let mut nga: Box<dyn GutFeel> = if arm == Arm::Nga {
+                Box::new(Nga::new(NgaConfig::default()))
+            } else {
+                Box::new(nga_device())
+            };
             let ws = db.sensory_width();
             let mut err: Vec<f32> = anchors
                 .iter()
@@ -270,7 +286,7 @@ fn check(arm: Arm) {
         agree_pd as f64 >= 0.99 * cycles as f64,
         "{arm:?}: PD agreement {agree_pd}/{cycles}"
     );
-    if arm != Arm::Nga {
+    if arm != Arm::Nga && arm != Arm::NgaDevice {
         assert!(
             agree as f64 >= 0.99 * cycles as f64,
             "{arm:?}: decision agreement {agree}/{cycles}"
@@ -321,6 +337,11 @@ fn arm_nga() {
 }
 
 #[test]
+fn arm_nga_device() {
+    check(Arm::NgaDevice);
+}
+
+#[test]
 fn arm_nta() {
     check(Arm::Nta);
 }
@@ -338,4 +359,46 @@ fn arm_nta_usearch() {
 #[test]
 fn arm_nai_hnsw_with_nta() {
     check(Arm::NaiHnswNta);
+}
+
+/// The device NGA with the threshold gate on f32 keys is the serial S-match sum (up to the
+/// summation order), also after the database grows between calls; the softmax gate, which has
+/// no tensor form here, is refused.
+#[test]
+fn nga_device_threshold_gate_on_f32_keys_is_the_serial_sum() {
+    let mut synth = Synth::new(SynthSpec::default(), 5);
+    let mut db = synth.empty_db();
+    synth.fill(&mut db, 20_000);
+    let decay = DecayTable::new(&Params::default());
+    let config = NgaConfig {
+        gate: xmmm_planes::Gate::Threshold,
+        ..NgaConfig::default()
+    };
+    let mut device = NgaDevice::new(config, Device::Cpu, DType::F32).expect("threshold gate");
+    let mut serial = SerialScan::new();
+    let ws = db.sensory_width();
+    let mut matched = 0;
+    for round in 0..3 {
+        let view = AssociationView::new(&db, &decay, 0, 1000);
+        for _ in 0..20 {
+            let a = synth.anchor(&db);
+            let (got, want) = (
+                device.gut_feel(&view, &a[..ws], 0.6),
+                serial.gut_feel(&view, &a[..ws], 0.6),
+            );
+            assert!((got - want).abs() < 1e-4, "round {round}: {got} against {want}");
+            matched += usize::from(want != 0.0);
+        }
+        assert_eq!(device.len(), db.len());
+        synth.fill(&mut db, 3_000);
+    }
+    assert!(matched > 10, "the queries must match something ({matched} of 60 did)");
+    let softmax = NgaConfig {
+        gate: xmmm_planes::Gate::Softmax {
+            temperature: 0.05,
+            sink: 1e-4,
+        },
+        ..NgaConfig::default()
+    };
+    assert!(NgaDevice::new(softmax, Device::Cpu, DType::F32).is_err());
 }

@@ -146,7 +146,7 @@ fn chosen_candidate_obeys_filters_whatever_the_plane_returns() {
 
 /// A plane for every seam whose outputs are chosen by a random generator: retrieval and
 /// threading return junk ids, other prime drives' ids, duplicates and truncations of the true
-/// answer; gut feel returns any finite value, in range or far outside it. Every id it hands
+/// answer; gut feel returns any value, in range or far outside it, NaN or infinite. Every id it hands
 /// the core is logged with its exact score at query time.
 struct Chaos {
     rng: ChaCha8Rng,
@@ -209,7 +209,12 @@ impl CandidateRetrieval for Chaos {
 
 impl GutFeel for Chaos {
     fn gut_feel(&mut self, _view: &AssociationView<'_>, _q: &[f32], _threshold: f32) -> f32 {
-        (self.rng.random::<f32>() * 2.0 - 1.0) * self.gut_feel_range
+        // One call in 20 is not a number, one in 20 infinite: the core must discard both.
+        match self.rng.random_range(0..20) {
+            0 => f32::NAN,
+            1 => f32::INFINITY.copysign(self.rng.random::<f32>() - 0.5),
+            _ => (self.rng.random::<f32>() * 2.0 - 1.0) * self.gut_feel_range,
+        }
     }
 }
 

@@ -20,6 +20,7 @@
 //! hunger distress reflex (distress-reflex cycles, lesioned − intact, CI above 0).
 
 use serde::Serialize;
+use xmmm_core::agent::Planes;
 use xmmm_core::motion::ActionSource;
 use xmmm_core::{Agent, Params};
 
@@ -132,12 +133,29 @@ pub(super) fn test_arm(
     params: Params,
     protocol: &Protocol,
 ) -> Result<ArmTest, EvalError> {
+    let mut run = copy_into(resolved, trained, params, Planes::default())?;
+    test_run(&mut run, protocol)
+}
+
+/// A copy of `trained`'s state with `params` and `planes`, in a fresh run of `resolved`.
+pub(super) fn copy_into(
+    resolved: &crate::scenario::ResolvedScenario,
+    trained: &Agent,
+    params: Params,
+    planes: Planes,
+) -> Result<Run, EvalError> {
     let mut agent = Agent::new(params, trained.spec().clone(), trained.percept_spec().clone(), 0)?;
     agent.restore_state(trained.state().clone())?;
     let mut run = Run::new(resolved)?;
     run.replace_agent(agent)?;
+    run.agent_mut().set_planes(planes);
+    Ok(run)
+}
+
+/// Run `protocol` in `run`, counting distress-reflex and threading-blocked cycles.
+pub(super) fn test_run(run: &mut Run, protocol: &Protocol) -> Result<ArmTest, EvalError> {
     let (mut distress, mut blocked) = (0u64, 0u64);
-    let trials = navigation_trials_observed(&mut run, protocol, &mut |v: &CycleView<'_>| {
+    let trials = navigation_trials_observed(run, protocol, &mut |v: &CycleView<'_>| {
         if let ActionSource::Reflex { name } = &v.record.source
             && name == "hunger_distress"
         {

@@ -39,6 +39,7 @@ pub mod focus_clamp;
 pub mod generalisation_urgency;
 pub mod lesion;
 pub mod navigation;
+pub mod nta_validation;
 pub mod phenomena;
 pub mod problem_solving;
 pub mod rbp_delay;
@@ -287,6 +288,13 @@ pub fn registry() -> Vec<ExperimentInfo> {
             description: "trained on one rewarding button of four, the reward moves without cues: search cycles to the new button, against a naive agent",
             default_seeds: N,
             run: Some(problem_solving::run),
+        },
+        ExperimentInfo {
+            name: "nta-validation",
+            reference: "S4 Step 3",
+            description: "serial threading against the NTA (K = 100, m = 10) from one trained state: task completion on navigation and problem solving, threading latency at the same |A|",
+            default_seeds: N,
+            run: Some(nta_validation::run),
         },
         ExperimentInfo {
             name: "fear",

@@ -62,7 +62,7 @@ pub struct SeedResult {
     pub naive: Search,
 }
 
-fn layout_without_food(seed: u64) -> Result<ResolvedScenario, EvalError> {
+pub(super) fn layout_without_food(seed: u64) -> Result<ResolvedScenario, EvalError> {
     let mut s = Scenario::default_scenario()?;
     s.seed = seed;
     let mut r = s.resolve("default")?;
@@ -76,7 +76,7 @@ fn layout_without_food(seed: u64) -> Result<ResolvedScenario, EvalError> {
     Ok(r)
 }
 
-fn search(run: &mut Run, start: (f32, f32, f32), limit: u64) -> Result<Search, EvalError> {
+pub(super) fn search(run: &mut Run, start: (f32, f32, f32), limit: u64) -> Result<Search, EvalError> {
     let protocol = Protocol {
         trials: 1,
         starts: vec![start],
