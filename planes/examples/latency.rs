@@ -1,7 +1,8 @@
 //! Per-query latency of candidate retrieval: the serial exact scan against the NAI (HNSW
 //! backend), on clustered synthetic databases of 10⁴ and 10⁵ associations (anchor width
 //! d = 48 sensory + 12 drives = 60), plus the NAI's build time (its first sync); the gut feel
-//! (serial S-match sum against the NGA, one query and batched); and threading (the serial
+//! (serial S-match sum against the NGA, one query and batched, and against the candle pass,
+//! `NgaDevice`, on whatever device the build has); and threading (the serial
 //! one-association step, and K of them, against the NTA with K threads of m = 10).
 //!
 //! `cargo run --release -p xmmm-planes --example latency [-- N... [nai] [nga] [nta]]`
@@ -18,8 +19,9 @@ use xmmm_core::Params;
 use xmmm_core::association::DecayTable;
 use xmmm_core::association::{AssociationDb, AssociationId};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
+use xmmm_models::attention::{DType, Device};
 use xmmm_planes::synth::{Synth, SynthSpec};
-use xmmm_planes::{Gate, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig};
+use xmmm_planes::{Gate, Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig};
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -104,6 +106,42 @@ fn gut_feel(n: usize) {
             pct(&mut tn, 0.5),
             pct(&mut tn, 0.99),
             pct(&mut tb, 0.5),
+            pct(&mut err, 0.5),
+            pct(&mut err, 0.99),
+            pct(&mut err, 1.0),
+        );
+    }
+    // The candle pass on the device this build has (the CPU here; CUDA with `--features cuda`).
+    for (gate, dtype) in [
+        (Gate::Threshold, DType::F32),
+        (Gate::default(), DType::F32),
+        (Gate::default(), DType::F16),
+    ] {
+        let config = NgaConfig {
+            gate,
+            ..NgaConfig::default()
+        };
+        let mut nga = match NgaDevice::best_available(config) {
+            Ok(d) if d.device().is_cuda() => d,
+            _ => NgaDevice::new(config, Device::Cpu, dtype).expect("threshold and sigmoid gates"),
+        };
+        let t = Instant::now();
+        let _ = nga.sync(&db);
+        let sync = t.elapsed().as_secs_f64();
+        let (mut tn, mut err) = (Vec::new(), Vec::new());
+        for (q, w) in queries.iter().zip(&want) {
+            let t = Instant::now();
+            let g = nga.gut_feel(&view, q, 0.6);
+            tn.push(t.elapsed().as_secs_f64() * 1e3);
+            err.push(f64::from((g - w).abs()));
+        }
+        println!(
+            "n={n} gut feel: NgaDevice {gate:?} on {:?} ({:.1} MB on the device, first sync {sync:.2} s): \
+             p50 {:.2} ms p99 {:.2} ms; |GF error| p50 {:.1e} p99 {:.1e} max {:.1e}",
+            nga.device(),
+            nga.device_bytes() as f64 / 1e6,
+            pct(&mut tn, 0.5),
+            pct(&mut tn, 0.99),
             pct(&mut err, 0.5),
             pct(&mut err, 0.99),
             pct(&mut err, 1.0),
