@@ -496,13 +496,10 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
             NaiBackend::Hnsw => Box::new(Nai::hnsw(section.nai.config())) as Box<dyn CandidateRetrieval + Send>,
             NaiBackend::Flat => Box::new(Nai::flat(section.nai.config())),
             NaiBackend::Usearch => Box::new(Nai::usearch(section.nai.config())),
-            NaiBackend::Trained => {
-                let p = section.nai.usearch();
-                Box::new(TrainedNai::new(
-                    section.nai.trained(),
-                    std::sync::Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
-                ))
-            }
+            NaiBackend::Trained => Box::new(TrainedNai::new(
+                section.nai.trained(),
+                UsearchIndex::factory(section.nai.usearch()),
+            )),
         }),
     };
     let gut_feel = match section.gut_feel {

@@ -11,7 +11,6 @@
 //! (m = 0.05, certified). Every trained arm runs its round synchronously once, on the whole
 //! database, before the queries (directed: prime-drive filter, cs_scale 0.5, IF ≥ 0.05, k = 10).
 
-use std::sync::Arc;
 use std::time::Instant;
 
 use xmmm_core::Params;
@@ -93,7 +92,7 @@ fn main() {
                 synchronous: true,
                 ..TrainedConfig::default()
             };
-            let mut t = TrainedNai::new(config, Arc::new(move |d| UsearchIndex::new(d, p).expect("usearch")));
+            let mut t = TrainedNai::new(config, UsearchIndex::factory(p));
             t.sync(&view);
             let r = t.stats();
             run(

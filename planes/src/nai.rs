@@ -379,11 +379,7 @@ impl Nai<UsearchIndex> {
     /// An NAI on USearch (f16 storage by default). Panics if USearch cannot create an index
     /// (it fails only on allocation).
     pub fn usearch(config: NaiConfig) -> Self {
-        let p = config.usearch;
-        Self::with_index(
-            config,
-            Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
-        )
+        Self::with_index(config, UsearchIndex::factory(config.usearch))
     }
 }
 

@@ -163,14 +163,10 @@ impl Nta<HnswIndex> {
 }
 
 impl Nta<UsearchIndex> {
-    /// An NTA on USearch (with `config.usearch`: f32 storage by default). Panics if USearch cannot create an index
-    /// (it fails only on allocation).
+    /// An NTA on USearch (with `config.usearch`: f32 storage by default). Panics if USearch
+    /// cannot create an index (it fails only on allocation).
     pub fn usearch(config: NtaConfig) -> Self {
-        let p = config.usearch;
-        Self::with_index(
-            config,
-            Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("{e}"))),
-        )
+        Self::with_index(config, UsearchIndex::factory(config.usearch))
     }
 }
 

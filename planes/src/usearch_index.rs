@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 use usearch::{Index, IndexOptions, MetricKind, ScalarKind};
 
-use crate::index::VectorIndex;
+use crate::index::{SharedIndexFactory, VectorIndex};
 
 /// Failures of the USearch library (a C++ exception carried through `cxx`).
 #[derive(Debug, Error)]
@@ -106,6 +106,12 @@ impl std::fmt::Debug for UsearchIndex {
 const UNIT: f64 = 1.0 - 1e-6;
 
 impl UsearchIndex {
+    /// A factory of indexes with `params`, for a plane and its forks. The indexes it makes
+    /// panic if USearch cannot create one (it fails only on allocation).
+    pub fn factory(params: UsearchParams) -> SharedIndexFactory<UsearchIndex> {
+        std::sync::Arc::new(move |d| UsearchIndex::new(d, params).unwrap_or_else(|e| panic!("{e}")))
+    }
+
     /// An empty index of vectors of width `dim` (norm ≤ 1).
     pub fn new(dim: usize, params: UsearchParams) -> Result<Self, UsearchError> {
         let options = IndexOptions {

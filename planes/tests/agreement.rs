@@ -156,7 +156,7 @@ fn trained_nai_agent_agrees_with_the_serial_agent() {
             synchronous: true,
             ..TrainedConfig::default()
         };
-        let nai = TrainedNai::new(config, Arc::new(move |d| UsearchIndex::new(d, p).expect("usearch")));
+        let nai = TrainedNai::new(config, UsearchIndex::factory(p));
         let stats = nai.stats_handle();
         let handle = Arc::clone(&stats);
         let probe: Probe = Box::new(move || {

@@ -159,9 +159,5 @@ fn mixed_codes_on_an_exact_index_contain_the_exact_top_k() {
 #[test]
 fn mixed_codes_on_usearch_contain_the_exact_top_k() {
     let p = UsearchParams::default();
-    check_mixed(
-        Arc::new(move |d| UsearchIndex::new(d, p).expect("usearch")),
-        "mixed/usearch",
-        5,
-    );
+    check_mixed(UsearchIndex::factory(p), "mixed/usearch", 5);
 }

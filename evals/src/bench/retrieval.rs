@@ -662,10 +662,7 @@ fn trained_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Arm {
         ..UsearchParams::default()
     };
     let config = crate::planes::NaiSection::default().trained();
-    let nai = TrainedNai::new(
-        config,
-        std::sync::Arc::new(move |d| UsearchIndex::new(d, p).unwrap_or_else(|e| panic!("usearch index: {e}"))),
-    );
+    let nai = TrainedNai::new(config, UsearchIndex::factory(p));
     let handle = nai.stats_handle();
     let counters: CountsFn = Box::new(move || arm_counts!(*handle.lock().unwrap_or_else(|e| e.into_inner())));
     // The mixed code [a, √m·e] (+ the MIPS coordinate) in f16, and the mirror of the anchors
