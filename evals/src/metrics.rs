@@ -132,6 +132,11 @@ pub struct Summary {
     pub throughput: Vec<ThroughputWindow>,
     /// Mean stage timings over the whole run.
     pub stages: StageMeans,
+    /// The plane serving each of the core's seams (`retrieval`, `gut_feel`, `threading`):
+    /// the plane's name, or `serial` where the core's own scan serves it. Filled by the run
+    /// (the metrics do not see the agent); empty in a summary written before it existed.
+    #[serde(default)]
+    pub planes: BTreeMap<String, String>,
 }
 
 /// Collects trials, counts, plot samples and throughput while a run goes.
@@ -353,6 +358,7 @@ impl Metrics {
             associations: self.associations,
             throughput: self.throughput.clone(),
             stages: means(self.total_stage, self.cycles, wall_ns),
+            planes: BTreeMap::new(),
         }
     }
 }

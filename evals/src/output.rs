@@ -3,7 +3,7 @@
 //! ```text
 //! DIR/scenario.toml          the resolved scenario: every parameter, the layout inline
 //! DIR/trace.jsonl[.zst]      one JSON object per cycle (see `trace`)
-//! DIR/summary.json           satiation events, trials, tutor time, |𝒜|, cycles/s (see `metrics`)
+//! DIR/summary.json           satiation events, trials, tutor time, |𝒜|, cycles/s, planes (see `metrics`)
 //! DIR/path.png, drives.png, trials.png
 //! DIR/loaded_agent.json      only with --load-agent: the checkpoint, its cycle and scenario
 //! ```
@@ -248,7 +248,13 @@ pub fn execute(
     if let Some(path) = &options.save_agent {
         checkpoint::save(path, run.agent(), &s.name, s.seed)?;
     }
-    let summary = metrics.summary(&s.name, s.seed);
+    let mut summary = metrics.summary(&s.name, s.seed);
+    summary.planes = run
+        .agent()
+        .plane_names()
+        .iter()
+        .map(|&(seam, plane)| (seam.to_string(), plane.unwrap_or("serial").to_string()))
+        .collect();
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| EvalError::Write {
         path: dir.join(SUMMARY_JSON),
         source: std::io::Error::other(e),

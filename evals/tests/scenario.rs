@@ -178,6 +178,14 @@ fn hybrid_planes_scenario_runs_and_resolves() {
     ] {
         assert!(written.contains(key), "resolved scenario lacks {key}:\n{written}");
     }
+    // The summary names the plane that served each seam.
+    let summary: xmmm_evals::Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let planes: Vec<(&str, &str)> = summary.planes.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    assert_eq!(
+        planes,
+        [("gut_feel", "nga"), ("retrieval", "nai"), ("threading", "nta")]
+    );
     let again = Scenario::from_toml_str(&written, "resolved.toml").unwrap();
     assert_eq!(again.planes, s.planes);
     // The default scenario is serial on every seam.
