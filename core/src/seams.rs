@@ -13,7 +13,7 @@
 //! shares the cycle's sensory inner products between gut feel and contextual retrieval so the
 //! baseline is as fast as an exact scan can be.
 
-use crate::association::{AssociationDb, AssociationId, DecayTable, dot};
+use crate::association::{AssociationDb, AssociationId, DecayTable, dot, dot4};
 use std::collections::BinaryHeap;
 
 /// A read-only view of the Association Database at the current cycle.
@@ -492,8 +492,20 @@ impl Threading for SerialScan {
         let db = view.db();
         let seed_anchor = db.anchor(seed);
         let w = db.width();
+        let anchors = db.anchors();
+        let row = |j: usize| &anchors[j * w..(j + 1) * w];
         let mut best: Option<(f32, u32)> = None;
-        for (j, row) in db.anchors().chunks_exact(w).enumerate() {
+        let mut offer = |j: usize, f: f32, d: f32| {
+            let score = f * d.clamp(0.0, 1.0);
+            if best.is_none_or(|(b, _)| score > b) {
+                best = Some((score, j as u32));
+            }
+        };
+        // Rows that pass the filters are scored four at a time (`dot4`, bit-identical to `dot`)
+        // and offered in id order, so the first best is kept as by a row-by-row scan.
+        let mut pending = [(0usize, 0.0f32); 4];
+        let mut held = 0;
+        for j in 0..db.len() {
             let id = AssociationId(j as u32);
             if id == seed || query.prime_drive.is_some_and(|pd| db.prime_drive(id) != pd) {
                 continue;
@@ -502,10 +514,18 @@ impl Threading for SerialScan {
             if f < query.min_impact {
                 continue;
             }
-            let score = f * dot(seed_anchor, row).clamp(0.0, 1.0);
-            if best.is_none_or(|(b, _)| score > b) {
-                best = Some((score, j as u32));
+            pending[held] = (j, f);
+            held += 1;
+            if held == 4 {
+                let d = dot4(seed_anchor, pending.map(|(j, _)| row(j)));
+                for (&(j, f), d) in pending.iter().zip(d) {
+                    offer(j, f, d);
+                }
+                held = 0;
             }
+        }
+        for &(j, f) in &pending[..held] {
+            offer(j, f, dot(seed_anchor, row(j)));
         }
         out.extend(best.map(|(_, j)| AssociationId(j)));
     }
@@ -630,6 +650,66 @@ mod tests {
                     "round {round}: nearest"
                 );
             }
+        }
+    }
+
+    /// The serial threading step returns the first association (in id order) with the best
+    /// IF · sim to the seed's anchor under the filters, the seed itself excluded: the rows it
+    /// scores four at a time give the answer of a row-by-row scan. Every anchor is stored twice,
+    /// so best scores tie.
+    #[test]
+    fn serial_threading_step_is_the_first_best_by_if_times_sim() {
+        let mut rng = ChaCha8Rng::seed_from_u64(33);
+        let decay = DecayTable::new(&Params::default());
+        let mut db = random_db(501, &mut rng);
+        let copy: Vec<u32> = (0..db.len() as u32).step_by(7).collect();
+        let mut a = Vec::new();
+        for j in copy {
+            let id = AssociationId(j);
+            a.clear();
+            a.extend_from_slice(db.anchor(id));
+            let emotions = [0.0; 8];
+            let snap = Snapshot {
+                anchor: &a,
+                action: db.action(id),
+                prime_drive: db.prime_drive(id),
+                autonomic: 0.0,
+                emotions: &emotions,
+            };
+            let f = db.impact_written(id);
+            db.insert(&snap, f, 0.0, 0, 0, Origin::Experience);
+        }
+        let view = AssociationView::new(&db, &decay, 0, 0);
+        let mut scan = SerialScan::new();
+        for round in 0..30u32 {
+            let seed = AssociationId(rng.random_range(0..db.len() as u32));
+            let pd = (round % 2 == 0).then_some((round % 3) as u8);
+            let query = ContextQuery {
+                anchor: db.anchor(seed),
+                prime_drive: pd,
+                cs_scale: 0.0,
+                min_impact: 0.2,
+                k: 1,
+            };
+            let mut want: Option<(f32, u32)> = None;
+            for j in 0..db.len() as u32 {
+                let id = AssociationId(j);
+                let f = view.impact(id);
+                if id == seed || pd.is_some_and(|p| db.prime_drive(id) != p) || f < 0.2 {
+                    continue;
+                }
+                let score = f * dot(db.anchor(seed), db.anchor(id)).clamp(0.0, 1.0);
+                if want.is_none_or(|(b, _)| score > b) {
+                    want = Some((score, j));
+                }
+            }
+            let mut got = Vec::new();
+            scan.thread(&view, &[seed], &query, &mut got);
+            assert_eq!(
+                got,
+                want.map(|w| AssociationId(w.1)).into_iter().collect::<Vec<_>>(),
+                "round {round}"
+            );
         }
     }
 

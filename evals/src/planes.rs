@@ -169,6 +169,8 @@ choice!(
         F16 = "f16",
         /// Single precision.
         F32 = "f32",
+        /// Signed bytes (with `max_connections = 8`, the memory-budget configuration).
+        I8 = "i8",
     }
 );
 
@@ -263,6 +265,7 @@ impl NaiSection {
             storage: match self.storage {
                 NaiStorage::F16 => Storage::F16,
                 NaiStorage::F32 => Storage::F32,
+                NaiStorage::I8 => Storage::I8,
             },
             ..UsearchParams::default()
         }

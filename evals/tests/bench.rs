@@ -130,8 +130,8 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
     assert_eq!(
         report.unavailable.len() + ARMS.len() + 2,
-        9,
-        "every arm the issue names (USearch with both storages) is accounted for (the NGA and the NTA in their own tables)"
+        10,
+        "every arm the issue names (USearch with three storages) is accounted for (the NGA and the NTA in their own tables)"
     );
     // The threading table: the serial step and the NTA on each backend per size up to
     // `ann_max`; the serial step scores every row of the query's prime drive, and each NTA runs
@@ -199,6 +199,30 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
         if r.arm == "nai-flat" {
             assert_eq!(r.self_reach, 1.0);
         }
+        // The USearch arms count their index by the library: what it stores is its vectors
+        // (one i8, two f16 or four f32 bytes a coordinate, the MIPS coordinate included) plus
+        // a graph, and what it has allocated is at least that.
+        let stored_vectors = match r.arm.as_str() {
+            "nai-usearch" => Some(2),
+            "nai-usearch-f32" => Some(4),
+            "nai-usearch-i8-m8" => Some(1),
+            _ => None,
+        };
+        match stored_vectors {
+            Some(b) => {
+                assert_eq!(r.bytes.embeddings, ((model.width() + 1) * b) as f64, "{}", r.arm);
+                assert!(r.bytes.index_graph > 0.0, "{}: a graph is stored", r.arm);
+                let allocated = r.index_allocated.expect("USearch counts its allocation");
+                assert!(allocated >= r.bytes.embeddings + r.bytes.index_graph, "{}", r.arm);
+            }
+            // The scans hold no index (an NAI on another backend reports its count only while
+            // everything it holds is in its flat segment or flat index).
+            None if ["exact-scan", "serial"].contains(&r.arm.as_str()) => {
+                assert!(r.index_allocated.is_none(), "{}", r.arm);
+            }
+            None => {}
+        }
+        assert!(r.insert_p50_us > 0.0 && r.insert_p50_us.is_finite(), "{}", r.arm);
     }
     for a in &report.ann {
         assert!((0.0..=1.0).contains(&a.recall10));
@@ -275,4 +299,18 @@ fn gut_feel_table_against_a_hand_computed_sum() {
     );
     assert!(nga.err_max < 0.1, "the NGA's soft gate stays near the sum: {nga:?}");
     assert_eq!(nga.sign_agreement, 1.0, "{nga:?}");
+}
+
+/// `evals/scenarios/troopy-d64.toml` (the benchmark's `--scenario` for the memory budget) parses
+/// and records anchors of width 64: five camera rays × eight colours, twelve other sensory
+/// channels and twelve drives.
+#[test]
+fn the_d64_scenario_records_anchors_of_width_64() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/troopy-d64.toml");
+    let scenario = xmmm_evals::Scenario::from_file(&path).expect("the d = 64 scenario parses");
+    let rec = xmmm_evals::bench::data::record_scenario(scenario, 200, 1).expect("recording");
+    assert_eq!(rec.db.width(), 64);
+    assert!(!rec.db.is_empty(), "the agent stored experience");
+    let model = ExperienceModel::fit(&rec.db).expect("fit");
+    assert_eq!(model.width(), 64);
 }

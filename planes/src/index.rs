@@ -71,6 +71,12 @@ pub trait VectorIndex {
     fn memory_bytes(&self) -> Option<usize> {
         None
     }
+
+    /// Bytes of what the index stores (its vectors and its graph), without the allocator's
+    /// slack that [`Self::memory_bytes`] may include; by default the same.
+    fn stored_bytes(&self) -> Option<usize> {
+        self.memory_bytes()
+    }
 }
 
 /// Builds one index part for vectors of a given width (shared by a plane and its forks).
@@ -157,6 +163,17 @@ impl<I: VectorIndex> Layered<I> {
     /// The largest similarity tolerance of any layer.
     pub fn similarity_tolerance(&self) -> f32 {
         self.layers.iter().map(|l| l.similarity_tolerance()).fold(0.0, f32::max)
+    }
+
+    /// Bytes held by every layer, where each backend can tell (layers shared with forks are
+    /// counted in full).
+    pub fn memory_bytes(&self) -> Option<usize> {
+        self.layers.iter().map(|l| l.memory_bytes()).sum()
+    }
+
+    /// Bytes stored by every layer ([`VectorIndex::stored_bytes`]).
+    pub fn stored_bytes(&self) -> Option<usize> {
+        self.layers.iter().map(|l| l.stored_bytes()).sum()
     }
 }
 

@@ -456,6 +456,21 @@ impl<I: VectorIndex> Nai<I> {
         self.indexed
     }
 
+    /// Bytes held by the index parts and the mutable segment, from the backends' own
+    /// accounting (`None` when a backend cannot tell, as hnsw_rs cannot). The duplicate maps are
+    /// not counted.
+    pub fn index_memory_bytes(&self) -> Option<usize> {
+        let parts: Option<usize> = self.parts.iter().flatten().map(Layered::memory_bytes).sum();
+        Some(parts? + self.segment.memory_bytes()?)
+    }
+
+    /// Bytes stored by the index parts and the mutable segment (vectors and graph, without
+    /// allocator slack: [`VectorIndex::stored_bytes`]).
+    pub fn index_stored_bytes(&self) -> Option<usize> {
+        let parts: Option<usize> = self.parts.iter().flatten().map(Layered::stored_bytes).sum();
+        Some(parts? + self.segment.stored_bytes()?)
+    }
+
     /// Entries in the mutable segment.
     pub fn segment_len(&self) -> usize {
         self.segment.len()

@@ -9,6 +9,13 @@
 //! about `|q| · 10⁻³`; [`VectorIndex::similarity_tolerance`] says so, and the NAI widens its
 //! certificate by it.
 //!
+//! i8 storage (one byte a coordinate, for the memory budget at 10⁷) uses USearch's cosine
+//! metric, which renormalises the quantised vectors: USearch scales a vector to 127 / |v| and
+//! truncates, so each quantised vector is within an angle `asin(√D / 127)` of its own (D the
+//! augmented width), and a reported similarity within `2 · asin(√D / 127) · |q|` of the exact
+//! one (≈ 0.13 at D = 65). That tolerance is rigorous but wide: the NAI's graph certificate
+//! rarely holds through it, and the answer rests on its IF-tier proof or its exact fallback.
+//!
 //! Tombstones are USearch's own `remove` (the node stays in the graph as a routing point and
 //! is never returned). Filtered search is USearch's `filtered_search`: the predicate is applied
 //! during the graph walk, not after it. Capacity is reserved ahead (USearch refuses an add past
@@ -51,6 +58,9 @@ pub enum Storage {
     F16,
     /// Single precision.
     F32,
+    /// Signed bytes (USearch's i8 quantisation under its cosine metric): a quarter of f32,
+    /// similarity error up to ≈ 0.13 (see the module doc).
+    I8,
 }
 
 /// USearch construction and search parameters.
@@ -116,10 +126,15 @@ impl UsearchIndex {
     pub fn new(dim: usize, params: UsearchParams) -> Result<Self, UsearchError> {
         let options = IndexOptions {
             dimensions: dim + 1,
-            metric: MetricKind::IP,
+            // i8 needs the cosine metric: the inner product of raw i8 codes is scaled by 127².
+            metric: match params.storage {
+                Storage::I8 => MetricKind::Cos,
+                Storage::F16 | Storage::F32 => MetricKind::IP,
+            },
             quantization: match params.storage {
                 Storage::F16 => ScalarKind::F16,
                 Storage::F32 => ScalarKind::F32,
+                Storage::I8 => ScalarKind::I8,
             },
             connectivity: params.connectivity,
             expansion_add: params.expansion_add,
@@ -145,7 +160,8 @@ impl UsearchIndex {
         self.params
     }
 
-    /// Bytes the library holds for this index (graph, vectors, key map).
+    /// Bytes the library holds for this index (graph, vectors, key map, the unused tails of
+    /// its arenas, the reserved capacity and the thread contexts).
     pub fn memory_usage(&self) -> usize {
         self.index.memory_usage()
     }
@@ -195,7 +211,11 @@ impl UsearchIndex {
     }
 
     fn results(&self, m: usearch::ffi::Matches, qn: f64) -> Vec<(u32, f32)> {
-        let scale = qn / (UNIT * UNIT);
+        // The inner product of the two stored vectors carries UNIT²; the cosine does not.
+        let scale = match self.params.storage {
+            Storage::I8 => qn,
+            Storage::F16 | Storage::F32 => qn / (UNIT * UNIT),
+        };
         let mut out: Vec<(u32, f32)> = m
             .keys
             .iter()
@@ -288,10 +308,24 @@ impl VectorIndex for UsearchIndex {
             // doubled for the accumulation; times |q| ≤ 1.
             Storage::F16 => 2e-3,
             Storage::F32 => 1e-5,
+            // Each side within asin(√D/127) of its true direction, so the angle between them
+            // is off by at most twice that, and the cosine (1-Lipschitz in the angle) too;
+            // 10⁻³ more for USearch's own f32 accumulation.
+            Storage::I8 => {
+                let d = (self.dim + 1) as f64;
+                (2.0 * (d.sqrt() / 127.0).min(1.0).asin() + 1e-3) as f32
+            }
         }
     }
 
     fn memory_bytes(&self) -> Option<usize> {
         Some(self.memory_usage())
+    }
+
+    /// USearch's serialised length: the vectors, the graph and the header, without the
+    /// arenas' unused tails, the reserved capacity and the thread contexts that
+    /// `memory_usage` counts.
+    fn stored_bytes(&self) -> Option<usize> {
+        Some(self.index.serialized_length())
     }
 }

@@ -1,5 +1,6 @@
 //! One test body, run for every retrieval arm (STYLE "a simple reference path beside every
-//! fast path"): the serial reference, the NAI on each backend (flat, HNSW, USearch), the NGA
+//! fast path"): the serial reference, the NAI on each backend (flat, HNSW, USearch with f16
+//! storage and with i8 storage in a graph of M = 8), the NGA
 //! (the CPU kernel, and the candle pass on the CPU device),
 //! the NTA on each approximate backend (HNSW, USearch), and the NAI with the NTA. For each arm:
 //!
@@ -26,7 +27,20 @@ use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_models::attention::{DType, Device};
 use xmmm_planes::synth::{Synth, SynthSpec};
-use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig, VectorIndex};
+use xmmm_planes::{Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig, Storage, UsearchParams, VectorIndex};
+
+/// The NAI's configuration with USearch storing i8 codes in a graph of M = 8.
+fn nai_i8_config() -> NaiConfig {
+    let c = NaiConfig::default();
+    NaiConfig {
+        usearch: UsearchParams {
+            storage: Storage::I8,
+            connectivity: 8,
+            ..c.usearch
+        },
+        ..c
+    }
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Arm {
@@ -34,6 +48,8 @@ enum Arm {
     NaiFlat,
     NaiHnsw,
     NaiUsearch,
+    /// The NAI on USearch with i8 storage and M = 8 (the memory-budget configuration).
+    NaiUsearchI8,
     Nga,
     NgaDevice,
     Nta,
@@ -60,6 +76,10 @@ fn planes(arm: Arm) -> Planes {
         },
         Arm::NaiUsearch => Planes {
             retrieval: Some(Box::new(Nai::usearch(NaiConfig::default()))),
+            ..Planes::default()
+        },
+        Arm::NaiUsearchI8 => Planes {
+            retrieval: Some(Box::new(Nai::usearch(nai_i8_config()))),
             ..Planes::default()
         },
         Arm::Nga => Planes {
@@ -163,11 +183,12 @@ fn synthetic(arm: Arm, n: usize, queries: usize) -> Quality {
     let probes: Vec<u32> = (0..200).map(|i| ((i * 7919 + 13) % n) as u32).collect();
     let mut quality = Quality::default();
     match arm {
-        Arm::Serial | Arm::NaiFlat | Arm::NaiHnsw | Arm::NaiUsearch => {
+        Arm::Serial | Arm::NaiFlat | Arm::NaiHnsw | Arm::NaiUsearch | Arm::NaiUsearchI8 => {
             let mut plane: Box<dyn CandidateRetrieval> = match arm {
                 Arm::Serial => Box::new(SerialScan::new()),
                 Arm::NaiFlat => Box::new(Nai::flat(NaiConfig::default())),
                 Arm::NaiUsearch => Box::new(Nai::usearch(NaiConfig::default())),
+                Arm::NaiUsearchI8 => Box::new(Nai::usearch(nai_i8_config())),
                 _ => Box::new(Nai::hnsw(NaiConfig::default())),
             };
             let (mut hit, mut total, mut agree) = (0usize, 0usize, 0usize);
@@ -349,6 +370,11 @@ fn arm_nta() {
 #[test]
 fn arm_nai_usearch() {
     check(Arm::NaiUsearch);
+}
+
+#[test]
+fn arm_nai_usearch_i8() {
+    check(Arm::NaiUsearchI8);
 }
 
 #[test]

@@ -85,9 +85,16 @@ fn flat_index_is_exact_and_tombstones() {
     assert!(!flat.search(&q, 10).iter().any(|r| r.0 == got[0].0));
 }
 
-/// The usearch backend (f16 and f32 storage) at 10⁴: recall@10 against the exact index,
-/// self-reachability, a tombstone hides its id, and a filtered search returns only ids that
-/// pass the filter.
+/// Floors for i8 storage, set below what it measured here (recall@10 0.969, self-reachability
+/// 1.000, largest similarity error 9·10⁻³ against a stated tolerance of 0.128): a regression
+/// guard, not a claim.
+const I8_RECALL_FLOOR: f64 = 0.9;
+const I8_REACH_FLOOR: f64 = 0.98;
+
+/// The usearch backend (f16, f32 and i8 storage) at 10⁴: recall@10 against the exact index,
+/// self-reachability, every reported similarity within the stated tolerance, a tombstone hides
+/// its id, and a filtered search returns only ids that pass the filter. i8 is held to lower
+/// recall floors (its graph is built on quantised vectors); its tolerance must still hold.
 #[test]
 fn usearch_recall_self_reachability_tombstone_and_filter_at_1e4() {
     use xmmm_planes::{Storage, UsearchIndex, UsearchParams};
@@ -100,7 +107,11 @@ fn usearch_recall_self_reachability_tombstone_and_filter_at_1e4() {
     let mut flat = FlatIndex::new(w);
     flat.insert_batch(&items);
     let queries: Vec<Vec<f32>> = (0..200).map(|_| synth.anchor(&db)).collect();
-    for storage in [Storage::F16, Storage::F32] {
+    for storage in [Storage::F16, Storage::F32, Storage::I8] {
+        let (recall_floor, reach_floor, filtered_floor) = match storage {
+            Storage::I8 => (I8_RECALL_FLOOR, I8_REACH_FLOOR, 6),
+            _ => (0.95, 0.99, 8),
+        };
         let mut index = UsearchIndex::new(
             w,
             UsearchParams {
@@ -141,8 +152,8 @@ fn usearch_recall_self_reachability_tombstone_and_filter_at_1e4() {
         eprintln!(
             "usearch {storage:?} 10^4: recall@10 {recall:.4}, self-reachability {reach:.4}, max |sim error| {max_err:.2e}"
         );
-        assert!(recall >= 0.95, "{storage:?}: recall@10 {recall}");
-        assert!(reach >= 0.99, "{storage:?}: self-reachability {reach}");
+        assert!(recall >= recall_floor, "{storage:?}: recall@10 {recall}");
+        assert!(reach >= reach_floor, "{storage:?}: self-reachability {reach}");
         assert!(
             max_err <= tol,
             "{storage:?}: similarity error {max_err} within the stated tolerance {tol}"
@@ -161,6 +172,6 @@ fn usearch_recall_self_reachability_tombstone_and_filter_at_1e4() {
         let exact_even = flat.search_filtered(q, 10, &|id| id % 2 == 0 && id != top[0].0);
         let kth = exact_even.last().map_or(f32::NEG_INFINITY, |e| e.1);
         let good = even.iter().filter(|r| r.1 >= kth - tol).count();
-        assert!(good >= 8, "{storage:?}: filtered recall {good}/10");
+        assert!(good >= filtered_floor, "{storage:?}: filtered recall {good}/10");
     }
 }

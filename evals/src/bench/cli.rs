@@ -8,13 +8,14 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 
 use super::cycle::{BUDGET_MS, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
-use super::data::{ExperienceModel, Recording, record_experience};
+use super::data::{ExperienceModel, Recording, record_scenario};
 use super::machine::{cpu_description, measure_bandwidth, total_memory_bytes};
 use super::peers::{PeerRatio, ratios, run_peers, setup};
 use super::report::{LogPlot, Series, draw, fmt, write_csv, write_json};
 use super::retrieval::{AnnRow, RetrievalConfig, RetrievalReport, run_retrieval};
 use super::scale::{Fit, ScaleConfig, ScaleRow, run_scale};
 use crate::error::EvalError;
+use crate::scenario::Scenario;
 
 /// `xmmm bench …`.
 #[derive(Debug, Subcommand)]
@@ -32,9 +33,13 @@ pub struct Common {
     /// Output directory (created; files in it are replaced).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Cycles of the default scenario recorded for the experience model.
+    /// Cycles of the scenario recorded for the experience model.
     #[arg(long, default_value_t = 3000)]
     pub record_cycles: u64,
+    /// The scenario whose experience is recorded (default: the embedded default scenario;
+    /// `evals/scenarios/troopy-d64.toml` gives anchors of d = 64).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
     /// Seed of the recording and the generator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -129,10 +134,14 @@ fn out_dir(c: &Common, kind: &str) -> Result<PathBuf, EvalError> {
 }
 
 fn record(c: &Common) -> Result<(Recording, ExperienceModel), EvalError> {
+    let (scenario, name) = match &c.scenario {
+        Some(p) => (Scenario::from_file(p)?, p.display().to_string()),
+        None => (Scenario::default_scenario()?, "the default scenario".to_string()),
+    };
     if !c.quiet {
-        eprintln!("recording {} cycles of the default scenario …", c.record_cycles);
+        eprintln!("recording {} cycles of {name} …", c.record_cycles);
     }
-    let rec = record_experience(c.record_cycles, c.seed)?;
+    let rec = record_scenario(scenario, c.record_cycles, c.seed)?;
     let model = ExperienceModel::fit(&rec.db)?;
     if !c.quiet {
         eprintln!(
@@ -377,6 +386,30 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     }
     for (a, why) in &r.unavailable {
         let _ = writeln!(s, "| all | {a} | not available: {why} ||||||||||||||||");
+    }
+    let _ = writeln!(
+        s,
+        "\nIndex memory by the library's own count (USearch arms: \"graph\" above is its stored content, \
+         the serialised length, less the vectors) against what it has allocated (plus arena tails, \
+         reserved capacity, thread contexts); elsewhere \"graph\" is the process's growth during the \
+         build; and the process's growth while the arm was built (resident; memory an earlier arm \
+         freed may be reused). One insert's median time beside the mean rate above:\n\n\
+         | \\|A\\| | arm | index stored B/assoc | index allocated B/assoc | process growth B/assoc | insert p50 µs | inserts/s (mean) |\n\
+         |---|---|---|---|---|---|---|"
+    );
+    for x in &r.rows {
+        let stored = x.index_allocated.map(|_| x.bytes.embeddings + x.bytes.index_graph);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            x.size,
+            x.arm,
+            fmt(stored),
+            fmt(x.index_allocated),
+            fmt(Some(x.build_growth)),
+            fmt(Some(x.insert_p50_us)),
+            fmt(Some(x.insert_per_s)),
+        );
     }
     let _ = writeln!(
         s,

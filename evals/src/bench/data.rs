@@ -1,7 +1,7 @@
 //! Benchmark databases: recorded agent experience mixed with a generator fitted to it.
 //!
-//! [`record_experience`] runs the default scenario (the Troopy arena, serial agent, tutor on)
-//! for a short while and keeps its Association Database and the percepts the agent saw.
+//! [`record_experience`] runs the default scenario (the Troopy arena, serial agent, tutor on;
+//! [`record_scenario`] any other) for a short while and keeps its Association Database and the percepts the agent saw.
 //! [`ExperienceModel`] is fitted to that database: its anchors are the cluster centres, the
 //! noise around a centre is set so that a generated anchor lies about as far from its centre
 //! as a recorded anchor lies from its nearest distinct neighbour, and Impact Factor, CS,
@@ -58,7 +58,11 @@ impl Recording {
 /// Run the default scenario for `cycles` cycles with `seed`, recording the database and the
 /// percepts.
 pub fn record_experience(cycles: u64, seed: u64) -> Result<Recording, EvalError> {
-    let mut s = Scenario::default_scenario()?;
+    record_scenario(Scenario::default_scenario()?, cycles, seed)
+}
+
+/// [`record_experience`] on any scenario (its `cycles` and `seed` replaced by these).
+pub fn record_scenario(mut s: Scenario, cycles: u64, seed: u64) -> Result<Recording, EvalError> {
     s.cycles = cycles;
     s.seed = seed;
     let resolved = s.resolve("default")?;

@@ -38,6 +38,7 @@ pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str
         "nai-hnsw",
         "nai-usearch",
         "nai-usearch-f32",
+        "nai-usearch-i8-m8",
         "nai-trained",
     ];
     (have, Vec::new())

@@ -11,6 +11,8 @@
 //! - `nai-hnsw`: the NAI over `hnsw_rs`.
 //! - `nai-usearch`: the NAI over USearch (f16 storage).
 //! - `nai-usearch-f32`: the same with f32 storage.
+//! - `nai-usearch-i8-m8`: the same with i8 storage and M = 8, the configuration that fits the
+//!   memory budget (its graph answers are loose; its certificates rest on the IF tiers).
 //! - `nai-trained`: the trained-encoder NAI (`nai_backend = "trained"`: mixed codes on
 //!   USearch f16, one synchronous training round at the first sync).
 //!
@@ -19,7 +21,9 @@
 //! candidates re-scored exactly, against the exact top-k; decision agreement (the best
 //! candidate) with the exact reference; self-reachability (a stored anchor, queried under its
 //! own prime drive, is returned without the exact fallback); certified fraction; build time;
-//! the incremental insert rate with queries interleaved; bytes per association per part.
+//! the incremental insert rate with queries interleaved; bytes per association per part (the
+//! index's from USearch's own accounting where the arm is on USearch, otherwise the process's
+//! growth while it is built).
 //!
 //! A separate index-level section ([`AnnRow`]) sweeps HNSW's ef on the same vectors and
 //! queries for the recall-against-latency plot and the peers' comparison.
@@ -33,7 +37,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use xmmm_core::Params;
-use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot};
+use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot4};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
@@ -107,13 +111,14 @@ impl Default for RetrievalConfig {
 }
 
 /// The retrieval arms this build has.
-pub const ARMS: [&str; 7] = [
+pub const ARMS: [&str; 8] = [
     "exact-scan",
     "serial",
     "nai-flat",
     "nai-hnsw",
     "nai-usearch",
     "nai-usearch-f32",
+    "nai-usearch-i8-m8",
     "nai-trained",
 ];
 
@@ -180,6 +185,15 @@ pub struct ArmRow {
     pub bytes_total: f64,
     /// The largest |A| whose parts fit in [`USABLE_BYTES`].
     pub max_fit: f64,
+    /// Bytes per association the index's library has allocated (its stored content plus the
+    /// unused tails of its arenas, reserved capacity and thread contexts), where it can tell.
+    pub index_allocated: Option<f64>,
+    /// Bytes per association the process grew by while the arm was built (resident memory;
+    /// memory an earlier arm freed may be reused and not show).
+    pub build_growth: f64,
+    /// Median time of one insert (database insert + the arm's sync), µs: the insert rate
+    /// without the one-off costs (a reallocation, a segment flush) that the mean carries.
+    pub insert_p50_us: f64,
 }
 
 /// A full undirected exact scan (every row, IF · sim top-k): its bandwidth.
@@ -508,20 +522,14 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
     let w = db.width();
     let (pds, cs) = (db.prime_drives_raw(), db.cs_raw());
     let anchors = db.anchors();
+    let row = |j: usize| &anchors[j * w..(j + 1) * w];
     let k = q.k.max(1);
     let mut heap: Vec<(u32, f32)> = Vec::with_capacity(k + 1);
     let mut worst = f32::NEG_INFINITY;
-    for j in from..to {
-        if q.prime_drive.is_some_and(|p| pds[j] != p) {
-            continue;
-        }
-        let f = view.impact(AssociationId(j as u32));
-        if f < q.min_impact {
-            continue;
-        }
-        let s = dot(q.anchor, &anchors[j * w..(j + 1) * w]).clamp(0.0, 1.0);
+    let mut offer = |j: usize, f: f32, dot: f32| {
+        let s = dot.clamp(0.0, 1.0);
         if s < cs[j] * q.cs_scale {
-            continue;
+            return;
         }
         let score = f * s;
         if heap.len() < k || score > worst {
@@ -538,6 +546,60 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
                 worst = heap.iter().map(|e| e.1).fold(f32::INFINITY, f32::min);
             }
         }
+    };
+    if q.prime_drive.is_none() {
+        // Every row is read: score blocks of consecutive rows four at a time (`dot4`: the same
+        // products as `dot`, with the four horizontal sums overlapped) in one streaming pass,
+        // then filter the block, in row order, so the kept set is the one a row-by-row scan
+        // keeps.
+        const BLOCK: usize = 256;
+        let mut dots = [0.0f32; BLOCK];
+        let mut start = from;
+        while start < to {
+            let end = (start + BLOCK).min(to);
+            let mut j = start;
+            while j + 4 <= end {
+                let d = dot4(q.anchor, [row(j), row(j + 1), row(j + 2), row(j + 3)]);
+                dots[j - start..j - start + 4].copy_from_slice(&d);
+                j += 4;
+            }
+            for j in j..end {
+                dots[j - start] = dot(q.anchor, row(j));
+            }
+            for (j, &d) in (start..end).zip(&dots) {
+                let f = view.impact(AssociationId(j as u32));
+                if f >= q.min_impact {
+                    offer(j, f, d);
+                }
+            }
+            start = end;
+        }
+        return top_k(&heap, k);
+    }
+    // A directed query reads only its prime drive's rows: those that pass the cheap filters
+    // are scored four at a time as they are found.
+    let mut pending = [(0usize, 0.0f32); 4];
+    let mut held = 0;
+    for (j, &pd) in pds.iter().enumerate().take(to).skip(from) {
+        if q.prime_drive.is_some_and(|p| pd != p) {
+            continue;
+        }
+        let f = view.impact(AssociationId(j as u32));
+        if f < q.min_impact {
+            continue;
+        }
+        pending[held] = (j, f);
+        held += 1;
+        if held == 4 {
+            let d = dot4(q.anchor, pending.map(|(j, _)| row(j)));
+            for (&(j, f), d) in pending.iter().zip(d) {
+                offer(j, f, d);
+            }
+            held = 0;
+        }
+    }
+    for &(j, f) in &pending[..held] {
+        offer(j, f, dot(q.anchor, row(j)));
     }
     top_k(&heap, k)
 }
@@ -596,7 +658,17 @@ pub struct Arm {
     sync: Option<SyncFn>,
     /// Bytes per association of the vectors it copies (given its width).
     embedding_bytes: fn(&AssociationDb) -> f64,
+    /// Bytes its index (stored, held) by the backend's own accounting, where the backend can
+    /// tell; otherwise the graph is measured as the process's growth.
+    held_bytes: Option<HeldFn>,
 }
+
+/// Reads the bytes an arm's index (stores, holds): its vectors and graph, and that with the
+/// allocator's slack.
+type HeldFn = Box<dyn Fn() -> Option<(usize, usize)> + Send>;
+
+/// Reads the bytes a plane's index (stores, holds).
+type HeldOf<T> = fn(&T) -> Option<(usize, usize)>;
 
 /// A shared NAI, so the bench can call `sync` and `candidates` on the same object.
 struct Shared<T>(std::sync::Arc<std::sync::Mutex<T>>);
@@ -647,7 +719,8 @@ fn nai_counts(c: std::sync::Arc<NaiCounters>) -> CountsFn {
 
 fn nai_arm<I: VectorIndex + Send + Sync + 'static>(name: &str, nai: Nai<I>, emb: fn(&AssociationDb) -> f64) -> Arm {
     let counters = nai_counts(nai.stats_handle());
-    shared_arm(name, nai, Nai::sync, counters, emb)
+    let held = |n: &Nai<I>| Some((n.index_stored_bytes()?, n.index_memory_bytes()?));
+    shared_arm(name, nai, Nai::sync, counters, emb, Some(held))
 }
 
 /// The trained-encoder NAI as a scenario with `nai_backend = "trained"` builds it (mixed codes,
@@ -670,7 +743,7 @@ fn trained_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Arm {
     let emb = |db: &AssociationDb| {
         ((db.width() + crate::planes::NaiSection::default().trained().dim + 1) * 2 + db.width() * 4) as f64
     };
-    shared_arm(name, nai, TrainedNai::sync, counters, emb)
+    shared_arm(name, nai, TrainedNai::sync, counters, emb, None)
 }
 
 /// An arm around a plane that the benchmark syncs (timed as the build) and queries.
@@ -680,9 +753,14 @@ fn shared_arm<T: CandidateRetrieval + Send + 'static>(
     sync: fn(&mut T, &AssociationView<'_>),
     counters: CountsFn,
     emb: fn(&AssociationDb) -> f64,
+    held: Option<HeldOf<T>>,
 ) -> Arm {
     let shared = std::sync::Arc::new(std::sync::Mutex::new(plane));
     let s2 = std::sync::Arc::clone(&shared);
+    let held_bytes = held.map(|f| {
+        let s3 = std::sync::Arc::clone(&shared);
+        Box::new(move || s3.lock().ok().and_then(|g| f(&g))) as HeldFn
+    });
     Arm {
         name: name.into(),
         retrieval: Box::new(Shared(shared)),
@@ -693,6 +771,7 @@ fn shared_arm<T: CandidateRetrieval + Send + 'static>(
             }
         })),
         embedding_bytes: emb,
+        held_bytes,
     }
 }
 
@@ -712,6 +791,7 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
             counters: None,
             sync: None,
             embedding_bytes: |_| 0.0,
+            held_bytes: None,
         }),
         "serial" => Some(Arm {
             name: name.into(),
@@ -721,6 +801,7 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
             // The column-major copy of the sensory part, the per-prime-drive copy of the drive
             // part (together the whole anchor width) and the prime-drive id lists.
             embedding_bytes: |db| (db.width() * 4 + 4) as f64,
+            held_bytes: None,
         }),
         "nai-flat" => Some(nai_arm(name, Nai::flat(nai_cfg), |db| (db.width() * 4 + 4 + 1) as f64)),
         // hnsw_rs keeps its own copy of each (augmented, d + 1) vector.
@@ -736,6 +817,20 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
                 ..nai_cfg
             };
             Some(nai_arm(name, Nai::usearch(config), |db| ((db.width() + 1) * 4) as f64))
+        }
+        // The small configuration: i8 storage (one byte a coordinate) and M = 8, for the
+        // memory budget at 10⁷. Its answers still rest on the IF-tier proof or the exact
+        // fallback, so they stay exact.
+        "nai-usearch-i8-m8" => {
+            let config = NaiConfig {
+                usearch: UsearchParams {
+                    storage: Storage::I8,
+                    connectivity: 8,
+                    ..nai_cfg.usearch
+                },
+                ..nai_cfg
+            };
+            Some(nai_arm(name, Nai::usearch(config), |db| (db.width() + 1) as f64))
         }
         "nai-trained" => Some(trained_arm(name, cfg, capacity)),
         _ => None,
@@ -790,6 +885,7 @@ pub fn measure_arm(
     }
     let build_s = t.elapsed().as_secs_f64();
     let grown = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
+    let held = arm.held_bytes.as_ref().and_then(|f| f());
     pb.finish_and_clear();
     let stats0 = arm.counters.as_ref().map(|c| c());
     // Queries.
@@ -883,10 +979,14 @@ pub fn measure_arm(
         };
         reached += usize::from(found && !fell_back);
     }
-    // Inserts with queries interleaved (on a copy of the database).
+    // Inserts with queries interleaved (on a copy of the database, with room reserved: a
+    // clone has no spare capacity, and the first insert would otherwise reallocate, and fault
+    // in, every column of the copy inside the timed window).
     let mut db2 = db.clone();
+    db2.reserve(cfg.inserts);
     let mut irng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xabc ^ n as u64);
     let (mut insert_s, mut qlat) = (0.0, Vec::with_capacity(cfg.inserts));
+    let mut ilat = Vec::with_capacity(cfg.inserts);
     let pb = bar(
         cfg.progress,
         cfg.inserts as u64,
@@ -899,7 +999,9 @@ pub fn measure_arm(
         if let Some(sync) = arm.sync.as_mut() {
             sync(&v2);
         }
-        insert_s += t.elapsed().as_secs_f64();
+        let dt = t.elapsed().as_secs_f64();
+        insert_s += dt;
+        ilat.push(dt * 1e6);
         let q = &queries[i % queries.len().max(1)];
         out.clear();
         let t = Instant::now();
@@ -910,10 +1012,14 @@ pub fn measure_arm(
     pb.finish_and_clear();
     drop(db2);
     let emb = (arm.embedding_bytes)(db);
+    // The backend's own count where it has one (the process's growth also counts memory freed
+    // by an earlier arm and reused, or not, by the allocator).
+    let per = |b: usize| b as f64 / n.max(1) as f64;
+    let index_bytes = held.map_or(grown, |(stored, _)| per(stored));
     let bytes = Bytes {
         anchors: (db.width() * 4) as f64,
         embeddings: emb,
-        index_graph: (grown - emb).max(0.0),
+        index_graph: (index_bytes - emb).max(0.0),
         metadata: metadata_bytes(db),
     };
     let total = lat.iter().sum::<f64>() / 1e6;
@@ -940,6 +1046,9 @@ pub fn measure_arm(
         bytes,
         bytes_total: bytes.total(),
         max_fit: USABLE_BYTES / bytes.total().max(1.0),
+        index_allocated: held.map(|(_, allocated)| per(allocated)),
+        build_growth: grown,
+        insert_p50_us: median(&ilat),
     }
 }
 
