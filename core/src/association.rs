@@ -910,9 +910,9 @@ pub fn dot(a: &[f32], b: &[f32]) -> f32 {
 
 /// Four inner products of `a` with four rows, each computed with exactly the operations of
 /// [`dot`] (so each result is bit-identical to `dot(a, row)`), interleaved so that the four
-/// horizontal sums overlap instead of running one after another: a row-major exact scan reads
-/// about twice as fast (`evals` bench's `exact-scan`; 7.2 against 13–15 GB/s on 10⁶ rows of
-/// d = 80, same run).
+/// horizontal sums overlap instead of running one after another: a row-major exact scan runs
+/// 2.2–2.45× faster (`cargo run --release -p xmmm-evals --example exact_scan`: 10⁶ rows of
+/// d = 80 in 23.5 against 57.5 ms, same run).
 #[inline]
 pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
     let n = a.len();
