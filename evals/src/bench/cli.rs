@@ -389,10 +389,11 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     }
     let _ = writeln!(
         s,
-        "\nIndex memory by the library's own count (USearch arms: \"graph\" above is its stored content, \
-         the serialised length, less the vectors) against what it has allocated (plus arena tails, \
-         reserved capacity, thread contexts); elsewhere \"graph\" is the process's growth during the \
-         build; and the process's growth while the arm was built (resident; memory an earlier arm \
+        "\nIndex memory by the index's own count where every part of it can count itself (USearch: \
+         \"graph\" above is its stored content, the serialised length, less the vectors; the flat \
+         index: its arrays) against what it has allocated (USearch: plus arena tails, reserved \
+         capacity, thread contexts); elsewhere \"graph\" is the process's growth during the build; \
+         and the process's growth while the arm was built (resident; memory an earlier arm \
          freed may be reused). One insert's median time beside the mean rate above:\n\n\
          | \\|A\\| | arm | index stored B/assoc | index allocated B/assoc | process growth B/assoc | insert p50 µs | inserts/s (mean) |\n\
          |---|---|---|---|---|---|---|"

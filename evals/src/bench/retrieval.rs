@@ -22,8 +22,8 @@
 //! candidate) with the exact reference; self-reachability (a stored anchor, queried under its
 //! own prime drive, is returned without the exact fallback); certified fraction; build time;
 //! the incremental insert rate with queries interleaved; bytes per association per part (the
-//! index's from USearch's own accounting where the arm is on USearch, otherwise the process's
-//! growth while it is built).
+//! index's from its own count where every part of it can count itself — USearch's serialised
+//! length, the flat index's arrays — otherwise the process's growth while it is built).
 //!
 //! A separate index-level section ([`AnnRow`]) sweeps HNSW's ef on the same vectors and
 //! queries for the recall-against-latency plot and the peers' comparison.
@@ -819,8 +819,8 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
             Some(nai_arm(name, Nai::usearch(config), |db| ((db.width() + 1) * 4) as f64))
         }
         // The small configuration: i8 storage (one byte a coordinate) and M = 8, for the
-        // memory budget at 10⁷. Its answers still rest on the IF-tier proof or the exact
-        // fallback, so they stay exact.
+        // memory budget (spec-notes §28). Its answers still rest on the IF-tier proof or the
+        // exact fallback, so they stay exact.
         "nai-usearch-i8-m8" => {
             let config = NaiConfig {
                 usearch: UsearchParams {
