@@ -945,6 +945,35 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
     s
 }
 
+/// Score rows against `a` in the order `items` gives them: `each(j, payload, dot(a, row(j)))`
+/// for every `(j, payload)`, the inner products taken four at a time with [`dot4`] (so each is
+/// bit-identical to [`dot`]). For scans that filter rows first and keep the first best.
+#[inline]
+pub fn dot_each<'r, T: Copy>(
+    a: &[f32],
+    items: impl IntoIterator<Item = (usize, T)>,
+    row: impl Fn(usize) -> &'r [f32],
+    mut each: impl FnMut(usize, T, f32),
+) {
+    let mut pending: [Option<(usize, T)>; 4] = [None; 4];
+    let mut held = 0;
+    for item in items {
+        pending[held] = Some(item);
+        held += 1;
+        if held == 4 {
+            let got = pending.map(|p| p.expect("four held"));
+            let d = dot4(a, got.map(|(j, _)| row(j)));
+            for ((j, t), d) in got.into_iter().zip(d) {
+                each(j, t, d);
+            }
+            held = 0;
+        }
+    }
+    for &(j, t) in pending[..held].iter().flatten() {
+        each(j, t, dot(a, row(j)));
+    }
+}
+
 /// sim(AS_j, AS(t)) of S0 Eq. 16: the anchor inner product clipped to [0, 1].
 #[inline]
 pub fn similarity(a: &[f32], b: &[f32]) -> f32 {

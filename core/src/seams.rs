@@ -13,7 +13,7 @@
 //! shares the cycle's sensory inner products between gut feel and contextual retrieval so the
 //! baseline is as fast as an exact scan can be.
 
-use crate::association::{AssociationDb, AssociationId, DecayTable, dot, dot4};
+use crate::association::{AssociationDb, AssociationId, DecayTable, dot, dot_each};
 use std::collections::BinaryHeap;
 
 /// A read-only view of the Association Database at the current cycle.
@@ -495,38 +495,21 @@ impl Threading for SerialScan {
         let anchors = db.anchors();
         let row = |j: usize| &anchors[j * w..(j + 1) * w];
         let mut best: Option<(f32, u32)> = None;
-        let mut offer = |j: usize, f: f32, d: f32| {
+        // Offered in id order, so the first best is kept as by a row-by-row scan.
+        let rows = (0..db.len()).filter_map(|j| {
+            let id = AssociationId(j as u32);
+            if id == seed || query.prime_drive.is_some_and(|pd| db.prime_drive(id) != pd) {
+                return None;
+            }
+            let f = view.impact(id);
+            (f >= query.min_impact).then_some((j, f))
+        });
+        dot_each(seed_anchor, rows, row, |j, f, d| {
             let score = f * d.clamp(0.0, 1.0);
             if best.is_none_or(|(b, _)| score > b) {
                 best = Some((score, j as u32));
             }
-        };
-        // Rows that pass the filters are scored four at a time (`dot4`, bit-identical to `dot`)
-        // and offered in id order, so the first best is kept as by a row-by-row scan.
-        let mut pending = [(0usize, 0.0f32); 4];
-        let mut held = 0;
-        for j in 0..db.len() {
-            let id = AssociationId(j as u32);
-            if id == seed || query.prime_drive.is_some_and(|pd| db.prime_drive(id) != pd) {
-                continue;
-            }
-            let f = view.impact(id);
-            if f < query.min_impact {
-                continue;
-            }
-            pending[held] = (j, f);
-            held += 1;
-            if held == 4 {
-                let d = dot4(seed_anchor, pending.map(|(j, _)| row(j)));
-                for (&(j, f), d) in pending.iter().zip(d) {
-                    offer(j, f, d);
-                }
-                held = 0;
-            }
-        }
-        for &(j, f) in &pending[..held] {
-            offer(j, f, dot(seed_anchor, row(j)));
-        }
+        });
         out.extend(best.map(|(_, j)| AssociationId(j)));
     }
 

@@ -37,7 +37,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use xmmm_core::Params;
-use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot4};
+use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot_each, dot4};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
@@ -577,30 +577,15 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
         return top_k(&heap, k);
     }
     // A directed query reads only its prime drive's rows: those that pass the cheap filters
-    // are scored four at a time as they are found.
-    let mut pending = [(0usize, 0.0f32); 4];
-    let mut held = 0;
-    for (j, &pd) in pds.iter().enumerate().take(to).skip(from) {
+    // are scored four at a time, in row order.
+    let rows = pds.iter().enumerate().take(to).skip(from).filter_map(|(j, &pd)| {
         if q.prime_drive.is_some_and(|p| pd != p) {
-            continue;
+            return None;
         }
         let f = view.impact(AssociationId(j as u32));
-        if f < q.min_impact {
-            continue;
-        }
-        pending[held] = (j, f);
-        held += 1;
-        if held == 4 {
-            let d = dot4(q.anchor, pending.map(|(j, _)| row(j)));
-            for (&(j, f), d) in pending.iter().zip(d) {
-                offer(j, f, d);
-            }
-            held = 0;
-        }
-    }
-    for &(j, f) in &pending[..held] {
-        offer(j, f, dot(q.anchor, row(j)));
-    }
+        (f >= q.min_impact).then_some((j, f))
+    });
+    dot_each(q.anchor, rows, row, &mut offer);
     top_k(&heap, k)
 }
 
