@@ -114,6 +114,9 @@ pub struct AssociationDb {
     impact_bound: f32,
     /// Who has a high written IF, per prime drive (derived from `impact`).
     tiers: ImpactTiers,
+    /// Which associations had their IF or autonomic emotion written, in order (derived;
+    /// neither serialised nor compared).
+    writes: WriteLog,
 }
 
 impl AssociationDb {
@@ -136,6 +139,7 @@ impl AssociationDb {
             modifiable: Vec::new(),
             origin: Vec::new(),
             provenance: BTreeMap::new(),
+            writes: WriteLog::new(),
             non_modifiable: Vec::new(),
             impact_bound: 0.0,
             tiers: ImpactTiers::new(sensory_width + drive_count),
@@ -295,6 +299,24 @@ impl AssociationDb {
         (&self.impact, &self.written_period, &self.modifiable)
     }
 
+    /// Where the write log ends now: pass it to [`Self::writes_since`] later.
+    pub fn write_cursor(&self) -> WriteCursor {
+        self.writes.cursor()
+    }
+
+    /// The ids whose IF (Eq. 14, Eq. 19) or autonomic emotion (update, secondary
+    /// reinforcement) was written since `cursor`, in write order, with repeats. `None` when
+    /// the cursor is from another database (a clone counts as another) or older than the log
+    /// keeps (the last [`WriteLog::KEEP`] writes at least): the caller must then rebuild what
+    /// it derives from those columns. New associations are not in the log; they are the ids
+    /// from the caller's last [`Self::len`] on (the database only grows).
+    ///
+    /// This is how a plane keeps aggregates of the database exact without scanning it (the
+    /// S-match index of `xmmm_planes`): it reads, it never writes.
+    pub fn writes_since(&self, cursor: WriteCursor) -> Option<&[u32]> {
+        self.writes.since(cursor)
+    }
+
     /// Reserve room for `additional` more associations in every array.
     pub fn reserve(&mut self, additional: usize) {
         let (w, e) = (self.width(), 2 * self.drive_count);
@@ -363,6 +385,7 @@ impl AssociationDb {
             return;
         }
         self.cycle[i] = cycle;
+        self.writes.push(id.0);
         self.autonomic[i] = alpha * self.autonomic[i] + (1.0 - alpha) * snapshot.autonomic.clamp(-1.0, 1.0);
         let w = 2 * self.drive_count;
         for (old, new) in self.emotions[i * w..(i + 1) * w].iter_mut().zip(snapshot.emotions) {
@@ -373,6 +396,7 @@ impl AssociationDb {
     fn write_impact(&mut self, id: AssociationId, value: f32, period: u32) -> f32 {
         let i = id.index();
         let v = value.clamp(0.0, 1.0);
+        self.writes.push(id.0);
         self.impact[i] = v;
         self.written_period[i] = period;
         self.impact_bound = self.impact_bound.max(v);
@@ -415,6 +439,7 @@ impl AssociationDb {
         let i = id.index();
         if self.modifiable[i] {
             let d = delta.clamp(0.0, 1.0);
+            self.writes.push(id.0);
             self.autonomic[i] = (self.autonomic[i] + d * (se - self.autonomic[i])).clamp(-1.0, 1.0);
         }
     }
@@ -424,6 +449,81 @@ impl AssociationDb {
         if self.modifiable[id.index()] {
             self.cs[id.index()] = cs.clamp(0.0, cap);
         }
+    }
+}
+
+/// A position in an [`AssociationDb`]'s write log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteCursor {
+    instance: u64,
+    at: u64,
+}
+
+impl WriteCursor {
+    /// Whether both cursors were taken from the same database (not a clone of it).
+    pub fn same_log(self, other: WriteCursor) -> bool {
+        self.instance == other.instance
+    }
+}
+
+/// The ids written to an [`AssociationDb`] (IF or autonomic emotion), in order, the oldest
+/// dropped in halves once [`Self::KEEP`] have built up. Each database (and each clone) has its
+/// own instance number, so a cursor cannot be read against a database it was not taken from.
+#[derive(Debug)]
+pub struct WriteLog {
+    instance: u64,
+    /// How many writes were dropped from the front.
+    base: u64,
+    ids: Vec<u32>,
+}
+
+impl WriteLog {
+    /// The log keeps at least the last `KEEP` writes.
+    pub const KEEP: usize = 1 << 15;
+
+    fn new() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        Self {
+            instance: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            base: 0,
+            ids: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, id: u32) {
+        if self.ids.len() >= 2 * Self::KEEP {
+            self.ids.drain(..Self::KEEP);
+            self.base += Self::KEEP as u64;
+        }
+        self.ids.push(id);
+    }
+
+    fn cursor(&self) -> WriteCursor {
+        WriteCursor {
+            instance: self.instance,
+            at: self.base + self.ids.len() as u64,
+        }
+    }
+
+    fn since(&self, cursor: WriteCursor) -> Option<&[u32]> {
+        if cursor.instance != self.instance || cursor.at < self.base {
+            return None;
+        }
+        self.ids.get((cursor.at - self.base) as usize..)
+    }
+}
+
+/// A clone is another database: it starts an empty log of its own.
+impl Clone for WriteLog {
+    fn clone(&self) -> Self {
+        Self::new()
+    }
+}
+
+/// The log is not part of a database's value.
+impl PartialEq for WriteLog {
+    fn eq(&self, _: &Self) -> bool {
+        true
     }
 }
 
@@ -632,6 +732,7 @@ impl AssociationDb {
             non_modifiable,
             impact_bound: c.impact_bound,
             tiers,
+            writes: WriteLog::new(),
         })
     }
 
@@ -1071,6 +1172,34 @@ mod tests {
         let a = [1.0, 2.0, 3.0];
         let got = dot4(&a, [&[1.0, 1.0], &[1.0; 3], &[0.0; 5], &[2.0; 3]]);
         assert_eq!(got, [3.0, 6.0, 0.0, 12.0]);
+    }
+
+    #[test]
+    fn the_write_log_lists_if_and_autonomic_writes_and_refuses_foreign_cursors() {
+        let (mut db, decay) = db_with(8);
+        let start = db.write_cursor();
+        assert_eq!(db.writes_since(start), Some(&[][..]));
+        db.reinforce(AssociationId(3), 0.9, 0.5, &decay, 1);
+        db.backpropagate(AssociationId(5), 0.2, &decay, 1);
+        db.retag_autonomic(AssociationId(1), 0.5, 0.8);
+        db.set_cs(AssociationId(2), 0.3, 1.0); // CS is not logged
+        assert_eq!(db.writes_since(start), Some(&[3, 5, 1][..]));
+        let mid = db.write_cursor();
+        assert_eq!(db.writes_since(mid), Some(&[][..]));
+        // A clone is another database; so is one rebuilt from columns.
+        let copy = db.clone();
+        assert_eq!(copy, db, "the log is not part of the value");
+        assert_eq!(copy.writes_since(mid), None);
+        let rebuilt = AssociationDb::from_columns(db.clone().into_columns()).unwrap();
+        assert_eq!(rebuilt.writes_since(mid), None);
+        // Past the kept window, an old cursor is refused, a recent one still served.
+        for i in 0..3 * WriteLog::KEEP {
+            db.backpropagate(AssociationId((i % 8) as u32), 0.01, &decay, 1);
+        }
+        assert_eq!(db.writes_since(start), None);
+        let recent = db.write_cursor();
+        db.reinforce(AssociationId(7), 0.1, 0.5, &decay, 2);
+        assert_eq!(db.writes_since(recent), Some(&[7][..]));
     }
 
     /// The tiers after random inserts and IF writes (both directions, three prime drives)

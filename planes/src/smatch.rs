@@ -1,0 +1,750 @@
+//! The S-match index: the serial gut feel, exactly, without visiting every association.
+//!
+//! The serial gut feel (S3.3 normalised, spec-notes §5; [`xmmm_core::seams::SerialScan`]) is
+//!
+//! ```text
+//! GF = Σ_{j: s_j ≥ cut} IF_j · (IF_j · AS_j)  /  Σ_{j: s_j ≥ cut} IF_j,     s_j = q · x_j
+//! ```
+//!
+//! over the sensory parts `x_j = √λ_S·Ŝ_j` of every association, with `cut = s·λ_S` for the
+//! S-match threshold `s`. The S-match is a spherical cap around the query, so this plane groups
+//! the sensory keys into small cones and keeps, per cone, the two sums that GF needs. A query
+//! then decides per cone, from the cone's axis and angular radius alone, whether every member
+//! is in the cap (add the cone's sums), none is (skip it), or the cap's edge cuts it (compute
+//! those members' `s_j` exactly as the serial scan does). Its cost is the number of cones plus
+//! the members of the cones the edge cuts, not |A|, and it is the same sum (spec-notes §29).
+//!
+//! # What is kept, and how it stays exact
+//!
+//! - **Cones** (leader clustering, append-only like the anchors): a new key joins the cone
+//!   whose axis (its first key's direction) is nearest, if within [`SMatchConfig::radius`],
+//!   and otherwise starts a cone of its own, up to [`SMatchConfig::max_clusters`] (past that it
+//!   joins the nearest and the cone's radius grows). A cone records the largest angle between
+//!   its axis and a member (by Kahan's `2·atan2(|x̂ − u|, |x̂ + u|)`, accurate at every angle)
+//!   and its members' smallest and largest key norm. Keys that are exactly zero (`s_j = 0`
+//!   for any query) form a cone of their own.
+//! - **Sums**: per cone, `Σ f_j` and `Σ f_j²·AS_j`, where `f_j` is the association's IF taken
+//!   to a reference decay period R: IF at period P is `β^(P−R)·f_j` (S0 Eq. 15), so one factor
+//!   per query brings every decaying term to now. Non-modifiable associations do not decay and
+//!   have sums of their own. Each association's own two terms are kept (f32) so that a write
+//!   can take the old ones out before it puts the new ones in.
+//! - **Writes**: the database's write log ([`AssociationDb::writes_since`]) lists every IF and
+//!   autonomic-emotion write since the last query; those associations' terms are recomputed.
+//!   A log this plane cannot read (another database) rebuilds everything.
+//! - **The reference period** moves to the query's period when the query is more than
+//!   `L` periods after it (`β^L` ≥ 10⁻⁴, so the terms stay within 10⁴ of the IF) or before it:
+//!   every term is recomputed then, O(|A|) once every `L` decay periods (455 periods, 273,000
+//!   cycles, with the default β = 0.98 and period of 600 cycles).
+//!
+//! A cone is "in" when the smallest `s_j` its geometry allows is at least `cut` plus a slack
+//! that covers the f32 rounding of the serial inner product (`(ws + 8)·1.2·10⁻⁷·|q|·|x|`) and
+//! of the angles (10⁻⁵ rad), "out" when the largest is below `cut` less the slack, and scanned
+//! otherwise. A scanned member's `s_j` is the serial scan's own f32 sum, in its order, so it
+//! is in the cap exactly when the serial scan says so. GF differs from the serial value only by
+//! the rounding of the sums (f64 here, f32 in id order there) and of `β^(P−R)·β^(R−p)` against
+//! `β^(P−p)` (relative 10⁻⁶): the tests hold it within 10⁻⁴.
+//!
+//! Nothing here writes to the database.
+
+use half::f16;
+use half::slice::HalfFloatSliceExt;
+use rayon::prelude::*;
+use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, WriteCursor, dot_each};
+use xmmm_core::seams::{AssociationView, GutFeel, gut_feel_from_sums};
+
+/// The S-match index's parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SMatchConfig {
+    /// A new key joins the nearest cone whose axis is within this angle (radians).
+    pub radius: f32,
+    /// At most this many cones; past it a key joins the nearest one.
+    pub max_clusters: usize,
+}
+
+impl Default for SMatchConfig {
+    fn default() -> Self {
+        Self {
+            radius: 0.2,
+            max_clusters: 4096,
+        }
+    }
+}
+
+/// What the index did, summed over its queries.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SMatchStats {
+    /// Queries answered.
+    pub queries: u64,
+    /// Cones wholly inside the S-match cap (their sums added).
+    pub cones_in: u64,
+    /// Cones wholly outside it (skipped).
+    pub cones_out: u64,
+    /// Cones the cap's edge cut (their members scanned).
+    pub cones_scanned: u64,
+    /// Members of cut cones whose similarity was computed (from their f16 keys).
+    pub rows_scanned: u64,
+    /// Of those, the ones so close to the cut that their anchor row was read for the serial
+    /// scan's exact sum.
+    pub rows_exact: u64,
+    /// Full recomputations of every term (the first sync, a new reference period, or a log
+    /// that could not be read).
+    pub rebuilds: u64,
+}
+
+/// The number of decay periods after which the reference period moves, for this table.
+const TERM_RANGE: f32 = 1e-4;
+/// New rows past this many are assigned to cones in parallel blocks.
+const BULK: usize = 256;
+/// Members per key block of a cone (one AVX-512 register of f32).
+const SCAN_ROWS: usize = 16;
+/// Angle slack (radians) for the rounding of axis and member angles.
+const ANGLE_SLACK: f64 = 1e-5;
+
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Sums {
+    /// Σ f_j, Σ f_j²·AS_j of decaying members (at the reference period).
+    decaying: [f64; 2],
+    /// The same of members whose IF does not decay now (non-modifiable, or written after the
+    /// query's period).
+    fixed: [f64; 2],
+}
+
+#[derive(Debug, Clone, Default)]
+struct Cone {
+    /// Largest angle between the axis and a member's direction (radians, slack included).
+    radius: f64,
+    /// cos and sin of `radius` + [`ANGLE_SLACK`] (at most π).
+    trig: [f64; 2],
+    /// Smallest and largest member key norm.
+    norm: [f32; 2],
+    /// Per member, in the order they joined: its id, its key (f16; blocks of [`SCAN_ROWS`]
+    /// members, column-major within a block, the last block zero-padded), its two terms and
+    /// how they enter the sums.
+    ids: Vec<u32>,
+    keys: Vec<f16>,
+    terms: Vec<[f32; 2]>,
+    kinds: Vec<Kind>,
+    sums: Sums,
+}
+
+/// How a row's terms enter the sums.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+enum Kind {
+    Decaying,
+    Fixed,
+}
+
+/// Plane 2, exact: GF from cones of sensory keys (see the module doc).
+#[derive(Debug, Clone, Default)]
+pub struct SMatchIndex {
+    config: SMatchConfig,
+    width: usize,
+    /// Rows assigned to cones.
+    synced: usize,
+    cursor: Option<WriteCursor>,
+    /// The reference decay period R, and the (β, L) it was taken with.
+    reference: u32,
+    decay_key: (u32, u32),
+    /// Cone axes, row-major unit vectors.
+    axes: Vec<f32>,
+    cones: Vec<Cone>,
+    /// Rows whose key is zero.
+    zero: Cone,
+    /// Per row: its cone (`ZERO`: the zero cone) and its place there.
+    cone_of: Vec<u32>,
+    slot: Vec<u32>,
+    /// Modifiable rows held as fixed because they were written after the query's period.
+    future: usize,
+    stats: SMatchStats,
+    unit: Vec<f32>,
+    active: Vec<(usize, f32)>,
+    scan: Vec<usize>,
+    close: Vec<(u32, u32)>,
+}
+
+const ZERO: u32 = u32::MAX;
+
+/// The angle between unit vectors `a` and `b`, by Kahan's formula (accurate at every angle).
+fn angle(a: &[f32], b: &[f32]) -> f64 {
+    let (mut minus, mut plus) = (0.0f64, 0.0f64);
+    for (&x, &y) in a.iter().zip(b) {
+        let (x, y) = (f64::from(x), f64::from(y));
+        minus += (x - y) * (x - y);
+        plus += (x + y) * (x + y);
+    }
+    2.0 * minus.sqrt().atan2(plus.sqrt())
+}
+
+fn norm(x: &[f32]) -> f64 {
+    x.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt()
+}
+
+impl SMatchIndex {
+    /// An index with `config`.
+    pub fn new(config: SMatchConfig) -> Self {
+        Self {
+            config,
+            ..Self::default()
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SMatchConfig {
+        &self.config
+    }
+
+    /// What it did so far.
+    pub fn stats(&self) -> SMatchStats {
+        self.stats
+    }
+
+    /// Number of cones (the zero-key cone not counted).
+    pub fn cones(&self) -> usize {
+        self.cones.len()
+    }
+
+    /// Rows held.
+    pub fn len(&self) -> usize {
+        self.synced
+    }
+
+    /// Whether no row is held.
+    pub fn is_empty(&self) -> bool {
+        self.synced == 0
+    }
+
+    /// Bytes this index holds: per row its cone and place (8 B), id (4 B), f16 key
+    /// (2 B per sensory channel), terms (8 B) and kind (1 B); and the cone axes.
+    pub fn bytes(&self) -> usize {
+        let per_row = 8 + 4 + 2 * self.width + 8 + 1;
+        self.synced * per_row + self.axes.len() * 4 + (self.cones.len() + 1) * std::mem::size_of::<Cone>()
+    }
+
+    fn reset(&mut self, width: usize) {
+        *self = Self {
+            config: self.config,
+            width,
+            stats: self.stats,
+            ..Self::default()
+        };
+    }
+
+    /// The largest L with β^L ≥ [`TERM_RANGE`] (0 if β^1 is already below it).
+    fn term_periods(decay: &DecayTable) -> u32 {
+        let mut n = 0u32;
+        while n < u16::MAX as u32 && decay.factor(n + 1) >= TERM_RANGE {
+            n += 1;
+        }
+        n
+    }
+
+    /// Row `j`'s terms at reference `r` for a query at period `p_now`, and how they enter.
+    fn term(db: &AssociationDb, decay: &DecayTable, j: usize, r: u32, p_now: u32) -> ([f32; 2], Kind) {
+        let (impact, written, modifiable) = db.impact_raw();
+        let (w, a, p) = (impact[j], db.autonomic_raw()[j], written[j]);
+        if !modifiable[j] || p > p_now {
+            // The serial IF is the written one: no decay yet (saturating period difference).
+            return ([w, w * w * a], Kind::Fixed);
+        }
+        let f = if p <= r {
+            w * decay.factor(r - p)
+        } else {
+            w / decay.factor(p - r)
+        };
+        ([f, f * f * a], Kind::Decaying)
+    }
+
+    fn add(sums: &mut Sums, t: [f32; 2], kind: Kind, sign: f64) {
+        let s = match kind {
+            Kind::Decaying => &mut sums.decaying,
+            Kind::Fixed => &mut sums.fixed,
+        };
+        s[0] += sign * f64::from(t[0]);
+        s[1] += sign * f64::from(t[1]);
+    }
+
+    fn is_future(db: &AssociationDb, j: usize, kind: Kind) -> usize {
+        usize::from(kind == Kind::Fixed && db.is_modifiable(AssociationId(j as u32)))
+    }
+
+    /// Set row `j`'s terms (recomputed) and move the difference into its cone's sums.
+    fn refresh(&mut self, db: &AssociationDb, decay: &DecayTable, j: usize, p_now: u32, had: bool) {
+        let (new, kind) = Self::term(db, decay, j, self.reference, p_now);
+        let i = self.slot[j] as usize;
+        let cone = match self.cone_of[j] {
+            ZERO => &mut self.zero,
+            c => &mut self.cones[c as usize],
+        };
+        if had {
+            let old_kind = cone.kinds[i];
+            Self::add(&mut cone.sums, cone.terms[i], old_kind, -1.0);
+            self.future -= Self::is_future(db, j, old_kind);
+        }
+        Self::add(&mut cone.sums, new, kind, 1.0);
+        self.future += Self::is_future(db, j, kind);
+        cone.terms[i] = new;
+        cone.kinds[i] = kind;
+    }
+
+    /// Every term and sum from scratch, at reference `r`.
+    fn rebuild_sums(&mut self, db: &AssociationDb, decay: &DecayTable, r: u32, p_now: u32) {
+        self.reference = r;
+        self.future = 0;
+        for cone in self.cones.iter_mut().chain(std::iter::once(&mut self.zero)) {
+            cone.sums = Sums::default();
+        }
+        for j in 0..self.synced {
+            self.refresh(db, decay, j, p_now, false);
+        }
+        self.stats.rebuilds += 1;
+    }
+
+    /// The nearest axis among `axes` (`width` each) to the unit vector `x`, and its cosine.
+    fn nearest_axis(axes: &[f32], width: usize, x: &[f32]) -> Option<(usize, f32)> {
+        let mut best: Option<(usize, f32)> = None;
+        dot_each(
+            x,
+            (0..axes.len() / width.max(1)).map(|c| (c, ())),
+            |c| &axes[c * width..(c + 1) * width],
+            |c, (), d| {
+                if best.is_none_or(|(_, b)| d > b) {
+                    best = Some((c, d));
+                }
+            },
+        );
+        best
+    }
+
+    /// Assign rows `synced..db.len()` to cones and add their terms.
+    fn append(&mut self, db: &AssociationDb, decay: &DecayTable, p_now: u32) {
+        let (n, w, ws) = (db.len(), db.width(), self.width);
+        let cos_radius = f64::from(self.config.radius).cos() as f32;
+        let max = self.config.max_clusters.max(1);
+        self.cone_of.reserve(n - self.synced);
+        self.slot.reserve(n - self.synced);
+        let mut units: Vec<f32> = Vec::new();
+        let mut start = self.synced;
+        while start < n {
+            let end = (start + BULK * 16).min(n);
+            // Unit keys of the block, and each one's nearest axis among those existing now
+            // (in parallel; the result does not depend on the thread count).
+            units.clear();
+            let mut norms = Vec::with_capacity(end - start);
+            for j in start..end {
+                let x = &db.anchors()[j * w..j * w + ws];
+                let m = norm(x);
+                norms.push(m);
+                units.extend(x.iter().map(|&v| if m > 0.0 { (f64::from(v) / m) as f32 } else { 0.0 }));
+            }
+            let existing = self.cones.len();
+            let axes = &self.axes[..existing * ws];
+            let near: Vec<Option<(usize, f32)>> = if end - start > BULK && existing > 0 {
+                units
+                    .par_chunks(ws.max(1))
+                    .map(|x| Self::nearest_axis(axes, ws, x))
+                    .collect()
+            } else {
+                units
+                    .chunks(ws.max(1))
+                    .map(|x| Self::nearest_axis(axes, ws, x))
+                    .collect()
+            };
+            for (i, j) in (start..end).enumerate() {
+                let m = norms[i];
+                let key = &db.anchors()[j * w..j * w + ws];
+                let c = if m == 0.0 {
+                    ZERO
+                } else {
+                    let x = &units[i * ws..(i + 1) * ws];
+                    // Axes made earlier in this block were not in the parallel pass.
+                    let mut best = near[i];
+                    if let Some((c, d)) = Self::nearest_axis(&self.axes[existing * ws..], ws, x)
+                        && best.is_none_or(|(_, b)| d > b)
+                    {
+                        best = Some((c + existing, d));
+                    }
+                    let c = match best {
+                        Some((c, d)) if d >= cos_radius || self.cones.len() >= max => c,
+                        _ => {
+                            self.axes.extend_from_slice(x);
+                            self.cones.push(Cone {
+                                norm: [m as f32, m as f32],
+                                ..Cone::default()
+                            });
+                            self.cones.len() - 1
+                        }
+                    };
+                    let theta = angle(x, &self.axes[c * ws..(c + 1) * ws]);
+                    let cone = &mut self.cones[c];
+                    cone.radius = cone.radius.max(theta + 1e-6);
+                    let r = (cone.radius + ANGLE_SLACK).min(std::f64::consts::PI);
+                    cone.trig = [r.cos(), r.sin()];
+                    cone.norm = [cone.norm[0].min(m as f32), cone.norm[1].max(m as f32)];
+                    c as u32
+                };
+                let cone = match c {
+                    ZERO => &mut self.zero,
+                    c => &mut self.cones[c as usize],
+                };
+                let at = cone.ids.len();
+                self.slot.push(at as u32);
+                cone.ids.push(j as u32);
+                if c != ZERO {
+                    if at % SCAN_ROWS == 0 {
+                        cone.keys.resize(cone.keys.len() + SCAN_ROWS * ws, f16::ZERO);
+                    }
+                    let block = (at / SCAN_ROWS) * SCAN_ROWS * ws;
+                    for (k, &v) in key.iter().enumerate() {
+                        cone.keys[block + k * SCAN_ROWS + at % SCAN_ROWS] = f16::from_f32(v);
+                    }
+                }
+                cone.terms.push([0.0; 2]);
+                cone.kinds.push(Kind::Fixed);
+                self.cone_of.push(c);
+                self.synced = j + 1;
+                self.refresh(db, decay, j, p_now, false);
+            }
+            start = end;
+        }
+    }
+
+    /// Bring cones and sums up to date with the database at the view's period.
+    pub fn sync(&mut self, view: &AssociationView<'_>) {
+        let (db, decay, p) = (view.db(), view.decay(), view.period());
+        let now = db.write_cursor();
+        let readable = match self.cursor {
+            Some(c) => c.same_log(now) && self.synced <= db.len() && self.width == db.sensory_width(),
+            None => self.synced == 0 && self.width == db.sensory_width(),
+        };
+        if !readable {
+            self.reset(db.sensory_width());
+        }
+        let key = (decay.factor(1).to_bits(), Self::term_periods(decay));
+        let rebase = key != self.decay_key
+            || p < self.reference
+            || p - self.reference > key.1
+            || (self.future > 0 && p != self.reference);
+        match self.cursor.and_then(|c| db.writes_since(c)) {
+            Some(written) if !rebase => {
+                for &j in written {
+                    if (j as usize) < self.synced {
+                        self.refresh(db, decay, j as usize, p, true);
+                    }
+                }
+            }
+            _ => {
+                self.decay_key = key;
+                self.rebuild_sums(db, decay, p, p);
+            }
+        }
+        self.append(db, decay, p);
+        self.cursor = Some(now);
+    }
+}
+
+impl GutFeel for SMatchIndex {
+    fn gut_feel(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], threshold: f32) -> f32 {
+        self.sync(view);
+        let db = view.db();
+        let (w, ws) = (db.width(), self.width);
+        let cut = threshold * db.sensory_weight().max(1e-12);
+        let q = &sensory_query[..ws.min(sensory_query.len())];
+        let qn = norm(q);
+        let g = f64::from(view.decay().factor(view.period() - self.reference));
+        let mut total = [0.0f64; 2];
+        let take = |total: &mut [f64; 2], s: &Sums| {
+            total[0] += g * s.decaying[0] + s.fixed[0];
+            total[1] += g * g * s.decaying[1] + s.fixed[1];
+        };
+        self.stats.queries += 1;
+        // The zero cone, and every cone when the query is zero: s_j = 0 exactly.
+        if 0.0 >= cut {
+            take(&mut total, &self.zero.sums);
+        }
+        if qn == 0.0 {
+            if 0.0 >= cut {
+                for cone in &self.cones {
+                    take(&mut total, &cone.sums);
+                }
+                self.stats.cones_in += self.cones.len() as u64;
+            } else {
+                self.stats.cones_out += self.cones.len() as u64;
+            }
+            return finish(total);
+        }
+        self.unit.clear();
+        self.unit.extend(q.iter().map(|&v| (f64::from(v) / qn) as f32));
+        self.active.clear();
+        self.active
+            .extend(q.iter().copied().enumerate().filter(|&(_, v)| v != 0.0));
+        let rounding = (ws as f64 + 8.0) * 1.2e-7;
+        let cut64 = f64::from(cut);
+        let mut scan = std::mem::take(&mut self.scan);
+        scan.clear();
+        // The cosine of the query to an axis, from an f32 inner product of unit vectors, is
+        // within `err` of the truth; the members' angles to the query are within the cone's
+        // radius of the axis's (triangle inequality on the sphere). So every member's cosine
+        // to the query lies in [cos(min(π, θ + r)), cos(max(0, θ − r))] for the θ of
+        // cos θ ∈ [c − err, c + err], which bounds s_j by the members' norms.
+        let err = (ws as f64 + 4.0) * 1.2e-7;
+        let classify = |c: f64, cone: &Cone| -> std::cmp::Ordering {
+            let [cr, sr] = cone.trig;
+            let sin = |x: f64| (1.0 - x * x).max(0.0).sqrt();
+            let near = (c + err).min(1.0); // the smallest θ
+            let c_hi = if near >= cr { 1.0 } else { near * cr + sin(near) * sr };
+            let far = (c - err).max(-1.0); // the largest θ
+            let c_lo = if far <= -cr { -1.0 } else { far * cr - sin(far) * sr };
+            let [nmin, nmax] = cone.norm.map(f64::from);
+            let s_lo = qn * if c_lo >= 0.0 { nmin * c_lo } else { nmax * c_lo };
+            let s_hi = qn * if c_hi >= 0.0 { nmax * c_hi } else { nmin * c_hi };
+            let pad = rounding * qn * nmax;
+            if s_lo - pad >= cut64 {
+                std::cmp::Ordering::Greater
+            } else if s_hi + pad < cut64 {
+                std::cmp::Ordering::Less
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        };
+        let (axes, cones, unit) = (&self.axes, &self.cones, &self.unit);
+        let decided = |c: usize, cos: f32, total: &mut [f64; 2], scan: &mut Vec<usize>| {
+            let cone = &cones[c];
+            let verdict = classify(f64::from(cos), cone);
+            match verdict {
+                std::cmp::Ordering::Greater => take(total, &cone.sums),
+                std::cmp::Ordering::Less => {}
+                std::cmp::Ordering::Equal => scan.push(c),
+            }
+            verdict
+        };
+        let (mut inside, mut outside) = (0u64, 0u64);
+        dot_each(
+            unit,
+            (0..cones.len()).map(|c| (c, ())),
+            |c| &axes[c * ws..(c + 1) * ws],
+            |c, (), cos| match decided(c, cos, &mut total, &mut scan) {
+                std::cmp::Ordering::Greater => inside += 1,
+                std::cmp::Ordering::Less => outside += 1,
+                std::cmp::Ordering::Equal => {}
+            },
+        );
+        // The cut cones: each member's s_j from its f16 key, within `band` of the serial
+        // value (f16 rounding 2⁻¹¹ relative, subnormals 2⁻²⁵ absolute, and both f32 sums);
+        // a member that close to the cut gets the serial scan's own sum from its anchor row.
+        let qabs: f64 = q.iter().map(|&v| f64::from(v.abs())).sum();
+        let anchors = db.anchors();
+        let (mut matched, mut rows) = (Sums::default(), 0u64);
+        let mut close = std::mem::take(&mut self.close);
+        close.clear();
+        for &c in &scan {
+            let cone = &cones[c];
+            let band = ((2.0f64.powi(-11) + 2.0 * rounding) * qn * f64::from(cone.norm[1]) + 3e-8 * qabs) as f32;
+            let (hi, lo) = (cut + band, cut - band);
+            for (b, keys) in cone.keys.chunks(SCAN_ROWS * ws).enumerate() {
+                let mut s16 = [0.0f32; SCAN_ROWS];
+                let mut col = [0.0f32; SCAN_ROWS];
+                for &(k, qk) in &self.active {
+                    keys[k * SCAN_ROWS..(k + 1) * SCAN_ROWS].convert_to_f32_slice(&mut col);
+                    for i in 0..SCAN_ROWS {
+                        s16[i] += qk * col[i];
+                    }
+                }
+                let base = b * SCAN_ROWS;
+                for (i, &s16) in s16.iter().enumerate().take(cone.ids.len() - base) {
+                    let i = base + i;
+                    if s16 >= hi {
+                        Self::add(&mut matched, cone.terms[i], cone.kinds[i], 1.0);
+                    } else if s16 >= lo {
+                        close.push((c as u32, i as u32));
+                    }
+                }
+            }
+            rows += cone.ids.len() as u64;
+        }
+        // Members this close to the cut: the serial scan's own sum from the anchor row (a
+        // separate loop, so that the rows' cache misses overlap).
+        for &(c, i) in &close {
+            let (cone, i) = (&cones[c as usize], i as usize);
+            let x = &anchors[cone.ids[i] as usize * w..];
+            let mut s = 0.0f32;
+            if let Some((&(k0, q0), rest)) = self.active.split_first() {
+                s = q0 * x[k0];
+                for &(k, qk) in rest {
+                    s += qk * x[k];
+                }
+            }
+            if s >= cut {
+                Self::add(&mut matched, cone.terms[i], cone.kinds[i], 1.0);
+            }
+        }
+        let exact = close.len() as u64;
+        self.close = close;
+        take(&mut total, &matched);
+        self.stats.cones_in += inside;
+        self.stats.cones_out += outside;
+        self.stats.cones_scanned += scan.len() as u64;
+        self.stats.rows_scanned += rows;
+        self.stats.rows_exact += exact;
+        self.scan = scan;
+        finish(total)
+    }
+
+    fn name(&self) -> &'static str {
+        "smatch-index"
+    }
+}
+
+/// GF from the two totals; a total weight under 10⁻⁹ (every match's IF below it, so |GF| is
+/// too) reads as no match, so that the sums' rounding residue is not divided by itself.
+fn finish([weight, acc]: [f64; 2]) -> f32 {
+    if weight < 1e-9 {
+        return 0.0;
+    }
+    gut_feel_from_sums(acc as f32, weight as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::{Synth, SynthSpec};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use xmmm_core::Params;
+    use xmmm_core::association::{Origin, Snapshot};
+    use xmmm_core::seams::SerialScan;
+    use xmmm_core::world::MotorAction;
+
+    fn check(index: &mut SMatchIndex, view: &AssociationView<'_>, queries: &[Vec<f32>], what: &str) {
+        let mut serial = SerialScan::new();
+        for (i, q) in queries.iter().enumerate() {
+            for threshold in [0.3, 0.6, 0.9] {
+                let (got, want) = (index.gut_feel(view, q, threshold), serial.gut_feel(view, q, threshold));
+                assert!(
+                    (got - want).abs() <= 1e-4,
+                    "{what}, query {i}, threshold {threshold}: index {got}, serial {want}"
+                );
+            }
+        }
+    }
+
+    /// The index gives the serial sum (within the sums' rounding) on a clustered database
+    /// through IF and AS writes, inserts, zero keys, non-modifiable rows, decay over many
+    /// periods (a new reference period), a period that goes back, and a cloned database, while
+    /// computing fewer similarities than a scan.
+    #[test]
+    fn it_is_the_serial_sum_through_writes_growth_and_decay() {
+        // Tight clusters, so that most cones lie wholly inside or outside a cap.
+        let spec = SynthSpec {
+            spread: 0.02,
+            ..SynthSpec::default()
+        };
+        let mut synth = Synth::new(spec, 11);
+        let mut db = synth.empty_db();
+        synth.fill(&mut db, 6000);
+        let decay = DecayTable::new(&Params::default());
+        let ws = db.sensory_width();
+        let queries: Vec<Vec<f32>> = (0..12).map(|_| synth.anchor(&db)[..ws].to_vec()).collect();
+        let mut index = SMatchIndex::new(SMatchConfig::default());
+        check(&mut index, &AssociationView::new(&db, &decay, 0, 0), &queries, "fresh");
+        let stats = index.stats();
+        assert!(
+            index.cones() > 1 && index.cones() < db.len() / 4,
+            "{} cones",
+            index.cones()
+        );
+        assert!(stats.cones_in > 0 && stats.cones_out > 0, "{stats:?}");
+        let full = stats.queries * db.len() as u64;
+        assert!(
+            stats.rows_scanned * 2 < full,
+            "scanned {} of {full} rows",
+            stats.rows_scanned
+        );
+
+        // Zero keys and non-modifiable rows, written at period 2.
+        let emotions = vec![0.0; 2 * spec.drives];
+        let mut anchor = Vec::new();
+        for i in 0..40 {
+            let sensory = if i % 2 == 0 { vec![0.0; ws] } else { synth.state().0 };
+            db.build_anchor(&sensory, &synth.state().1, &mut anchor);
+            let snap = Snapshot {
+                anchor: &anchor,
+                action: MotorAction::ALL[i % MotorAction::ALL.len()],
+                prime_drive: 0,
+                autonomic: if i % 3 == 0 { -0.8 } else { 0.6 },
+                emotions: &emotions,
+            };
+            let origin = if i % 4 < 2 { Origin::Phobia } else { Origin::Experience };
+            db.insert(&snap, 0.9, 0.1, 0, 2, origin);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut periods = vec![2u32, 5, 5, 40, 700, 701, 1500, 3];
+        periods.reverse();
+        while let Some(p) = periods.pop() {
+            for _ in 0..200 {
+                let id = AssociationId(rng.random_range(0..db.len() as u32));
+                match rng.random_range(0..3) {
+                    0 => {
+                        db.reinforce(id, rng.random(), 0.7, &decay, p);
+                    }
+                    1 => {
+                        db.backpropagate(id, rng.random::<f32>() * 0.4, &decay, p);
+                    }
+                    _ => db.retag_autonomic(id, 0.5, rng.random::<f32>() * 2.0 - 1.0),
+                }
+            }
+            synth.fill(&mut db, 300);
+            check(
+                &mut index,
+                &AssociationView::new(&db, &decay, p, 0),
+                &queries,
+                &format!("period {p}"),
+            );
+        }
+        // Rebuilt for each new reference period (40 → 700 → 1500), the period going back to 3,
+        // and the first sync.
+        let rebuilds = index.stats().rebuilds;
+        assert!((4..=8).contains(&rebuilds), "{rebuilds} rebuilds");
+        let copy = db.clone();
+        check(
+            &mut index,
+            &AssociationView::new(&copy, &decay, 3, 0),
+            &queries,
+            "a clone",
+        );
+        assert_eq!(index.stats().rebuilds, rebuilds + 1, "a clone's log is another log");
+        // An all-zero query: every s_j is 0, so everything matches a threshold ≤ 0 and nothing
+        // matches a positive one.
+        let zero = vec![0.0; ws];
+        let mut serial = SerialScan::new();
+        let view = AssociationView::new(&copy, &decay, 3, 0);
+        for t in [0.0, 0.6] {
+            let (got, want) = (index.gut_feel(&view, &zero, t), serial.gut_feel(&view, &zero, t));
+            assert!((got - want).abs() <= 1e-4, "zero query at {t}: {got} vs {want}");
+        }
+    }
+
+    /// Cones stay within their radius unless the cone count is capped, and a cap of one cone
+    /// (every key in it) still gives the serial sum.
+    #[test]
+    fn a_capped_cone_count_is_still_exact() {
+        let mut synth = Synth::new(SynthSpec::default(), 12);
+        let mut db = synth.empty_db();
+        synth.fill(&mut db, 3000);
+        let decay = DecayTable::new(&Params::default());
+        let ws = db.sensory_width();
+        let queries: Vec<Vec<f32>> = (0..8).map(|_| synth.anchor(&db)[..ws].to_vec()).collect();
+        let view = AssociationView::new(&db, &decay, 1, 0);
+        let mut free = SMatchIndex::new(SMatchConfig::default());
+        free.sync(&view);
+        let limit = f64::from(free.config().radius) + 1e-5;
+        assert!(free.cones.iter().all(|c| c.radius <= limit), "a cone past its radius");
+        let mut one = SMatchIndex::new(SMatchConfig {
+            max_clusters: 1,
+            ..SMatchConfig::default()
+        });
+        check(&mut one, &view, &queries, "one cone");
+        assert_eq!(one.cones(), 1);
+        assert_eq!(one.len(), db.len());
+    }
+}
