@@ -6,7 +6,8 @@
 //! [planes]
 //! retrieval = "nai"        # "serial" | "nai"          (Plane 1)
 //! nai_backend = "usearch"  # "usearch" | "hnsw" | "flat" | "trained"
-//! gut_feel = "nga"         # "serial" | "nga" | "nga-device" (Plane 2; device: candle, CUDA)
+//! gut_feel = "nga"         # "serial" | "nga" | "nga-device" | "smatch-index" (Plane 2; device:
+//!                          # candle, CUDA; smatch-index: the serial sum, exactly, from cones)
 //! threading = "nta"        # "serial" | "nta"          (Plane 3)
 //!
 //! [planes.nai]             # NaiConfig and HnswParams
@@ -17,6 +18,10 @@
 //! [planes.nga]             # NgaConfig
 //! gate = "sigmoid"         # "threshold" | "sigmoid" | "softmax"
 //! sharpness = 500.0
+//!
+//! [planes.smatch]          # SMatchConfig
+//! radius = 0.05            # a key joins the nearest cone axis within this angle (radians)
+//! max_cones = 4096
 //!
 //! [planes.nta]             # NtaConfig
 //! threads = 100
@@ -34,8 +39,8 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use xmmm_core::agent::Planes;
 use xmmm_core::seams::{CandidateRetrieval, GutFeel, Threading};
 use xmmm_planes::{
-    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig, Storage, TrainedConfig, TrainedNai,
-    UsearchIndex, UsearchParams,
+    Gate, HnswParams, Nai, NaiConfig, Nga, NgaConfig, NgaDevice, Nta, NtaConfig, SMatchConfig, SMatchIndex, Storage,
+    TrainedConfig, TrainedNai, UsearchIndex, UsearchParams,
 };
 
 /// A string-valued choice whose parse error names its key and the allowed values.
@@ -124,6 +129,9 @@ choice!(
         /// Plane 2 in candle, on the first CUDA device when built with the `cuda` feature,
         /// else on the CPU (threshold or sigmoid gate).
         NgaDevice = "nga-device",
+        /// The S-match index: the serial sum exactly, from cones of sensory keys whose IF
+        /// sums it keeps (`xmmm_planes::smatch`).
+        SMatchIndex = "smatch-index",
     }
 );
 
@@ -341,6 +349,36 @@ impl NgaSection {
     }
 }
 
+/// `[planes.smatch]`: the S-match index's parameters (`xmmm_planes::SMatchConfig`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SMatchSection {
+    /// A new key joins the nearest cone whose axis is within this angle (radians).
+    pub radius: f32,
+    /// At most this many cones.
+    pub max_cones: usize,
+}
+
+impl Default for SMatchSection {
+    fn default() -> Self {
+        let c = SMatchConfig::default();
+        Self {
+            radius: c.radius,
+            max_cones: c.max_clusters,
+        }
+    }
+}
+
+impl SMatchSection {
+    /// The S-match index configuration.
+    pub fn config(&self) -> SMatchConfig {
+        SMatchConfig {
+            radius: self.radius,
+            max_clusters: self.max_cones,
+        }
+    }
+}
+
 /// `[planes.nta]`: the NTA's parameters (`xmmm_planes::NtaConfig`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -396,6 +434,8 @@ pub struct PlanesSection {
     pub nai: NaiSection,
     /// NGA parameters.
     pub nga: NgaSection,
+    /// S-match index parameters.
+    pub smatch: SMatchSection,
     /// NTA parameters.
     pub nta: NtaSection,
 }
@@ -446,6 +486,16 @@ impl PlanesSection {
                 "`planes.nga.gate` = \"softmax\" is not allowed with `gut_feel = \"nga-device\"`; expected \"threshold\" or \"sigmoid\"".into(),
             ));
         }
+        if !(self.smatch.radius.is_finite() && self.smatch.radius > 0.0 && self.smatch.radius <= std::f32::consts::PI) {
+            return Err((
+                "smatch.radius".into(),
+                format!(
+                    "`planes.smatch.radius` = {} must be in (0, π] radians",
+                    self.smatch.radius
+                ),
+            ));
+        }
+        positive("smatch.max_cones", self.smatch.max_cones)?;
         positive("nta.threads", self.nta.threads)?;
         positive("nta.per_thread", self.nta.per_thread)?;
         pos_f("nta.recency_cycles", self.nta.recency_cycles)?;
@@ -514,6 +564,7 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
             Ok(nga) => Box::new(nga) as Box<dyn GutFeel + Send>,
             Err(_) => Box::new(Nga::new(section.nga.config())),
         }),
+        GutFeelArm::SMatchIndex => Some(Box::new(SMatchIndex::new(section.smatch.config())) as Box<dyn GutFeel + Send>),
     };
     let threading = match section.threading {
         ThreadingArm::Serial => None,

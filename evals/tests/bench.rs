@@ -157,15 +157,19 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
             );
         }
     }
-    // The gut-feel table: serial and NGA per size; the serial row is the reference (error 0,
-    // agreement 1); `gut_feel_table_against_a_hand_computed_sum` checks the values themselves.
-    assert_eq!(report.gut_feel.len(), 2 * cfg.sizes.len());
+    // The gut-feel table: serial, NGA and the S-match index per size; the serial row is the
+    // reference (error 0, agreement 1); `gut_feel_table_against_a_hand_computed_sum` checks the
+    // values themselves.
+    assert_eq!(report.gut_feel.len(), 3 * cfg.sizes.len());
     for r in &report.gut_feel {
         assert!(r.p50_ms.is_finite() && r.p50_ms >= 0.0 && r.p99_ms >= r.p50_ms, "{r:?}");
         assert!((0.0..=1.0).contains(&r.sign_agreement), "{r:?}");
         assert!(r.err_p50 <= r.err_p99 && r.err_p99 <= r.err_max, "{r:?}");
         if r.arm == "serial" {
             assert_eq!((r.err_max, r.sign_agreement), (0.0, 1.0), "{r:?}");
+        } else if r.arm == "smatch-index" {
+            assert!(r.err_max <= 1e-4, "the S-match index is the serial sum: {r:?}");
+            assert_eq!(r.sign_agreement, 1.0, "{r:?}");
         } else {
             assert_eq!(r.arm, "nga");
             assert!(
@@ -242,9 +246,12 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
         ..LoopConfig::default()
     };
     let rows = run_loop(&lcfg, &rec, &model, &mut |_| {}).expect("loop");
-    assert_eq!(rows.len(), 2);
-    assert_eq!((rows[0].agent.as_str(), rows[1].agent.as_str()), ("serial", "hybrid"));
+    let agents: Vec<&str> = rows.iter().map(|r| r.agent.as_str()).collect();
+    assert_eq!(agents, ["serial", "hybrid", "hybrid-smatch"]);
     assert!((0.0..=1.0).contains(&rows[1].agreement));
+    // The S-match index is the serial gut feel: with the NAI's exact answers and the NTA's
+    // rescored candidates, this hybrid decides as the serial agent does.
+    assert_eq!(rows[2].agreement, 1.0, "{:?}", rows[2]);
     assert!(rows.iter().all(|r| r.p50_ms > 0.0 && r.cycles_per_s > 0.0));
     assert!(loop_markdown(&rows, rec.seconds_per_cycle).contains("| 1000 | hybrid |"));
 }
@@ -282,11 +289,19 @@ fn gut_feel_table_against_a_hand_computed_sum() {
             prime_drive: Some(0),
         }],
     );
-    let [serial, nga] = &rows[..] else {
-        panic!("two rows: {rows:?}")
+    let [serial, nga, smatch] = &rows[..] else {
+        panic!("three rows: {rows:?}")
     };
-    assert_eq!((serial.arm.as_str(), nga.arm.as_str()), ("serial", "nga"));
+    assert_eq!(
+        (serial.arm.as_str(), nga.arm.as_str(), smatch.arm.as_str()),
+        ("serial", "nga", "smatch-index")
+    );
     let want = (0.81 * 0.5 - 0.25) / 1.4;
+    assert!(
+        (smatch.mean_gf - want).abs() < 1e-5,
+        "S-match index GF {} against {want}",
+        smatch.mean_gf
+    );
     assert!(
         (serial.mean_gf - want).abs() < 1e-5,
         "serial GF {} against {want}",

@@ -13,8 +13,9 @@ use xmmm_core::Agent;
 use xmmm_core::association::push_sensory_part;
 use xmmm_core::seams::{GutFeel, SerialScan};
 use xmmm_evals::Run;
+use xmmm_evals::bench::cycle::decision;
 use xmmm_evals::planes::{GutFeelArm, PlanesSection, RetrievalArm, ThreadingArm, build_planes};
-use xmmm_planes::Nga;
+use xmmm_planes::{Nga, SMatchIndex};
 use xmmm_sim::World;
 
 fn pct(v: &mut [f32], p: f64) -> f32 {
@@ -22,13 +23,17 @@ fn pct(v: &mut [f32], p: f64) -> f32 {
     v[((v.len() as f64 - 1.0) * p).round() as usize]
 }
 
-/// What a shadow run measured: PD agreement, action+source agreement, the |GF error| of the
-/// shadow agent against the serial one (their databases drift apart) and the |GF error| of
-/// the NGA against the serial sum on the serial agent's own database each cycle (p50, p99, max).
-type Shadow = (f64, f64, [f32; 3], [f32; 3]);
+/// What a shadow run measured: PD agreement, action+source agreement (the source's score
+/// included, so an IF that differs in its last bits counts), the |GF error| of the shadow
+/// agent against the serial one (their databases drift apart), the |GF error| of the plane
+/// against the serial sum on the serial agent's own database each cycle (p50, p99, max), and
+/// the agreement of the decision itself (`decision`: the action and its source with the
+/// score left out).
+type Shadow = (f64, f64, [f32; 3], [f32; 3], f64);
 
-/// `planes` against the serial agent over `cycles` cycles of the default scenario with `seed`.
-fn shadow(planes: &PlanesSection, cycles: u64, seed: u64) -> Shadow {
+/// `planes` against the serial agent over `cycles` cycles of the default scenario with `seed`;
+/// `plane` is the gut feel measured against the serial sum on the serial agent's database.
+fn shadow(planes: &PlanesSection, plane: &mut dyn GutFeel, cycles: u64, seed: u64) -> Shadow {
     let r = short(cycles, seed, false).resolve("short").expect("resolves");
     let mut run = Run::new(&r).expect("run");
     let s = &r.scenario;
@@ -41,10 +46,9 @@ fn shadow(planes: &PlanesSection, cycles: u64, seed: u64) -> Shadow {
     .expect("agent");
     hybrid.set_planes(build_planes(planes));
     let mut tutor = run.tutor_mut().clone();
-    let (mut pd, mut act) = (0u64, 0u64);
+    let (mut pd, mut act, mut decided) = (0u64, 0u64, 0u64);
     let mut err = Vec::new();
     let mut same_db = Vec::new();
-    let mut nga = Nga::new(planes.nga.config());
     let mut serial = SerialScan::new();
     let channels = run.world().percept_spec().sensory.clone();
     let (lambda, thr) = (s.params.sensory_weight, s.params.s_match_threshold);
@@ -56,6 +60,7 @@ fn shadow(planes: &PlanesSection, cycles: u64, seed: u64) -> Shadow {
         let a = run.agent().record();
         pd += u64::from(a.prime_drive == b.prime_drive);
         act += u64::from(a.action == b.action && a.source == b.source);
+        decided += u64::from(decision(a) == decision(&b));
         err.push((a.gut_feel - b.gut_feel).abs());
         // Sensing as the core does it, then both gut feels on the serial agent's database.
         let sensed: Vec<f32> = percept
@@ -68,7 +73,7 @@ fn shadow(planes: &PlanesSection, cycles: u64, seed: u64) -> Shadow {
         push_sensory_part(lambda, &sensed, &mut q);
         let view = run.agent().view();
         if !view.is_empty() {
-            same_db.push((nga.gut_feel(&view, &q, thr) - serial.gut_feel(&view, &q, thr)).abs());
+            same_db.push((plane.gut_feel(&view, &q, thr) - serial.gut_feel(&view, &q, thr)).abs());
         }
     }
     let three = |v: &mut Vec<f32>| [pct(v, 0.5), pct(v, 0.99), pct(v, 1.0)];
@@ -77,6 +82,7 @@ fn shadow(planes: &PlanesSection, cycles: u64, seed: u64) -> Shadow {
         act as f64 / cycles as f64,
         three(&mut err),
         three(&mut same_db),
+        decided as f64 / cycles as f64,
     )
 }
 
@@ -94,13 +100,50 @@ fn nga_prime_drive_agrees_on_a_troopy_run() {
     };
     for (name, planes) in [("nga", &nga), ("nai+nga+nta", &all)] {
         let cycles = 3000;
-        let (pd, act, e, same) = shadow(planes, cycles, 3);
+        let (pd, act, e, same, decided) = shadow(planes, &mut Nga::new(planes.nga.config()), cycles, 3);
         eprintln!(
-            "troopy {name}: {cycles} cycles: PD agree {pd:.4}, action+source agree {act:.4}; \
+            "troopy {name}: {cycles} cycles: PD agree {pd:.4}, action+source agree {act:.4} \
+             (score left out {decided:.4}); \
              |GF shadow − serial| p50 {:.2e} p99 {:.2e} max {:.2e}; \
              |GF NGA − serial| on the serial agent's DB p50 {:.2e} p99 {:.2e} max {:.2e}",
             e[0], e[1], e[2], same[0], same[1], same[2]
         );
         assert!(pd >= 0.99, "{name}: prime-drive agreement {pd}");
     }
+}
+
+/// The S-match index is the serial sum (spec-notes §29): on a live Troopy run, where the
+/// database grows and its IFs and AS values are written every cycle, it stays within 10⁻⁴ of
+/// the serial sum on the serial agent's own database, and an agent with it makes the serial
+/// agent's decisions (the action and its source; the source's score, IF · sim, may differ in
+/// its last bits, since the two sums round differently and the IFs they reinforce follow).
+#[test]
+fn smatch_index_is_the_serial_gut_feel_on_a_troopy_run() {
+    let planes = PlanesSection {
+        gut_feel: GutFeelArm::SMatchIndex,
+        ..PlanesSection::default()
+    };
+    let cycles = 3000;
+    let mut index = SMatchIndex::new(planes.smatch.config());
+    let (pd, act, e, same, decided) = shadow(&planes, &mut index, cycles, 3);
+    let stats = index.stats();
+    eprintln!(
+        "troopy smatch-index: {cycles} cycles: PD agree {pd:.4}, action+source agree {act:.4} \
+         (score left out {decided:.4}); \
+         |GF shadow − serial| p50 {:.2e} p99 {:.2e} max {:.2e}; |GF index − serial| on the \
+         serial agent's DB p50 {:.2e} p99 {:.2e} max {:.2e}; {} cones, {stats:?}",
+        e[0],
+        e[1],
+        e[2],
+        same[0],
+        same[1],
+        same[2],
+        index.cones()
+    );
+    assert!(same[2] <= 1e-4, "the index left the serial sum by {}", same[2]);
+    assert!(
+        decided >= 0.99,
+        "decision agreement {decided} (action+source with the score: {act})"
+    );
+    assert!(pd >= 0.99, "prime-drive agreement {pd}");
 }

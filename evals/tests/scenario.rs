@@ -171,6 +171,8 @@ fn hybrid_planes_scenario_runs_and_resolves() {
         "sharpness = ",
         "[planes.nta]",
         "threads = 12",
+        "[planes.smatch]",
+        "max_cones = ",
         "[planes.nai]",
         "ef_search = ",
         "storage = \"f16\"",
@@ -188,6 +190,15 @@ fn hybrid_planes_scenario_runs_and_resolves() {
     );
     let again = Scenario::from_toml_str(&written, "resolved.toml").unwrap();
     assert_eq!(again.planes, s.planes);
+    // The S-match index resolves with its own table.
+    let text =
+        "world = \"troopy\"\ncycles = 10\n[planes]\ngut_feel = \"smatch-index\"\n[planes.smatch]\nradius = 0.1\n";
+    let s = Scenario::from_toml_str(text, "smatch.toml").unwrap();
+    assert_eq!(
+        s.planes.describe(),
+        "retrieval=serial gut_feel=smatch-index threading=serial"
+    );
+    assert_eq!(s.planes.smatch.config().radius, 0.1);
     // The default scenario is serial on every seam.
     let d = Scenario::default_scenario().unwrap();
     assert_eq!(d.planes.describe(), "retrieval=serial gut_feel=serial threading=serial");
@@ -228,6 +239,13 @@ fn bad_planes_value_names_the_key() {
     let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
     assert!(
         msg.contains("planes.nga.sharpness") && msg.contains("p.toml:5:"),
+        "{msg}"
+    );
+    let text =
+        "world = \"troopy\"\ncycles = 10\n[planes]\ngut_feel = \"smatch-index\"\n[planes.smatch]\nradius = 0.0\n";
+    let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
+    assert!(
+        msg.contains("planes.smatch.radius") && msg.contains("p.toml:6:"),
         "{msg}"
     );
     let text = "world = \"troopy\"\ncycles = 10\n[planes]\nthreads = 4\n";

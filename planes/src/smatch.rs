@@ -64,7 +64,7 @@ pub struct SMatchConfig {
 impl Default for SMatchConfig {
     fn default() -> Self {
         Self {
-            radius: 0.2,
+            radius: 0.05,
             max_clusters: 4096,
         }
     }

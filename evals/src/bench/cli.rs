@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 
-use super::cycle::{BUDGET_MS, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
+use super::cycle::{BUDGET_MS, HybridGut, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
 use super::data::{ExperienceModel, Recording, record_scenario};
 use super::machine::{cpu_description, measure_bandwidth, total_memory_bytes};
 use super::peers::{PeerRatio, ratios, run_peers, setup};
@@ -83,6 +83,10 @@ pub struct LoopArgs {
     /// Timed cycles per size and agent.
     #[arg(long, default_value_t = 300)]
     pub cycles: usize,
+    /// The hybrid agents, by gut feel (comma-separated: `nga` for S4's planes, `smatch-index`
+    /// for the same with the S-match index).
+    #[arg(long, default_value = "nga,smatch-index")]
+    pub hybrids: String,
     /// Shared settings.
     #[command(flatten)]
     pub common: Common,
@@ -432,7 +436,7 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     }
     let _ = writeln!(
         s,
-        "\nGut feel (S3.3) on each query's sensory part, S-match threshold {}: the serial sum and the NGA (sigmoid gate, f16 keys); error and sign agreement against the serial sum:\n\n| \\|A\\| | arm | p50 ms | p99 ms | \\|GF error\\| p50 / p99 / max | sign agreement | B/assoc (own copy) | first sync s |\n|---|---|---|---|---|---|---|---|",
+        "\nGut feel (S3.3) on each query's sensory part, S-match threshold {}: the serial sum, the NGA (sigmoid gate, f16 keys) and the S-match index (the serial sum from cones); error and sign agreement against the serial sum:\n\n| \\|A\\| | arm | p50 ms | p99 ms | \\|GF error\\| p50 / p99 / max | sign agreement | B/assoc (own copy) | first sync s |\n|---|---|---|---|---|---|---|---|",
         xmmm_core::Params::default().s_match_threshold
     );
     for x in &r.gut_feel {
@@ -526,6 +530,19 @@ pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
     let cfg = LoopConfig {
         sizes: parse_sizes("--sizes", &a.sizes)?,
         cycles: a.cycles.max(1),
+        hybrids: a
+            .hybrids
+            .split(',')
+            .map(str::trim)
+            .filter(|h| !h.is_empty())
+            .map(|h| {
+                HybridGut::parse(h).ok_or_else(|| EvalError::Scenario {
+                    file: "--hybrids".into(),
+                    line: 0,
+                    message: format!("`{h}` is not a hybrid; expected `nga` or `smatch-index`"),
+                })
+            })
+            .collect::<Result<_, _>>()?,
         seed: a.common.seed,
         ..LoopConfig::default()
     };
@@ -547,8 +564,9 @@ pub fn write_loop(dir: &Path, rows: &[LoopRow], world_s: f64) -> Result<(), Eval
     write_json(&dir.join("loop.json"), &rows)?;
     write_csv(&dir.join("loop.csv"), rows)?;
     write_text(&dir.join("summary.md"), &loop_markdown(rows, world_s))?;
-    let series = ["serial", "hybrid"]
+    let series = ["serial", "hybrid", "hybrid-smatch"]
         .iter()
+        .filter(|k| rows.iter().any(|r| r.agent == **k))
         .map(|k| Series {
             label: format!("{k} agent, p50"),
             points: rows

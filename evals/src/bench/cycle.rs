@@ -5,15 +5,21 @@
 //!
 //! Both agents start from the recorded agent's end state holding the same benchmark database,
 //! and step through the recorded percept sequence with no tutor, so their decisions can be
-//! compared cycle by cycle (action and its source). The first cycle of each (the hybrid's
-//! index build) is timed apart as the warm-up.
+//! compared cycle by cycle (the action and its source, [`decision`]). The first cycle of
+//! each (the hybrid's index build) is timed apart as the warm-up. Two hybrids by default: the
+//! S4 planes (NAI + NGA + NTA) and the same with the S-match index for gut feel.
 
 use std::time::Instant;
 
 use serde::Serialize;
+use xmmm_core::agent::CycleRecord;
+use xmmm_core::motion::ActionSource;
+use xmmm_core::seams::GutFeel;
 use xmmm_core::world::NoTutor;
 use xmmm_core::{Agent, Planes};
-use xmmm_planes::{HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, UsearchParams};
+use xmmm_planes::{
+    HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, UsearchParams,
+};
 
 use super::data::{ExperienceModel, Recording};
 use super::machine::rss_bytes;
@@ -35,6 +41,8 @@ pub struct LoopConfig {
     /// Graph parameters of the hybrid's NAI (M, ef at construction and at search).
     #[serde(skip)]
     pub hnsw: HnswParams,
+    /// The hybrids to run, by their gut feel.
+    pub hybrids: Vec<HybridGut>,
     /// Seed.
     pub seed: u64,
 }
@@ -45,6 +53,7 @@ impl Default for LoopConfig {
             sizes: vec![1_000, 10_000, 100_000, 1_000_000],
             cycles: 300,
             hnsw: HnswParams::default(),
+            hybrids: vec![HybridGut::Nga, HybridGut::SMatchIndex],
             seed: 1,
         }
     }
@@ -55,7 +64,7 @@ impl Default for LoopConfig {
 pub struct LoopRow {
     /// |A| at the start.
     pub size: usize,
-    /// "serial" or "hybrid".
+    /// "serial", "hybrid" (NAI + NGA + NTA) or "hybrid-smatch" (NAI + S-match index + NTA).
     pub agent: String,
     /// The planes the agent has.
     pub planes: String,
@@ -71,17 +80,56 @@ pub struct LoopRow {
     pub stages_ms: [f64; 5],
     /// The first cycle (the hybrid builds its index here), s.
     pub warmup_s: f64,
-    /// Fraction of cycles whose action and source equal the serial agent's (serial: 1).
+    /// Fraction of cycles whose decision ([`decision`]: action and source) equals the serial
+    /// agent's (serial: 1).
     pub agreement: f64,
     /// Resident growth while the agent was built and warmed, MB.
     pub rss_mb: f64,
 }
 
-/// The hybrid agent's planes, and their names: the planes a scenario with `retrieval = "nai"`,
-/// `gut_feel = "nga"` and `threading = "nta"` gets by default (the NAI on USearch f16 and the
-/// NTA on USearch f32, both with the graph parameters `hnsw`, room reserved for `capacity`
-/// associations).
-pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
+/// A hybrid agent's gut feel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum HybridGut {
+    /// Plane 2 as S4 has it, the NGA (agent label `hybrid`).
+    Nga,
+    /// The S-match index, the serial sum exactly (agent label `hybrid-smatch`).
+    SMatchIndex,
+}
+
+impl HybridGut {
+    /// The agent's label in the tables.
+    pub fn agent(self) -> &'static str {
+        match self {
+            HybridGut::Nga => "hybrid",
+            HybridGut::SMatchIndex => "hybrid-smatch",
+        }
+    }
+
+    /// Parse a `--hybrids` item (`nga` or `smatch-index`).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "nga" => Some(HybridGut::Nga),
+            "smatch-index" => Some(HybridGut::SMatchIndex),
+            _ => None,
+        }
+    }
+}
+
+/// A cycle's decision, for agreement between agents: the action and its source (which
+/// association, reflex, …), without the source's score, whose last bits follow every rounding
+/// difference in the IFs the two agents have reinforced.
+pub fn decision(r: &CycleRecord) -> String {
+    match &r.source {
+        ActionSource::Learned { association, .. } => format!("{:?}/learned {}", r.action, association.0),
+        other => format!("{:?}/{other:?}", r.action),
+    }
+}
+
+/// A hybrid agent's planes, and their names: the planes a scenario with `retrieval = "nai"`,
+/// `gut_feel = "nga"` (or `"smatch-index"`, as `gut` says) and `threading = "nta"` gets by
+/// default (the NAI on USearch f16 and the NTA on USearch f32, both with the graph parameters
+/// `hnsw`, room reserved for `capacity` associations).
+pub fn hybrid_planes(hnsw: HnswParams, capacity: usize, gut: HybridGut) -> (Planes, String) {
     let graph = |p: UsearchParams| UsearchParams {
         connectivity: hnsw.max_connections,
         expansion_add: hnsw.ef_construction,
@@ -100,13 +148,17 @@ pub fn hybrid_planes(hnsw: HnswParams, capacity: usize) -> (Planes, String) {
         usearch: graph(nta_config.usearch),
         ..nta_config
     });
+    let (gut_feel, name): (Box<dyn GutFeel + Send>, _) = match gut {
+        HybridGut::Nga => (Box::new(Nga::new(NgaConfig::default())), "nga"),
+        HybridGut::SMatchIndex => (Box::new(SMatchIndex::new(SMatchConfig::default())), "smatch-index"),
+    };
     (
         Planes {
             retrieval: Some(Box::new(nai)),
-            gut_feel: Some(Box::new(Nga::new(NgaConfig::default()))),
+            gut_feel: Some(gut_feel),
             threading: Some(Box::new(nta)),
         },
-        "nai-usearch + nga + nta-usearch".into(),
+        format!("nai-usearch + {name} + nta-usearch"),
     )
 }
 
@@ -137,7 +189,7 @@ fn drive(agent: &mut Agent, percepts: &[xmmm_core::Percept], cycles: usize) -> R
             s.retrieval_ns as f64 / 1e6,
             s.learning_ns as f64 / 1e6,
         ]);
-        decisions.push(format!("{:?}/{:?}", r.action, r.source));
+        decisions.push(decision(r));
     }
     Ok(Driven {
         times,
@@ -195,15 +247,17 @@ pub fn run_loop(
         let rs = rss_bytes().saturating_sub(r0) as f64;
         drop(serial);
         rows.push(row(n, "serial", "none", &s, 1.0, rs));
-        let r0 = rss_bytes();
-        let mut hybrid = rec.agent_with(db, cfg.seed)?;
-        let (planes, names) = hybrid_planes(cfg.hnsw, n + cfg.cycles + 16);
-        hybrid.set_planes(planes);
-        let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
-        let rh = rss_bytes().saturating_sub(r0) as f64;
-        let agree = s.decisions.iter().zip(&h.decisions).filter(|(a, b)| a == b).count() as f64
-            / s.decisions.len().max(1) as f64;
-        rows.push(row(n, "hybrid", &names, &h, agree, rh));
+        for &gut in &cfg.hybrids {
+            let r0 = rss_bytes();
+            let mut hybrid = rec.agent_with(db.clone(), cfg.seed)?;
+            let (planes, names) = hybrid_planes(cfg.hnsw, n + cfg.cycles + 16, gut);
+            hybrid.set_planes(planes);
+            let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
+            let rh = rss_bytes().saturating_sub(r0) as f64;
+            let agree = s.decisions.iter().zip(&h.decisions).filter(|(a, b)| a == b).count() as f64
+                / s.decisions.len().max(1) as f64;
+            rows.push(row(n, gut.agent(), &names, &h, agree, rh));
+        }
     }
     Ok(rows)
 }

@@ -41,8 +41,8 @@ use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot_
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
-    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, Storage, TrainedNai, UsearchIndex,
-    UsearchParams, VectorIndex,
+    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, Storage,
+    TrainedNai, UsearchIndex, UsearchParams, VectorIndex,
 };
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
@@ -223,7 +223,8 @@ pub struct ScanRow {
 pub struct GutFeelRow {
     /// |A|.
     pub size: usize,
-    /// `serial` (the core's S-match sum) or `nga` (the default sigmoid gate, f16 keys).
+    /// `serial` (the core's S-match sum), `nga` (the default sigmoid gate, f16 keys) or
+    /// `smatch-index` (the serial sum from cones, `xmmm_planes::smatch`).
     pub arm: String,
     /// Median ms per query, one call at a time.
     pub p50_ms: f64,
@@ -240,18 +241,19 @@ pub struct GutFeelRow {
     /// Fraction of queries whose GF has the serial GF's sign — relief or recalled stress, the
     /// only way GF enters a decision (S0 Eq. 3); |GF| < [`GF_NEUTRAL`] counts as neutral.
     pub sign_agreement: f64,
-    /// Bytes per association of the arm's own copy (the serial sensory columns; NGA's f16 keys).
+    /// Bytes per association of the arm's own copy (the serial sensory columns; NGA's f16 keys;
+    /// the S-match index's keys, terms and cone lists).
     pub key_bytes: f64,
-    /// First sync, seconds: the NGA's f16 key build; for the serial sum its first call (the
-    /// column copy plus one pass).
+    /// First sync, seconds: the NGA's f16 key build; the S-match index's cones and sums; for
+    /// the serial sum its first call (the column copy plus one pass).
     pub sync_s: f64,
 }
 
 /// Below this |GF| a gut feel counts as neutral when signs are compared.
 pub const GF_NEUTRAL: f32 = 1e-3;
 
-/// The gut-feel table for `db`: the serial sum and the NGA on the sensory part of every query,
-/// with the default S-match threshold.
+/// The gut-feel table for `db`: the serial sum, the NGA and the S-match index on the sensory
+/// part of every query, with the default S-match threshold.
 pub fn measure_gut_feel(db: &AssociationDb, decay: &DecayTable, queries: &[BenchQuery]) -> Vec<GutFeelRow> {
     let view = AssociationView::new(db, decay, 0, 0);
     let threshold = Params::default().s_match_threshold;
@@ -265,16 +267,21 @@ pub fn measure_gut_feel(db: &AssociationDb, decay: &DecayTable, queries: &[Bench
     let t = Instant::now();
     nga.sync(db);
     let nga_sync = t.elapsed().as_secs_f64();
+    let mut smatch = SMatchIndex::new(SMatchConfig::default());
+    let t = Instant::now();
+    smatch.sync(&view);
+    let smatch_sync = t.elapsed().as_secs_f64();
     let sign = |g: f32| if g.abs() < GF_NEUTRAL { 0 } else { g.signum() as i8 };
     let mut reference = Vec::with_capacity(sensory.len());
     let mut rows = Vec::new();
-    for arm in ["serial", "nga"] {
+    for arm in ["serial", "nga", "smatch-index"] {
         let (mut ms, mut err, mut agree, mut sum) = (Vec::new(), Vec::new(), 0usize, 0.0f64);
         for (i, q) in sensory.iter().enumerate() {
             let t = Instant::now();
             let g = match arm {
                 "serial" => serial.gut_feel(&view, q, threshold),
-                _ => nga.gut_feel(&view, q, threshold),
+                "nga" => nga.gut_feel(&view, q, threshold),
+                _ => smatch.gut_feel(&view, q, threshold),
             };
             ms.push(t.elapsed().as_secs_f64() * 1e3);
             if arm == "serial" {
@@ -286,7 +293,8 @@ pub fn measure_gut_feel(db: &AssociationDb, decay: &DecayTable, queries: &[Bench
         }
         let (key_bytes, sync_s) = match arm {
             "serial" => ((ws * 4) as f64, serial_sync),
-            _ => (nga.key_bytes() as f64 / db.len().max(1) as f64, nga_sync),
+            "nga" => (nga.key_bytes() as f64 / db.len().max(1) as f64, nga_sync),
+            _ => (smatch.bytes() as f64 / db.len().max(1) as f64, smatch_sync),
         };
         rows.push(GutFeelRow {
             size: db.len(),

@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use xmmm_planes::HnswParams;
 
-use super::cycle::hybrid_planes;
+use super::cycle::{HybridGut, hybrid_planes};
 use super::data::ExperienceModel;
 use super::machine::rss_bytes;
 use super::stats::{growth_exponent, log_n_exponent, median, n_log_n_exponent};
@@ -112,7 +112,8 @@ pub fn run_scale(
         let mut run = Run::new(resolved)?;
         if agent_kind == "hybrid" {
             let cap = cfg.stages.last().copied().unwrap_or(0) + 1024;
-            run.agent_mut().set_planes(hybrid_planes(cfg.hnsw, cap).0);
+            run.agent_mut()
+                .set_planes(hybrid_planes(cfg.hnsw, cap, HybridGut::Nga).0);
         }
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5ca1e);
         let mut mine = Vec::new();
