@@ -343,19 +343,20 @@ impl GutFeel for SerialScan {
         let db = view.db();
         let cut = threshold * db.sensory_weight().max(1e-12);
         let autonomic = db.autonomic_raw();
-        let (mut acc, mut weight) = (0.0f32, 0.0f32);
-        // Summed in id order block by block as the cache is filled.
+        // Summed in id order block by block as the cache is filled, in f64: an f32 running sum
+        // over 10⁷ matches drifts by ~10⁻² (measured against two f64 planes, spec-notes §29).
+        let (mut acc, mut weight) = (0.0f64, 0.0f64);
         self.fill_then(view, sensory_query, |start, dots| {
             for (j, &s) in (start..).zip(dots) {
                 // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
                 if s >= cut {
                     let f = view.impact(AssociationId(j as u32));
-                    acc += f * f * autonomic[j];
-                    weight += f;
+                    acc += f64::from(f * f * autonomic[j]);
+                    weight += f64::from(f);
                 }
             }
         });
-        gut_feel_from_sums(acc, weight)
+        gut_feel_from_sums(acc as f32, weight as f32)
     }
 
     fn name(&self) -> &'static str {

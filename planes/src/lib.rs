@@ -3,8 +3,10 @@
 //! the Linking Algorithm's candidate sets from a vector index instead of an exact scan;
 //! Plane 2, the Neural Gut-Feel Aggregator ([`nga::Nga`], a [`xmmm_core::seams::GutFeel`]: one
 //! fused attention pass over f16 keys; [`nga_device::NgaDevice`], the same pass in candle
-//! for a GPU); and Plane 3, the Neural Threading Accelerator
-//! ([`nta::Nta`], a [`xmmm_core::seams::Threading`]: K parallel ANN threads).
+//! for a GPU); the S-match index ([`smatch::SMatchIndex`], also a `GutFeel`: the serial
+//! S-match sum itself, exactly, from cones of sensory keys whose IF sums it keeps); and
+//! Plane 3, the Neural Threading Accelerator ([`nta::Nta`], a
+//! [`xmmm_core::seams::Threading`]: K parallel ANN threads).
 //!
 //! A plane is a search engine, never a decision-maker: it sees the database only through the
 //! read-only `AssociationView` and returns ids; the core re-scores every id by the exact
