@@ -10,9 +10,12 @@
 //! S-match threshold `s`. The S-match is a spherical cap around the query, so this plane groups
 //! the sensory keys into small cones and keeps, per cone, the two sums that GF needs. A query
 //! then decides per cone, from the cone's axis and angular radius alone, whether every member
-//! is in the cap (add the cone's sums), none is (skip it), or the cap's edge cuts it (compute
-//! those members' `s_j` exactly as the serial scan does). Its cost is the number of cones plus
-//! the members of the cones the edge cuts, not |A|, and it is the same sum (spec-notes §29).
+//! is in the cap (add the cone's sums), none is (skip it), or the cap's edge cuts it (score
+//! those members, and re-score the few near the cut exactly as the serial scan does). Its cost
+//! is the number of cones plus the members of the cones the edge cuts, and it is the same sum
+//! (spec-notes §29). How many members the edge cuts depends on the data: on the benchmark's
+//! experience-shaped data it is 10–12 % of |A| at every size, so there the index is a
+//! constant factor on the serial pass, not a change of order.
 //!
 //! # What is kept, and how it stays exact
 //!
@@ -38,11 +41,17 @@
 //!
 //! A cone is "in" when the smallest `s_j` its geometry allows is at least `cut` plus a slack
 //! that covers the f32 rounding of the serial inner product (`(ws + 8)·1.2·10⁻⁷·|q|·|x|`) and
-//! of the angles (10⁻⁵ rad), "out" when the largest is below `cut` less the slack, and scanned
-//! otherwise. A scanned member's `s_j` is the serial scan's own f32 sum, in its order, so it
-//! is in the cap exactly when the serial scan says so. GF differs from the serial value only by
-//! the rounding of the sums (f64 here, f32 in id order there) and of `β^(P−R)·β^(R−p)` against
-//! `β^(P−p)` (relative 10⁻⁶): the tests hold it within 10⁻⁴.
+//! of the angles (10⁻⁵ rad), "out" when the largest is below `cut` less the slack, and cut
+//! otherwise. A cut cone's members are scored from their f16 keys (blocks of 16,
+//! column-major, only the query's active channels); a member whose f16 score is within the
+//! f16 error bound of the cut (`2⁻¹¹·|q|·|x|` plus rounding) is re-scored from its anchor row
+//! with the serial scan's own f32 sum, in its order, so it is in the cap exactly when the
+//! serial scan says so. Cut cones holding 32,768 rows or more are scored on every
+//! core, their partial sums added in the cones' order (the result does not depend on the
+//! thread count). GF differs from the serial value only by the rounding of the sums (both in
+//! f64, over cones here, in id order there) and of `β^(P−R)·β^(R−p)` against `β^(P−p)`
+//! (relative 10⁻⁶): the tests hold it within 10⁻⁴, and on the benchmark's queries the two are
+//! equal in f32.
 //!
 //! Nothing here writes to the database.
 
@@ -95,6 +104,8 @@ pub struct SMatchStats {
 const TERM_RANGE: f32 = 1e-4;
 /// New rows past this many are assigned to cones in parallel blocks.
 const BULK: usize = 256;
+/// Cut cones holding at least this many rows in all are scored on every core.
+const PARALLEL_ROWS: usize = 32_768;
 /// Members per key block of a cone (one AVX-512 register of f32).
 const SCAN_ROWS: usize = 16;
 /// Angle slack (radians) for the rounding of axis and member angles.
@@ -160,7 +171,6 @@ pub struct SMatchIndex {
     unit: Vec<f32>,
     active: Vec<(usize, f32)>,
     scan: Vec<usize>,
-    close: Vec<(u32, u32)>,
 }
 
 const ZERO: u32 = u32::MAX;
@@ -529,57 +539,32 @@ impl GutFeel for SMatchIndex {
                 std::cmp::Ordering::Equal => {}
             },
         );
-        // The cut cones: each member's s_j from its f16 key, within `band` of the serial
-        // value (f16 rounding 2⁻¹¹ relative, subnormals 2⁻²⁵ absolute, and both f32 sums);
-        // a member that close to the cut gets the serial scan's own sum from its anchor row.
+        // The cut cones, each scored on its own (in parallel when they hold many rows; the
+        // partial sums are added in the cones' order, so the result does not depend on it).
         let qabs: f64 = q.iter().map(|&v| f64::from(v.abs())).sum();
-        let anchors = db.anchors();
-        let (mut matched, mut rows) = (Sums::default(), 0u64);
-        let mut close = std::mem::take(&mut self.close);
-        close.clear();
-        for &c in &scan {
-            let cone = &cones[c];
-            let band = ((2.0f64.powi(-11) + 2.0 * rounding) * qn * f64::from(cone.norm[1]) + 3e-8 * qabs) as f32;
-            let (hi, lo) = (cut + band, cut - band);
-            for (b, keys) in cone.keys.chunks(SCAN_ROWS * ws).enumerate() {
-                let mut s16 = [0.0f32; SCAN_ROWS];
-                let mut col = [0.0f32; SCAN_ROWS];
-                for &(k, qk) in &self.active {
-                    keys[k * SCAN_ROWS..(k + 1) * SCAN_ROWS].convert_to_f32_slice(&mut col);
-                    for i in 0..SCAN_ROWS {
-                        s16[i] += qk * col[i];
-                    }
-                }
-                let base = b * SCAN_ROWS;
-                for (i, &s16) in s16.iter().enumerate().take(cone.ids.len() - base) {
-                    let i = base + i;
-                    if s16 >= hi {
-                        Self::add(&mut matched, cone.terms[i], cone.kinds[i], 1.0);
-                    } else if s16 >= lo {
-                        close.push((c as u32, i as u32));
-                    }
-                }
+        let cut_rows: usize = scan.iter().map(|&c| cones[c].ids.len()).sum();
+        let pass = CutPass {
+            active: &self.active,
+            anchors: db.anchors(),
+            w,
+            ws,
+            cut,
+            band: ((2.0f64.powi(-11) + 2.0 * rounding) * qn, 3e-8 * qabs),
+        };
+        let parts: Vec<(Sums, u64)> = if cut_rows >= PARALLEL_ROWS {
+            scan.par_iter().map(|&c| pass.cone(&cones[c])).collect()
+        } else {
+            scan.iter().map(|&c| pass.cone(&cones[c])).collect()
+        };
+        let (mut matched, mut exact) = (Sums::default(), 0u64);
+        for (part, e) in &parts {
+            for k in 0..2 {
+                matched.decaying[k] += part.decaying[k];
+                matched.fixed[k] += part.fixed[k];
             }
-            rows += cone.ids.len() as u64;
+            exact += e;
         }
-        // Members this close to the cut: the serial scan's own sum from the anchor row (a
-        // separate loop, so that the rows' cache misses overlap).
-        for &(c, i) in &close {
-            let (cone, i) = (&cones[c as usize], i as usize);
-            let x = &anchors[cone.ids[i] as usize * w..];
-            let mut s = 0.0f32;
-            if let Some((&(k0, q0), rest)) = self.active.split_first() {
-                s = q0 * x[k0];
-                for &(k, qk) in rest {
-                    s += qk * x[k];
-                }
-            }
-            if s >= cut {
-                Self::add(&mut matched, cone.terms[i], cone.kinds[i], 1.0);
-            }
-        }
-        let exact = close.len() as u64;
-        self.close = close;
+        let rows = cut_rows as u64;
         take(&mut total, &matched);
         self.stats.cones_in += inside;
         self.stats.cones_out += outside;
@@ -592,6 +577,69 @@ impl GutFeel for SMatchIndex {
 
     fn name(&self) -> &'static str {
         "smatch-index"
+    }
+}
+
+/// What scoring a cut cone needs from the query.
+struct CutPass<'a> {
+    active: &'a [(usize, f32)],
+    anchors: &'a [f32],
+    w: usize,
+    ws: usize,
+    cut: f32,
+    /// The f16 score's error bound is `band.0 · |x|max + band.1`.
+    band: (f64, f64),
+}
+
+impl CutPass<'_> {
+    /// The serial s_j of one anchor row: its sum over the query's active channels, in order.
+    fn exact(&self, id: u32) -> f32 {
+        let x = &self.anchors[id as usize * self.w..];
+        let mut s = 0.0f32;
+        if let Some((&(k0, q0), rest)) = self.active.split_first() {
+            s = q0 * x[k0];
+            for &(k, qk) in rest {
+                s += qk * x[k];
+            }
+        }
+        s
+    }
+
+    /// The matched members' sums of one cone, and how many were re-scored exactly. Each
+    /// member's s_j comes from its f16 key, within the band of the serial value (f16 rounding
+    /// 2⁻¹¹ relative, subnormals 2⁻²⁵ absolute, and both f32 sums); a member that close to the
+    /// cut gets the serial scan's own sum from its anchor row, in a second loop so that the
+    /// rows' cache misses overlap.
+    fn cone(&self, cone: &Cone) -> (Sums, u64) {
+        let ws = self.ws;
+        let band = (self.band.0 * f64::from(cone.norm[1]) + self.band.1) as f32;
+        let (hi, lo) = (self.cut + band, self.cut - band);
+        let mut matched = Sums::default();
+        let mut close: Vec<usize> = Vec::new();
+        for (b, keys) in cone.keys.chunks(SCAN_ROWS * ws.max(1)).enumerate() {
+            let mut s16 = [0.0f32; SCAN_ROWS];
+            let mut col = [0.0f32; SCAN_ROWS];
+            for &(k, qk) in self.active {
+                keys[k * SCAN_ROWS..(k + 1) * SCAN_ROWS].convert_to_f32_slice(&mut col);
+                for i in 0..SCAN_ROWS {
+                    s16[i] += qk * col[i];
+                }
+            }
+            let base = b * SCAN_ROWS;
+            for (i, &s16) in s16.iter().enumerate().take(cone.ids.len() - base) {
+                if s16 >= hi {
+                    SMatchIndex::add(&mut matched, cone.terms[base + i], cone.kinds[base + i], 1.0);
+                } else if s16 >= lo {
+                    close.push(base + i);
+                }
+            }
+        }
+        for &i in &close {
+            if self.exact(cone.ids[i]) >= self.cut {
+                SMatchIndex::add(&mut matched, cone.terms[i], cone.kinds[i], 1.0);
+            }
+        }
+        (matched, close.len() as u64)
     }
 }
 
@@ -724,13 +772,18 @@ mod tests {
         }
     }
 
-    /// Cones stay within their radius unless the cone count is capped, and a cap of one cone
-    /// (every key in it) still gives the serial sum.
+    /// Cones stay within their radius unless the cone count is capped, and a cap of a few
+    /// cones (radii grown past the configured one, so the cut cones hold more rows than
+    /// [`PARALLEL_ROWS`] and are scored in parallel) still gives the serial sum.
     #[test]
     fn a_capped_cone_count_is_still_exact() {
-        let mut synth = Synth::new(SynthSpec::default(), 12);
+        let spec = SynthSpec {
+            spread: 0.02,
+            ..SynthSpec::default()
+        };
+        let mut synth = Synth::new(spec, 12);
         let mut db = synth.empty_db();
-        synth.fill(&mut db, 3000);
+        synth.fill(&mut db, PARALLEL_ROWS + 8000);
         let decay = DecayTable::new(&Params::default());
         let ws = db.sensory_width();
         let queries: Vec<Vec<f32>> = (0..8).map(|_| synth.anchor(&db)[..ws].to_vec()).collect();
@@ -738,13 +791,20 @@ mod tests {
         let mut free = SMatchIndex::new(SMatchConfig::default());
         free.sync(&view);
         let limit = f64::from(free.config().radius) + 1e-5;
+        assert!(free.cones() < free.config().max_clusters, "{} cones", free.cones());
         assert!(free.cones.iter().all(|c| c.radius <= limit), "a cone past its radius");
-        let mut one = SMatchIndex::new(SMatchConfig {
-            max_clusters: 1,
-            ..SMatchConfig::default()
-        });
-        check(&mut one, &view, &queries, "one cone");
-        assert_eq!(one.cones(), 1);
-        assert_eq!(one.len(), db.len());
+        for cap in [1, 3] {
+            let mut few = SMatchIndex::new(SMatchConfig {
+                max_clusters: cap,
+                ..SMatchConfig::default()
+            });
+            check(&mut few, &view, &queries, &format!("{cap} cones"));
+            assert_eq!((few.cones(), few.len()), (cap, db.len()));
+            let stats = few.stats();
+            assert!(
+                stats.rows_scanned >= (PARALLEL_ROWS as u64) * stats.queries,
+                "the parallel path ran: {stats:?}"
+            );
+        }
     }
 }
