@@ -634,6 +634,16 @@ impl CutPass<'_> {
                 }
             }
         }
+        // Touch the rows first: a tight loop of independent loads keeps many of their cache
+        // misses in flight, so the exact sums below mostly read from cache.
+        let mut touched = 0.0f32;
+        for &i in &close {
+            let at = cone.ids[i] as usize * self.w;
+            for &x in self.anchors[at..at + ws].iter().step_by(16) {
+                touched += x;
+            }
+        }
+        std::hint::black_box(touched);
         for &i in &close {
             if self.exact(cone.ids[i]) >= self.cut {
                 SMatchIndex::add(&mut matched, cone.terms[i], cone.kinds[i], 1.0);
