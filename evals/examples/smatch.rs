@@ -59,13 +59,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ts.push(t.elapsed().as_secs_f64() * 1e6);
             err = err.max((a - b).abs());
         }
-        if let Ok(r) = std::env::var("SMATCH_REPEAT") {
-            for _ in 0..r.parse::<usize>().unwrap_or(0) {
-                for q in &queries {
-                    std::hint::black_box(index.gut_feel(&view, &q.anchor[..ws], threshold));
-                }
-            }
-        }
         let s = index.stats();
         let per = |x: u64| x as f64 / s.queries as f64;
         println!(

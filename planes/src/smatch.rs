@@ -156,7 +156,7 @@ pub struct SMatchIndex {
     cursor: Option<WriteCursor>,
     /// The reference decay period R, and the (β, L) it was taken with.
     reference: u32,
-    decay_key: (u32, u32),
+    decay_key: Option<(u32, u32)>,
     /// Cone axes, row-major unit vectors.
     axes: Vec<f32>,
     cones: Vec<Cone>,
@@ -430,8 +430,13 @@ impl SMatchIndex {
         if !readable {
             self.reset(db.sensory_width());
         }
-        let key = (decay.factor(1).to_bits(), Self::term_periods(decay));
-        let rebase = key != self.decay_key
+        // L depends on β alone (the table is its powers); recompute it only when β changes.
+        let beta = decay.factor(1).to_bits();
+        let key = match self.decay_key {
+            Some(key) if key.0 == beta => key,
+            _ => (beta, Self::term_periods(decay)),
+        };
+        let rebase = Some(key) != self.decay_key
             || p < self.reference
             || p - self.reference > key.1
             || (self.future > 0 && p != self.reference);
@@ -444,7 +449,7 @@ impl SMatchIndex {
                 }
             }
             _ => {
-                self.decay_key = key;
+                self.decay_key = Some(key);
                 self.rebuild_sums(db, decay, p, p);
             }
         }
