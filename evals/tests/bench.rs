@@ -254,6 +254,14 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     assert_eq!(rows[2].agreement, 1.0, "{:?}", rows[2]);
     assert!(rows.iter().all(|r| r.p50_ms > 0.0 && r.cycles_per_s > 0.0));
     assert!(loop_markdown(&rows, rec.seconds_per_cycle).contains("| 1000 | hybrid |"));
+    // `--hybrids` names what it refuses.
+    let parse = xmmm_evals::bench::cli::parse_hybrids;
+    assert_eq!(parse(" smatch-index ,nga").unwrap().len(), 2);
+    let msg = parse("nga,attention").unwrap_err().to_string();
+    assert!(
+        msg.contains("--hybrids") && msg.contains("attention") && msg.contains("smatch-index"),
+        "{msg}"
+    );
 }
 
 /// The gut-feel table on a database whose S3.3 sum is known by hand: rows at sensory cosine 1,

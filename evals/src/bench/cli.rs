@@ -101,6 +101,9 @@ pub struct ScaleArgs {
     /// Real cycles lived per stage.
     #[arg(long, default_value_t = 200)]
     pub cycles: u64,
+    /// The hybrid agents after the serial one, by gut feel (as `xmmm bench loop --hybrids`).
+    #[arg(long, default_value = "nga,smatch-index")]
+    pub hybrids: String,
     /// Shared settings.
     #[command(flatten)]
     pub common: Common,
@@ -121,6 +124,21 @@ pub fn parse_sizes(flag: &str, s: &str) -> Result<Vec<usize>, EvalError> {
                     line: 0,
                     message: format!("not a size (a number ≥ 1, 1e3 notation allowed): {p:?}"),
                 })
+        })
+        .collect()
+}
+
+/// Parse `--hybrids` (comma-separated `nga`, `smatch-index`).
+pub fn parse_hybrids(s: &str) -> Result<Vec<HybridGut>, EvalError> {
+    s.split(',')
+        .map(str::trim)
+        .filter(|h| !h.is_empty())
+        .map(|h| {
+            HybridGut::parse(h).ok_or_else(|| EvalError::Scenario {
+                file: "--hybrids".into(),
+                line: 0,
+                message: format!("`{h}` is not a hybrid; expected `nga` or `smatch-index`"),
+            })
         })
         .collect()
 }
@@ -530,19 +548,7 @@ pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
     let cfg = LoopConfig {
         sizes: parse_sizes("--sizes", &a.sizes)?,
         cycles: a.cycles.max(1),
-        hybrids: a
-            .hybrids
-            .split(',')
-            .map(str::trim)
-            .filter(|h| !h.is_empty())
-            .map(|h| {
-                HybridGut::parse(h).ok_or_else(|| EvalError::Scenario {
-                    file: "--hybrids".into(),
-                    line: 0,
-                    message: format!("`{h}` is not a hybrid; expected `nga` or `smatch-index`"),
-                })
-            })
-            .collect::<Result<_, _>>()?,
+        hybrids: parse_hybrids(&a.hybrids)?,
         seed: a.common.seed,
         ..LoopConfig::default()
     };
@@ -634,6 +640,7 @@ pub fn scale(a: ScaleArgs) -> Result<(), EvalError> {
     let cfg = ScaleConfig {
         stages: parse_sizes("--stages", &a.stages)?,
         cycles: a.cycles.max(1),
+        hybrids: parse_hybrids(&a.hybrids)?,
         seed: a.common.seed,
         progress: !a.common.quiet,
         ..ScaleConfig::default()
@@ -651,8 +658,9 @@ pub fn write_scale(dir: &Path, rows: &[ScaleRow], fits: &[Fit]) -> Result<(), Ev
     write_json(&dir.join("scale.json"), &(rows, fits))?;
     write_csv(&dir.join("scale.csv"), rows)?;
     write_text(&dir.join("summary.md"), &scale_markdown(rows, fits))?;
-    let series = ["serial", "hybrid"]
+    let series = ["serial", "hybrid", "hybrid-smatch"]
         .iter()
+        .filter(|k| rows.iter().any(|r| r.agent == **k))
         .map(|k| Series {
             label: format!("{k} agent, p50 step"),
             points: rows

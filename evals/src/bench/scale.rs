@@ -1,5 +1,5 @@
 //! `xmmm scale`: one agent living in the simulator while its Association Database grows, for
-//! the serial and the hybrid agent in turn.
+//! the serial agent and each hybrid (S4's planes; the same with the S-match index) in turn.
 //!
 //! Lifetimes of 10⁶–10⁷ cycles do not fit in a benchmark, so the life is sped up: between
 //! stages the database is grown with associations generated from the agent's own recorded
@@ -38,6 +38,8 @@ pub struct ScaleConfig {
     /// HNSW parameters of the hybrid's NAI.
     #[serde(skip)]
     pub hnsw: HnswParams,
+    /// The hybrids to run after the serial agent, by their gut feel.
+    pub hybrids: Vec<HybridGut>,
     /// Seed.
     pub seed: u64,
     /// Show a progress bar.
@@ -50,6 +52,7 @@ impl Default for ScaleConfig {
             stages: vec![3_000, 10_000, 30_000, 100_000, 300_000, 1_000_000],
             cycles: 200,
             hnsw: HnswParams::default(),
+            hybrids: vec![HybridGut::Nga, HybridGut::SMatchIndex],
             seed: 1,
             progress: true,
         }
@@ -59,7 +62,7 @@ impl Default for ScaleConfig {
 /// One stage of one agent.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScaleRow {
-    /// "serial" or "hybrid".
+    /// "serial", "hybrid" or "hybrid-smatch" (see [`HybridGut::agent`]).
     pub agent: String,
     /// |A| after the stage.
     pub associations: usize,
@@ -80,7 +83,7 @@ pub struct ScaleRow {
 /// The fitted growth exponents of one agent.
 #[derive(Debug, Clone, Serialize)]
 pub struct Fit {
-    /// "serial" or "hybrid".
+    /// "serial", "hybrid" or "hybrid-smatch" (see [`HybridGut::agent`]).
     pub agent: String,
     /// Exponent b of cycle ≈ c·|A|^b over the stages with |A| ≥ 10⁴.
     pub exponent: f64,
@@ -98,7 +101,10 @@ pub fn run_scale(
 ) -> Result<(Vec<ScaleRow>, Vec<Fit>), EvalError> {
     let mut rows = Vec::new();
     let mut fits = Vec::new();
-    let total: u64 = 2 * cfg.stages.len() as u64 * cfg.cycles;
+    let agents: Vec<Option<HybridGut>> = std::iter::once(None)
+        .chain(cfg.hybrids.iter().copied().map(Some))
+        .collect();
+    let total: u64 = agents.len() as u64 * cfg.stages.len() as u64 * cfg.cycles;
     let bar = if cfg.progress {
         ProgressBar::new(total)
     } else {
@@ -108,12 +114,12 @@ pub fn run_scale(
         ProgressStyle::with_template("{bar:30.cyan/blue} {pos}/{len} cycles {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    for agent_kind in ["serial", "hybrid"] {
+    for gut in agents {
+        let agent_kind = gut.map_or("serial", HybridGut::agent);
         let mut run = Run::new(resolved)?;
-        if agent_kind == "hybrid" {
+        if let Some(gut) = gut {
             let cap = cfg.stages.last().copied().unwrap_or(0) + 1024;
-            run.agent_mut()
-                .set_planes(hybrid_planes(cfg.hnsw, cap, HybridGut::Nga).0);
+            run.agent_mut().set_planes(hybrid_planes(cfg.hnsw, cap, gut).0);
         }
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5ca1e);
         let mut mine = Vec::new();
