@@ -16,7 +16,7 @@ use xmmm_core::association::{AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery};
 use xmmm_evals::bench::data::{ExperienceModel, record_experience};
 use xmmm_evals::bench::machine::measure_bandwidth;
-use xmmm_evals::bench::retrieval::exact_top_k;
+use xmmm_evals::bench::retrieval::{exact_top_k, undirected};
 
 /// The scan one row at a time (the benchmark's before `dot4`).
 fn row_by_row(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<(u32, f32)> {
@@ -62,13 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bw = measure_bandwidth(256 << 20, 5);
     let (mut four, mut one) = (Vec::new(), Vec::new());
     for q in &queries {
-        let cq = ContextQuery {
-            anchor: &q.anchor,
-            prime_drive: None,
-            cs_scale: 0.0,
-            min_impact: 0.0,
-            k: 10,
-        };
+        let cq = undirected(&q.anchor, 10);
         let t = Instant::now();
         let a = std::hint::black_box(exact_top_k(&view, &cq));
         four.push(t.elapsed().as_secs_f64());

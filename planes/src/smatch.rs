@@ -523,25 +523,18 @@ impl GutFeel for SMatchIndex {
             }
         };
         let (axes, cones, unit) = (&self.axes, &self.cones, &self.unit);
-        let decided = |c: usize, cos: f32, total: &mut [f64; 2], scan: &mut Vec<usize>| {
-            let cone = &cones[c];
-            let verdict = classify(f64::from(cos), cone);
-            match verdict {
-                std::cmp::Ordering::Greater => take(total, &cone.sums),
-                std::cmp::Ordering::Less => {}
-                std::cmp::Ordering::Equal => scan.push(c),
-            }
-            verdict
-        };
         let (mut inside, mut outside) = (0u64, 0u64);
         dot_each(
             unit,
             (0..cones.len()).map(|c| (c, ())),
             |c| &axes[c * ws..(c + 1) * ws],
-            |c, (), cos| match decided(c, cos, &mut total, &mut scan) {
-                std::cmp::Ordering::Greater => inside += 1,
+            |c, (), cos| match classify(f64::from(cos), &cones[c]) {
+                std::cmp::Ordering::Greater => {
+                    take(&mut total, &cones[c].sums);
+                    inside += 1;
+                }
                 std::cmp::Ordering::Less => outside += 1,
-                std::cmp::Ordering::Equal => {}
+                std::cmp::Ordering::Equal => scan.push(c),
             },
         );
         // The cut cones, each scored on its own (in parallel when they hold many rows; the
@@ -678,6 +671,21 @@ mod tests {
     use xmmm_core::seams::SerialScan;
     use xmmm_core::world::MotorAction;
 
+    /// A database of `n` associations in tight clusters (most cones then lie wholly inside or
+    /// outside a cap), its generator, and `m` sensory queries.
+    fn tight(seed: u64, n: usize, m: usize) -> (Synth, AssociationDb, Vec<Vec<f32>>) {
+        let spec = SynthSpec {
+            spread: 0.02,
+            ..SynthSpec::default()
+        };
+        let mut synth = Synth::new(spec, seed);
+        let mut db = synth.empty_db();
+        synth.fill(&mut db, n);
+        let ws = db.sensory_width();
+        let queries = (0..m).map(|_| synth.anchor(&db)[..ws].to_vec()).collect();
+        (synth, db, queries)
+    }
+
     fn check(index: &mut SMatchIndex, view: &AssociationView<'_>, queries: &[Vec<f32>], what: &str) {
         let mut serial = SerialScan::new();
         for (i, q) in queries.iter().enumerate() {
@@ -697,17 +705,9 @@ mod tests {
     /// computing fewer similarities than a scan.
     #[test]
     fn it_is_the_serial_sum_through_writes_growth_and_decay() {
-        // Tight clusters, so that most cones lie wholly inside or outside a cap.
-        let spec = SynthSpec {
-            spread: 0.02,
-            ..SynthSpec::default()
-        };
-        let mut synth = Synth::new(spec, 11);
-        let mut db = synth.empty_db();
-        synth.fill(&mut db, 6000);
+        let (mut synth, mut db, queries) = tight(11, 6000, 12);
         let decay = DecayTable::new(&Params::default());
         let ws = db.sensory_width();
-        let queries: Vec<Vec<f32>> = (0..12).map(|_| synth.anchor(&db)[..ws].to_vec()).collect();
         let mut index = SMatchIndex::new(SMatchConfig::default());
         check(&mut index, &AssociationView::new(&db, &decay, 0, 0), &queries, "fresh");
         let stats = index.stats();
@@ -725,7 +725,7 @@ mod tests {
         );
 
         // Zero keys and non-modifiable rows, written at period 2.
-        let emotions = vec![0.0; 2 * spec.drives];
+        let emotions = vec![0.0; 2 * db.drive_count()];
         let mut anchor = Vec::new();
         for i in 0..40 {
             let sensory = if i % 2 == 0 { vec![0.0; ws] } else { synth.state().0 };
@@ -792,16 +792,8 @@ mod tests {
     /// [`PARALLEL_ROWS`] and are scored in parallel) still gives the serial sum.
     #[test]
     fn a_capped_cone_count_is_still_exact() {
-        let spec = SynthSpec {
-            spread: 0.02,
-            ..SynthSpec::default()
-        };
-        let mut synth = Synth::new(spec, 12);
-        let mut db = synth.empty_db();
-        synth.fill(&mut db, PARALLEL_ROWS + 8000);
+        let (_, db, queries) = tight(12, PARALLEL_ROWS + 8000, 8);
         let decay = DecayTable::new(&Params::default());
-        let ws = db.sensory_width();
-        let queries: Vec<Vec<f32>> = (0..8).map(|_| synth.anchor(&db)[..ws].to_vec()).collect();
         let view = AssociationView::new(&db, &decay, 1, 0);
         let mut free = SMatchIndex::new(SMatchConfig::default());
         free.sync(&view);

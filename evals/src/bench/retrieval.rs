@@ -519,6 +519,18 @@ pub fn metadata_bytes(db: &AssociationDb) -> f64 {
     (4 + 4 + 4 + 8 + 8 + 1 + 1 + 4 + 1 + 1 + 2 * db.drive_count() * 4) as f64 + tiers
 }
 
+/// An undirected query with no filters (no prime drive, CS or IF floor): what a full exact
+/// scan reads every row for.
+pub fn undirected(anchor: &[f32], k: usize) -> ContextQuery<'_> {
+    ContextQuery {
+        anchor,
+        prime_drive: None,
+        cs_scale: 0.0,
+        min_impact: 0.0,
+        k,
+    }
+}
+
 /// The exact top-k by IF · sim (clipped) under the query's filters, by a streaming scan of
 /// every row (the reference).
 pub fn exact_top_k(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<(u32, f32)> {
@@ -1051,13 +1063,7 @@ pub fn measure_scan(db: &AssociationDb, decay: &DecayTable, queries: &[BenchQuer
     let reps = queries.len().clamp(1, 20);
     let (mut one, mut all) = (Vec::new(), Vec::new());
     for q in queries.iter().take(reps) {
-        let cq = ContextQuery {
-            anchor: &q.anchor,
-            prime_drive: None,
-            cs_scale: 0.0,
-            min_impact: 0.0,
-            k: 10,
-        };
+        let cq = undirected(&q.anchor, 10);
         let t = Instant::now();
         std::hint::black_box(exact_top_k(&view, &cq));
         one.push(t.elapsed().as_secs_f64());
