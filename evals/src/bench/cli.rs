@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
+use xmmm_planes::{HnswParams, Storage};
 
 use super::cycle::{BUDGET_MS, HybridGut, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
 use super::data::{ExperienceModel, Recording, record_scenario};
@@ -87,6 +88,13 @@ pub struct LoopArgs {
     /// for the same with the S-match index).
     #[arg(long, default_value = "nga,smatch-index")]
     pub hybrids: String,
+    /// M of the hybrids' graphs (the NAI's and the NTA's).
+    #[arg(long, default_value_t = 16)]
+    pub connectivity: usize,
+    /// How the hybrids' NAI stores vectors: `f16`, `f32` or `i8` (`i8` with `--connectivity 8`
+    /// is the configuration that fits 10⁷ at d = 64 in 24 GiB).
+    #[arg(long, default_value = "f16")]
+    pub nai_storage: String,
     /// Shared settings.
     #[command(flatten)]
     pub common: Common,
@@ -141,6 +149,33 @@ pub fn parse_hybrids(s: &str) -> Result<Vec<HybridGut>, EvalError> {
             })
         })
         .collect()
+}
+
+/// Parse `--nai-storage` (`f16`, `f32` or `i8`).
+pub fn parse_storage(s: &str) -> Result<Storage, EvalError> {
+    match s.trim() {
+        "f16" => Ok(Storage::F16),
+        "f32" => Ok(Storage::F32),
+        "i8" => Ok(Storage::I8),
+        other => Err(EvalError::Scenario {
+            file: "--nai-storage".into(),
+            line: 0,
+            message: format!("`{other}` is not a storage; expected `f16`, `f32` or `i8`"),
+        }),
+    }
+}
+
+/// Check `--connectivity` (a graph's M: 2 to 256).
+fn parse_connectivity(m: usize) -> Result<usize, EvalError> {
+    if (2..=256).contains(&m) {
+        Ok(m)
+    } else {
+        Err(EvalError::Scenario {
+            file: "--connectivity".into(),
+            line: 0,
+            message: format!("M = {m} is out of range; expected 2 to 256"),
+        })
+    }
 }
 
 fn out_dir(c: &Common, kind: &str) -> Result<PathBuf, EvalError> {
@@ -549,8 +584,12 @@ pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
         sizes: parse_sizes("--sizes", &a.sizes)?,
         cycles: a.cycles.max(1),
         hybrids: parse_hybrids(&a.hybrids)?,
+        hnsw: HnswParams {
+            max_connections: parse_connectivity(a.connectivity)?,
+            ..HnswParams::default()
+        },
+        nai_storage: parse_storage(&a.nai_storage)?,
         seed: a.common.seed,
-        ..LoopConfig::default()
     };
     let (rec, model) = record(&a.common)?;
     let quiet = a.common.quiet;

@@ -18,7 +18,7 @@ use xmmm_core::seams::GutFeel;
 use xmmm_core::world::NoTutor;
 use xmmm_core::{Agent, Planes};
 use xmmm_planes::{
-    HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, UsearchParams,
+    HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, Storage, UsearchParams,
 };
 
 use super::data::{ExperienceModel, Recording};
@@ -38,9 +38,12 @@ pub struct LoopConfig {
     pub sizes: Vec<usize>,
     /// Timed cycles per size and agent.
     pub cycles: usize,
-    /// Graph parameters of the hybrid's NAI (M, ef at construction and at search).
+    /// Graph parameters of the hybrid's NAI and NTA (M, ef at construction and at search).
     #[serde(skip)]
     pub hnsw: HnswParams,
+    /// How the NAI stores its vectors (the NTA keeps f32, [`NtaConfig`]'s default).
+    #[serde(skip)]
+    pub nai_storage: Storage,
     /// The hybrids to run, by their gut feel.
     pub hybrids: Vec<HybridGut>,
     /// Seed.
@@ -53,6 +56,7 @@ impl Default for LoopConfig {
             sizes: vec![1_000, 10_000, 100_000, 1_000_000],
             cycles: 300,
             hnsw: HnswParams::default(),
+            nai_storage: Storage::F16,
             hybrids: vec![HybridGut::Nga, HybridGut::SMatchIndex],
             seed: 1,
         }
@@ -127,9 +131,9 @@ pub fn decision(r: &CycleRecord) -> String {
 
 /// A hybrid agent's planes, and their names: the planes a scenario with `retrieval = "nai"`,
 /// `gut_feel = "nga"` (or `"smatch-index"`, as `gut` says) and `threading = "nta"` gets by
-/// default (the NAI on USearch f16 and the NTA on USearch f32, both with the graph parameters
-/// `hnsw`, room reserved for `capacity` associations).
-pub fn hybrid_planes(hnsw: HnswParams, capacity: usize, gut: HybridGut) -> (Planes, String) {
+/// default (the NAI on USearch with `nai_storage`, f16 by default, and the NTA on USearch f32,
+/// both with the graph parameters `hnsw`, room reserved for `capacity` associations).
+pub fn hybrid_planes(hnsw: HnswParams, nai_storage: Storage, capacity: usize, gut: HybridGut) -> (Planes, String) {
     let graph = |p: UsearchParams| UsearchParams {
         connectivity: hnsw.max_connections,
         expansion_add: hnsw.ef_construction,
@@ -139,6 +143,7 @@ pub fn hybrid_planes(hnsw: HnswParams, capacity: usize, gut: HybridGut) -> (Plan
     let nai = Nai::usearch(NaiConfig {
         usearch: graph(UsearchParams {
             expansion_search: hnsw.ef_search,
+            storage: nai_storage,
             ..UsearchParams::default()
         }),
         ..NaiConfig::default()
@@ -158,8 +163,22 @@ pub fn hybrid_planes(hnsw: HnswParams, capacity: usize, gut: HybridGut) -> (Plan
             gut_feel: Some(gut_feel),
             threading: Some(Box::new(nta)),
         },
-        format!("nai-usearch + {name} + nta-usearch"),
+        format!(
+            "{} + {name} + nta-usearch",
+            nai_label(nai_storage, hnsw.max_connections)
+        ),
     )
+}
+
+/// The NAI's label: `nai-usearch` for the default (f16, M = 16), else with its storage and M.
+fn nai_label(storage: Storage, m: usize) -> String {
+    let st = match storage {
+        Storage::F16 => "",
+        Storage::F32 => "-f32",
+        Storage::I8 => "-i8",
+    };
+    let m = if m == 16 { String::new() } else { format!("-m{m}") };
+    format!("nai-usearch{st}{m}")
 }
 
 /// Step `agent` through `percepts` (cycling) for `cycles` + 1 cycles (the first is warm-up).
@@ -240,17 +259,23 @@ pub fn run_loop(
     let mut rows = Vec::new();
     for &n in &cfg.sizes {
         on_size(n);
-        let db = model.database(n, cfg.seed ^ n as u64);
+        // The last agent takes the database itself: at 10⁷ a third copy would not fit.
+        let mut db = Some(model.database(n, cfg.seed ^ n as u64));
+        let mut take = |last: bool| if last { db.take() } else { db.clone() };
         let r0 = rss_bytes();
-        let mut serial = rec.agent_with(db.clone(), cfg.seed)?;
+        let mut serial = rec.agent_with(
+            take(cfg.hybrids.is_empty()).expect("held until the last agent"),
+            cfg.seed,
+        )?;
         let s = drive(&mut serial, &rec.percepts, cfg.cycles)?;
         let rs = rss_bytes().saturating_sub(r0) as f64;
         drop(serial);
         rows.push(row(n, "serial", "none", &s, 1.0, rs));
-        for &gut in &cfg.hybrids {
+        for (i, &gut) in cfg.hybrids.iter().enumerate() {
             let r0 = rss_bytes();
-            let mut hybrid = rec.agent_with(db.clone(), cfg.seed)?;
-            let (planes, names) = hybrid_planes(cfg.hnsw, n + cfg.cycles + 16, gut);
+            let last = i + 1 == cfg.hybrids.len();
+            let mut hybrid = rec.agent_with(take(last).expect("held until the last agent"), cfg.seed)?;
+            let (planes, names) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
             hybrid.set_planes(planes);
             let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
             let rh = rss_bytes().saturating_sub(r0) as f64;

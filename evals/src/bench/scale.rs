@@ -18,7 +18,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use xmmm_planes::HnswParams;
+use xmmm_planes::{HnswParams, Storage};
 
 use super::cycle::{HybridGut, hybrid_planes};
 use super::data::ExperienceModel;
@@ -119,7 +119,8 @@ pub fn run_scale(
         let mut run = Run::new(resolved)?;
         if let Some(gut) = gut {
             let cap = cfg.stages.last().copied().unwrap_or(0) + 1024;
-            run.agent_mut().set_planes(hybrid_planes(cfg.hnsw, cap, gut).0);
+            run.agent_mut()
+                .set_planes(hybrid_planes(cfg.hnsw, Storage::F16, cap, gut).0);
         }
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5ca1e);
         let mut mine = Vec::new();
