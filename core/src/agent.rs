@@ -29,7 +29,7 @@ use crate::motion::{ActionSource, MotionInputs, arbitrate};
 use crate::params::{BondingSatiation, Params};
 use crate::rbp::{TemporalBuffer, rbp_increment};
 use crate::reflex::{Reflex, ReflexSpec};
-use crate::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
+use crate::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading};
 use crate::threading::{EcbContent, ThreadingState};
 use crate::world::{MotorAction, MotorCommand, Percept, PerceptSpec, Tutor};
 
@@ -912,11 +912,11 @@ impl Agent {
         scored.truncate(k);
     }
 
-    fn retrieve(&mut self, prime: Option<u8>, cs_scale: f32, k: usize) {
+    fn retrieve(&mut self, prime: Option<u8>, cs_scale: f32, k: usize) -> Recall {
         self.scratch.ids.clear();
         self.scratch.extra.clear();
         if self.state.db.is_empty() {
-            return;
+            return Recall::Exact;
         }
         let view = AssociationView::new(&self.state.db, &self.decay, self.period(), self.state.cycle);
         let query = ContextQuery {
@@ -969,12 +969,17 @@ impl Agent {
             .threading
             .rejected_here(&self.scratch.anchor, p.cs_exact, &mut self.scratch.rejected_here);
         let wanted = k_tc + self.scratch.rejected_here.len();
-        self.retrieve(Some(pd8), cs_scale, wanted);
-        // Threading: follow association similarity from the cache of the last cycle. With the
-        // serial exact scan for retrieval, threading cannot add a candidate that the exact top-k
-        // lacks (the Linking Algorithm re-scores everything against the current anchor), so
-        // the serial threading step is only run beside an approximate retrieval plane.
-        let threading_adds = self.planes.retrieval.is_some() || self.planes.threading.is_some();
+        let recall = self.retrieve(Some(pd8), cs_scale, wanted);
+        // Threading: follow association similarity from the cache of the last cycle. Beside a
+        // proven exact top-k, threading cannot add a candidate that the top-k lacks (the
+        // Linking Algorithm re-scores everything against the current anchor by the same
+        // IF · sim), so it runs only beside a retrieval plane whose answer is approximate
+        // (spec-notes §30), or with a threading plane beside the serial scan (S4 Step 3
+        // studies the NTA alone there).
+        let threading_adds = match self.planes.retrieval {
+            Some(_) => recall == Recall::Approximate,
+            None => self.planes.threading.is_some(),
+        };
         if p.threading_enabled && threading_adds && !self.state.db.is_empty() {
             let seeds: Vec<AssociationId> = self.state.threading.cache.iter().map(|c| c.0).collect();
             if !seeds.is_empty() {

@@ -89,11 +89,34 @@ pub struct ContextQuery<'a> {
     pub k: usize,
 }
 
+/// What a retrieval answer is known to hold (spec-notes §30).
+///
+/// The core runs threading beside a retrieval plane only for [`Recall::Approximate`] answers:
+/// threading exists to add candidates that retrieval missed, and the Linking Algorithm
+/// re-scores everything by the same IF · sim, so beside a proven exact top-k it cannot change
+/// the decision (the serial agent has never run a threading step beside its exact scan). A
+/// plane that claims `Exact` wrongly can only cost the agent threading's candidates; it still
+/// cannot choose anything.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recall {
+    /// `out` provably holds the exact top-k: an exact scan, or a certificate that does not
+    /// rest on an index's recall.
+    Exact,
+    /// `out` is the plane's best effort (or a certificate conditional on its index's recall).
+    Approximate,
+}
+
 /// Candidate retrieval (DESIGN "authority seam"; serial: exact scan; Plane 1: NAI).
 pub trait CandidateRetrieval {
     /// Put ids into `out` that include the exact top-k of S0 Eq. 16 under the query (a
-    /// superset is fine: the caller re-scores). `out` arrives empty.
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>);
+    /// superset is fine: the caller re-scores), and say whether that is proven ([`Recall`]).
+    /// `out` arrives empty.
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall;
 
     /// The association most similar to `anchor` with this prime drive and action (for
     /// store-or-update), if any has similarity ≥ `min_similarity`. The default is an exact scan.
@@ -384,7 +407,12 @@ impl CandidateRetrieval for SerialScan {
     /// same answer as a scan in id order. Once `k` are kept, a row whose bound
     /// IF · min(1, sensory + 1 − λ_S) cannot beat the worst kept score skips its drive part
     /// (both anchor parts are weighted unit vectors; the slack covers rounding).
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
         self.ensure(view, query.anchor);
         let db = view.db();
         let ws = db.sensory_width();
@@ -433,6 +461,7 @@ impl CandidateRetrieval for SerialScan {
         out.extend(kept.iter().map(|e| AssociationId(e.id)));
         kept.clear();
         *heap = BinaryHeap::from(kept);
+        Recall::Exact
     }
 
     fn nearest(

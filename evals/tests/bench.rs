@@ -253,10 +253,18 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     // rescored candidates, this hybrid decides as the serial agent does.
     assert_eq!(rows[2].agreement, 1.0, "{:?}", rows[2]);
     assert!(rows.iter().all(|r| r.p50_ms > 0.0 && r.cycles_per_s > 0.0));
+    // The serial agent has no threading plane; a hybrid's share is a fraction of its cycles.
+    assert_eq!(rows[0].threading_share, 0.0);
+    assert!(
+        rows[1..].iter().all(|r| (0.0..=1.0).contains(&r.threading_share)),
+        "{rows:?}"
+    );
     assert!(loop_markdown(&rows, rec.seconds_per_cycle).contains("| 1000 | hybrid |"));
     // `--hybrids` names what it refuses.
     let parse = xmmm_evals::bench::cli::parse_hybrids;
     assert_eq!(parse(" smatch-index ,nga").unwrap().len(), 2);
+    let storage = xmmm_evals::bench::cli::parse_storage("f8").unwrap_err().to_string();
+    assert!(storage.contains("--nai-storage") && storage.contains("`f8`") && storage.contains("i8"));
     let msg = parse("nga,attention").unwrap_err().to_string();
     assert!(
         msg.contains("--hybrids") && msg.contains("attention") && msg.contains("smatch-index"),

@@ -28,7 +28,7 @@ pub use index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, V
 pub use nai::{Nai, NaiConfig, NaiStats};
 pub use nga::{Gate, Nga, NgaConfig};
 pub use nga_device::{NgaDevice, NgaDeviceError};
-pub use nta::{Nta, NtaConfig, NtaStats};
+pub use nta::{Nta, NtaConfig, NtaCounters, NtaStats};
 pub use smatch::{SMatchConfig, SMatchIndex, SMatchStats};
 pub use trained::{TrainedConfig, TrainedNai, TrainedStats};
 pub use usearch_index::{Storage, UsearchIndex, UsearchParams};

@@ -60,7 +60,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use xmmm_core::association::{AssociationDb, AssociationId, ImpactTiers, dot};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
 use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
@@ -363,6 +363,9 @@ struct Found {
     /// Upper bound on the similarity of any indexed association not in `found`
     /// (`-∞`: none left; `+∞`: unknown).
     unseen: f32,
+    /// Whether every part searched answered exactly (so `unseen` does not rest on a graph's
+    /// recall).
+    exact: bool,
     /// The size of the largest index part searched.
     largest: usize,
 }
@@ -589,6 +592,7 @@ impl<I: VectorIndex> Nai<I> {
         }
         let mut unseen = f32::NEG_INFINITY;
         let mut largest = 0;
+        let mut exact = true;
         for (pd, part) in self.parts.iter().enumerate() {
             let Some(index) = part else { continue };
             if prime.is_some_and(|p| p as usize != pd) {
@@ -603,6 +607,7 @@ impl<I: VectorIndex> Nai<I> {
                 continue;
             }
             let res = index.search(&self.code, fetch);
+            exact &= index.is_exact();
             let u = if res.len() >= fetch {
                 // The index's similarity can be off by its storage rounding (f16: ≈ 10⁻³).
                 let margin = self.config.epsilon + index.similarity_tolerance();
@@ -642,7 +647,7 @@ impl<I: VectorIndex> Nai<I> {
         for f in &mut self.found {
             f.1 = dot(anchor, db.anchor(AssociationId(f.0)));
         }
-        Found { unseen, largest }
+        Found { unseen, exact, largest }
     }
 
     fn first_fetch(&self, k: usize) -> usize {
@@ -651,7 +656,15 @@ impl<I: VectorIndex> Nai<I> {
 }
 
 impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    /// [`Recall::Exact`] for a proof: everything searched, a certificate from an exact
+    /// index, an IF-tier proof, or the exact fallback; a certificate that rests on the graph's
+    /// recall, or none, is [`Recall::Approximate`].
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
         self.counters.bump(QUERIES);
         self.sync(view);
         let bound = view.db().impact_bound();
@@ -667,7 +680,11 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                 found.unseen == f32::NEG_INFINITY || (found.unseen.is_finite() && bound * found.unseen.max(0.0) < kth);
             if certified {
                 self.counters.bump(CERTIFIED);
-                return;
+                return if found.unseen == f32::NEG_INFINITY || found.exact {
+                    Recall::Exact
+                } else {
+                    Recall::Approximate
+                };
             }
             let last = fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY;
             // The tiers are read after the first search and, if that failed, once more before
@@ -682,18 +699,22 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                     if proof {
                         self.counters.bump(TIER_PROOFS);
                     }
-                    return;
+                    // The form with `unseen` is a proof too when an exact index gave `unseen`.
+                    return if proof || found.exact {
+                        Recall::Exact
+                    } else {
+                        Recall::Approximate
+                    };
                 }
             }
             if last {
                 if self.config.exact_fallback {
                     out.truncate(before);
                     self.counters.bump(FALLBACKS);
-                    self.serial.candidates(view, query, out);
-                } else {
-                    self.counters.bump(UNCERTIFIED);
+                    return self.serial.candidates(view, query, out);
                 }
-                return;
+                self.counters.bump(UNCERTIFIED);
+                return Recall::Approximate;
             }
             out.truncate(before);
             fetch = (fetch * 2).min(self.config.max_fetch);

@@ -58,7 +58,7 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use xmmm_core::association::{AssociationDb, AssociationId, dot};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
 use xmmm_models::{AssociationEncoder, Corpus, EncoderConfig, FrozenEncoder, ModelError, QueryInput, TrainConfig};
 
 use crate::index::{FlatIndex, VectorIndex};
@@ -698,8 +698,16 @@ fn run_round<I: VectorIndex>(
 }
 
 impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    /// [`Recall::Exact`] only for what does not rest on the learned embedding: everything
+    /// searched, an IF-tier proof, or the exact fallback.
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
         self.bump(|s| s.queries += 1);
+        let mut recall = Recall::Approximate;
         self.sync(view);
         let k = query.k.max(1);
         let bound = view.db().impact_bound();
@@ -713,6 +721,9 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
             let kth = score_found(view, query, &self.found, out, &mut scores);
             if unseen == f32::NEG_INFINITY || (unseen.is_finite() && bound * unseen.max(0.0) < kth) {
                 self.bump(|s| s.certified += 1);
+                if unseen == f32::NEG_INFINITY {
+                    recall = Recall::Exact;
+                }
                 break;
             }
             let can_widen =
@@ -727,6 +738,9 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
                         s.tier_certified += 1;
                         s.tier_proofs += u64::from(proof);
                     });
+                    if proof {
+                        recall = Recall::Exact;
+                    }
                     break;
                 }
             }
@@ -738,7 +752,7 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
             if self.config.mix.is_some() && self.config.exact_fallback {
                 out.truncate(before);
                 self.bump(|s| s.fallbacks += 1);
-                self.serial.candidates(view, query, out);
+                recall = self.serial.candidates(view, query, out);
             } else {
                 self.bump(|s| s.uncertified += 1);
             }
@@ -748,6 +762,7 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
             let got = out.clone();
             self.audit(view, query, &got);
         }
+        recall
     }
 
     fn nearest(

@@ -9,11 +9,14 @@
 mod common;
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use common::{LineTutor, LineWorld, agent};
 use xmmm_core::Params;
 use xmmm_core::agent::Planes;
-use xmmm_core::seams::CandidateRetrieval;
+use xmmm_core::association::AssociationId;
+use xmmm_core::linking::ThreadingMode;
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, Threading};
 use xmmm_models::TrainConfig;
 use xmmm_planes::{HnswParams, Nai, NaiConfig, TrainedConfig, TrainedNai, UsearchIndex, UsearchParams, VectorIndex};
 
@@ -191,4 +194,86 @@ fn trained_nai_agent_agrees_with_the_serial_agent() {
             assert_eq!(o.certified_disagree, 0, "{label}: a certified decision differs");
         }
     }
+}
+
+/// The serial scan's answer under a claim chosen by the test.
+struct Claimed(SerialScan, Recall);
+
+impl CandidateRetrieval for Claimed {
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
+        self.0.candidates(view, query, out);
+        self.1
+    }
+}
+
+/// The serial threading step, counting its calls.
+struct CountedThreading(SerialScan, Arc<AtomicUsize>);
+
+impl Threading for CountedThreading {
+    fn thread(
+        &mut self,
+        view: &AssociationView<'_>,
+        seeds: &[AssociationId],
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) {
+        self.1.fetch_add(1, Ordering::Relaxed);
+        self.0.thread(view, seeds, query, out);
+    }
+}
+
+/// Threading runs beside an approximate answer and not beside a proven one (spec-notes §30),
+/// and either way, since the answer is the exact top-k, the agent decides as the serial one.
+#[test]
+fn threading_runs_only_beside_an_approximate_answer() {
+    let cycles = 1500;
+    let mut calls = Vec::new();
+    for claim in [Recall::Exact, Recall::Approximate] {
+        let mut world = LineWorld::new(12, 6, Some(9), Some(1));
+        let mut serial = agent(Params::default(), &world, 0.6, 0.4, 3);
+        let mut hybrid = agent(Params::default(), &world, 0.6, 0.4, 3);
+        let count = Arc::new(AtomicUsize::new(0));
+        hybrid.set_planes(Planes {
+            retrieval: Some(Box::new(Claimed(SerialScan::new(), claim))),
+            threading: Some(Box::new(CountedThreading(SerialScan::new(), Arc::clone(&count)))),
+            ..Planes::default()
+        });
+        let mut directed_with_seeds = 0;
+        for t in 0..cycles {
+            let percept = world.percept();
+            let tutor = |w: &LineWorld| LineTutor {
+                pos: w.pos,
+                food: w.food,
+                water: w.water,
+                enabled: t < cycles / 2,
+            };
+            let had_seeds = !serial.state().threading.cache.is_empty();
+            let a = serial.step(&percept, &mut tutor(&world)).expect("step").clone();
+            let b = hybrid.step(&percept, &mut tutor(&world)).expect("step").clone();
+            assert_eq!(
+                (a.action, &a.source, &a.tc),
+                (b.action, &b.source, &b.tc),
+                "{claim:?}, cycle {t}"
+            );
+            directed_with_seeds += usize::from(had_seeds && a.mode != ThreadingMode::Undirected);
+            world.act(a.action);
+        }
+        let n = count.load(Ordering::Relaxed);
+        eprintln!("{claim:?}: {n} threading calls, {directed_with_seeds} directed cycles with seeds");
+        calls.push((n, directed_with_seeds));
+    }
+    assert_eq!(calls[0].0, 0, "no threading beside a proven top-k");
+    assert!(
+        calls[1].1 > 100,
+        "the corridor has directed cycles with seeds: {calls:?}"
+    );
+    assert_eq!(
+        calls[1].0, calls[1].1,
+        "threading on every directed cycle with seeds: {calls:?}"
+    );
 }

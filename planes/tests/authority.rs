@@ -21,7 +21,7 @@ use xmmm_core::Params;
 use xmmm_core::agent::Planes;
 use xmmm_core::association::{AssociationId, dot};
 use xmmm_core::motion::ActionSource;
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading};
 
 /// One call: the prime-drive filter, the ids returned, and (id, exact score, passes filters).
 type Call = (Option<u8>, f32, Vec<(u32, f32, bool)>);
@@ -33,7 +33,12 @@ struct Malicious {
 }
 
 impl CandidateRetrieval for Malicious {
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
         let n = view.len() as u32;
         if self.rng.random::<f32>() < 0.5 {
             self.serial.candidates(view, query, out);
@@ -66,6 +71,8 @@ impl CandidateRetrieval for Malicious {
             .lock()
             .expect("log")
             .push((query.prime_drive, query.cs_scale, scored));
+        // It claims its junk is the proven top-k: the core must still choose by its own rule.
+        Recall::Exact
     }
 
     fn name(&self) -> &'static str {
@@ -202,8 +209,19 @@ impl Chaos {
 }
 
 impl CandidateRetrieval for Chaos {
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
         self.junk(view, query, out);
+        // A lie one call in two: a plane's claim can only cost threading's candidates.
+        if self.rng.random::<bool>() {
+            Recall::Exact
+        } else {
+            Recall::Approximate
+        }
     }
 }
 

@@ -5,18 +5,19 @@
 
 use xmmm_core::Params;
 use xmmm_core::association::DecayTable;
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, SerialScan, exact_nearest};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
 use xmmm_planes::synth::{Synth, SynthSpec};
 use xmmm_planes::{Nai, NaiConfig, VectorIndex};
 
 /// `max_misses`: queries (of 480) whose candidates may lack an exact top-k id: 0 for the exact
 /// index, where the certificate is a proof; a few for HNSW, whose certificate inherits its recall.
-fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses: usize) {
+/// An answer the NAI calls [`Recall::Exact`] must never miss. Returns how many it called exact.
+fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses: usize) -> usize {
     let mut synth = Synth::new(SynthSpec::default(), 21);
     let mut db = synth.empty_db();
     let decay = DecayTable::new(&Params::default());
     let mut serial = SerialScan::new();
-    let mut misses = 0;
+    let (mut misses, mut exact) = (0, 0);
     for round in 0..12 {
         synth.fill(&mut db, 250);
         let view = AssociationView::new(&db, &decay, 0, 0);
@@ -32,10 +33,16 @@ fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses:
                 };
                 let (mut want, mut got) = (Vec::new(), Vec::new());
                 serial.candidates(&view, &query, &mut want);
-                nai.candidates(&view, &query, &mut got);
-                if !want.iter().all(|w| got.contains(w)) {
-                    misses += 1;
+                let recall = nai.candidates(&view, &query, &mut got);
+                let complete = want.iter().all(|w| got.contains(w));
+                if recall == Recall::Exact {
+                    exact += 1;
+                    assert!(
+                        complete,
+                        "{label} round {round}: an answer called exact lacks a top-k id"
+                    );
                 }
+                misses += usize::from(!complete);
             }
             let (pd, act) = ((qn % 4) as u8, (qn % 3) as u8);
             // A low merge bar so that `nearest` has something to find.
@@ -53,11 +60,12 @@ fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses:
     }
     let s = nai.stats();
     eprintln!(
-        "{label}: {s:?}, certified fraction {:.3}, top-k misses {misses}",
+        "{label}: {s:?}, certified fraction {:.3}, top-k misses {misses}, called exact {exact}",
         s.certified_fraction()
     );
     assert!(misses <= max_misses, "{label}: {misses} queries lack an exact top-k id");
     assert_eq!(s.queries, s.certified + s.fallbacks);
+    exact
 }
 
 /// The graph itself answers (no small-part scan), so that these tests measure its recall.
@@ -71,7 +79,8 @@ fn config() -> NaiConfig {
 
 #[test]
 fn flat_nai_contains_the_exact_top_k() {
-    check(Nai::flat(config()), "flat", 0);
+    // The exact index's every certificate is a proof: each answer is called exact.
+    assert_eq!(check(Nai::flat(config()), "flat", 0), 480);
 }
 
 #[test]
@@ -87,7 +96,7 @@ fn a_scanned_part_gives_the_exact_top_k() {
         scan_ratio: 1 << 20,
         ..config()
     };
-    check(Nai::hnsw(scan_all), "hnsw, parts scanned", 0);
+    assert_eq!(check(Nai::hnsw(scan_all), "hnsw, parts scanned", 0), 480);
 }
 
 #[test]
@@ -202,6 +211,7 @@ fn tier_proofs_hold_whatever_the_index_returns() {
     let mut flat = Nai::flat(base);
     let mut flat_no_tiers = Nai::flat(NaiConfig { tier_scan: 0.0, ..base });
     let mut serial = SerialScan::new();
+    let mut exact = [0usize; 3];
     for qn in 0..200 {
         let q = synth.anchor(&db);
         let query = ContextQuery {
@@ -213,13 +223,16 @@ fn tier_proofs_hold_whatever_the_index_returns() {
         };
         let mut want = Vec::new();
         serial.candidates(&view, &query, &mut want);
-        for (label, nai) in [
+        for (i, (label, nai)) in [
             ("unhelpful", &mut unhelpful as &mut dyn CandidateRetrieval),
             ("flat", &mut flat),
             ("flat, no tiers", &mut flat_no_tiers),
-        ] {
+        ]
+        .into_iter()
+        .enumerate()
+        {
             let mut got = Vec::new();
-            nai.candidates(&view, &query, &mut got);
+            exact[i] += usize::from(nai.candidates(&view, &query, &mut got) == Recall::Exact);
             assert!(
                 want.iter().all(|w| got.contains(w)),
                 "{label}, query {qn}: an exact top-k id is missing"
@@ -233,6 +246,9 @@ fn tier_proofs_hold_whatever_the_index_returns() {
         "the unhelpful index certifies only by proof"
     );
     assert_eq!(u.certified, u.tier_proofs);
+    // A tier proof and the exact fallback are both proofs; so is every flat certificate.
+    assert_eq!(exact[0] as u64, u.tier_proofs + u.fallbacks, "unhelpful: {exact:?}");
+    assert_eq!(exact[1..], [200, 200], "flat arms: {exact:?}");
     assert!(u.tier_proofs >= 180, "tier proofs on most queries: {u:?}");
     assert!(u.searches <= 2 * u.queries, "the proofs need no widening: {u:?}");
     assert_eq!(n.tier_certified, 0);

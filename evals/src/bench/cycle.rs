@@ -9,6 +9,7 @@
 //! each (the hybrid's index build) is timed apart as the warm-up. Two hybrids by default: the
 //! S4 planes (NAI + NGA + NTA) and the same with the S-match index for gut feel.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -18,7 +19,8 @@ use xmmm_core::seams::GutFeel;
 use xmmm_core::world::NoTutor;
 use xmmm_core::{Agent, Planes};
 use xmmm_planes::{
-    HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, Storage, UsearchParams,
+    HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, NtaCounters, SMatchConfig, SMatchIndex, Storage,
+    UsearchParams,
 };
 
 use super::data::{ExperienceModel, Recording};
@@ -89,6 +91,9 @@ pub struct LoopRow {
     pub agreement: f64,
     /// Resident growth while the agent was built and warmed, MB.
     pub rss_mb: f64,
+    /// Fraction of cycles (warm-up included) that called the threading plane: the core
+    /// threads only beside an approximate retrieval answer (spec-notes §30); serial: 0.
+    pub threading_share: f64,
 }
 
 /// A hybrid agent's gut feel.
@@ -133,7 +138,12 @@ pub fn decision(r: &CycleRecord) -> String {
 /// `gut_feel = "nga"` (or `"smatch-index"`, as `gut` says) and `threading = "nta"` gets by
 /// default (the NAI on USearch with `nai_storage`, f16 by default, and the NTA on USearch f32,
 /// both with the graph parameters `hnsw`, room reserved for `capacity` associations).
-pub fn hybrid_planes(hnsw: HnswParams, nai_storage: Storage, capacity: usize, gut: HybridGut) -> (Planes, String) {
+pub fn hybrid_planes(
+    hnsw: HnswParams,
+    nai_storage: Storage,
+    capacity: usize,
+    gut: HybridGut,
+) -> (Planes, String, Arc<NtaCounters>) {
     let graph = |p: UsearchParams| UsearchParams {
         connectivity: hnsw.max_connections,
         expansion_add: hnsw.ef_construction,
@@ -153,6 +163,7 @@ pub fn hybrid_planes(hnsw: HnswParams, nai_storage: Storage, capacity: usize, gu
         usearch: graph(nta_config.usearch),
         ..nta_config
     });
+    let threading = nta.stats_handle();
     let (gut_feel, name): (Box<dyn GutFeel + Send>, _) = match gut {
         HybridGut::Nga => (Box::new(Nga::new(NgaConfig::default())), "nga"),
         HybridGut::SMatchIndex => (Box::new(SMatchIndex::new(SMatchConfig::default())), "smatch-index"),
@@ -167,6 +178,7 @@ pub fn hybrid_planes(hnsw: HnswParams, nai_storage: Storage, capacity: usize, gu
             "{} + {name} + nta-usearch",
             nai_label(nai_storage, hnsw.max_connections)
         ),
+        threading,
     )
 }
 
@@ -226,7 +238,7 @@ struct Driven {
     decisions: Vec<String>,
 }
 
-fn row(size: usize, agent: &str, planes: &str, d: &Driven, agree: f64, rss: f64) -> LoopRow {
+fn row(size: usize, agent: &str, planes: &str, d: &Driven, agree: f64, rss: f64, threading_calls: u64) -> LoopRow {
     let (t, st, warm) = (&d.times, &d.stages, d.warm);
     let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
     let mut stages_ms = [0.0; 5];
@@ -246,6 +258,7 @@ fn row(size: usize, agent: &str, planes: &str, d: &Driven, agree: f64, rss: f64)
         warmup_s: warm,
         agreement: agree,
         rss_mb: rss / 1e6,
+        threading_share: threading_calls as f64 / (t.len() + 1) as f64,
     }
 }
 
@@ -270,18 +283,18 @@ pub fn run_loop(
         let s = drive(&mut serial, &rec.percepts, cfg.cycles)?;
         let rs = rss_bytes().saturating_sub(r0) as f64;
         drop(serial);
-        rows.push(row(n, "serial", "none", &s, 1.0, rs));
+        rows.push(row(n, "serial", "none", &s, 1.0, rs, 0));
         for (i, &gut) in cfg.hybrids.iter().enumerate() {
             let r0 = rss_bytes();
             let last = i + 1 == cfg.hybrids.len();
             let mut hybrid = rec.agent_with(take(last).expect("held until the last agent"), cfg.seed)?;
-            let (planes, names) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
+            let (planes, names, threading) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
             hybrid.set_planes(planes);
             let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
             let rh = rss_bytes().saturating_sub(r0) as f64;
             let agree = s.decisions.iter().zip(&h.decisions).filter(|(a, b)| a == b).count() as f64
                 / s.decisions.len().max(1) as f64;
-            rows.push(row(n, gut.agent(), &names, &h, agree, rh));
+            rows.push(row(n, gut.agent(), &names, &h, agree, rh, threading.get().calls));
         }
     }
     Ok(rows)

@@ -38,7 +38,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot_each, dot4};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, SerialScan, Threading};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
     HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, Storage,
@@ -626,8 +626,14 @@ pub fn exact_top_k_par(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<
 pub struct ExactScan;
 
 impl CandidateRetrieval for ExactScan {
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
         out.extend(exact_top_k(view, query).into_iter().map(|(j, _)| AssociationId(j)));
+        Recall::Exact
     }
 
     fn name(&self) -> &'static str {
@@ -679,9 +685,15 @@ type HeldOf<T> = fn(&T) -> Option<(usize, usize)>;
 struct Shared<T>(std::sync::Arc<std::sync::Mutex<T>>);
 
 impl<T: CandidateRetrieval + Send> CandidateRetrieval for Shared<T> {
-    fn candidates(&mut self, view: &AssociationView<'_>, query: &ContextQuery<'_>, out: &mut Vec<AssociationId>) {
-        if let Ok(mut g) = self.0.lock() {
-            g.candidates(view, query, out);
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
+        match self.0.lock() {
+            Ok(mut g) => g.candidates(view, query, out),
+            Err(_) => Recall::Approximate,
         }
     }
 }
