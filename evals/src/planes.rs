@@ -182,6 +182,24 @@ choice!(
     }
 );
 
+impl NaiStorage {
+    /// The plane's storage.
+    pub fn storage(self) -> Storage {
+        match self {
+            NaiStorage::F16 => Storage::F16,
+            NaiStorage::F32 => Storage::F32,
+            NaiStorage::I8 => Storage::I8,
+        }
+    }
+
+    /// The value named `s` as written (`f16`, `f32`, `i8`), if allowed.
+    pub fn parse(s: &str) -> Option<Self> {
+        [NaiStorage::F16, NaiStorage::F32, NaiStorage::I8]
+            .into_iter()
+            .find(|v| v.as_str() == s)
+    }
+}
+
 choice!(
     /// The vector storage of the NTA's USearch index (`xmmm_planes::Storage`).
     NtaStorage, "planes.nta.storage", default F32, {
@@ -270,11 +288,7 @@ impl NaiSection {
             connectivity: self.max_connections,
             expansion_add: self.ef_construction,
             expansion_search: self.ef_search,
-            storage: match self.storage {
-                NaiStorage::F16 => Storage::F16,
-                NaiStorage::F32 => Storage::F32,
-                NaiStorage::I8 => Storage::I8,
-            },
+            storage: self.storage.storage(),
             ..UsearchParams::default()
         }
     }

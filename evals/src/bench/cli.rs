@@ -16,6 +16,7 @@ use super::report::{LogPlot, Series, draw, fmt, write_csv, write_json};
 use super::retrieval::{AnnRow, RetrievalConfig, RetrievalReport, run_retrieval};
 use super::scale::{Fit, ScaleConfig, ScaleRow, run_scale};
 use crate::error::EvalError;
+use crate::planes::NaiStorage;
 use crate::scenario::Scenario;
 
 /// `xmmm bench …`.
@@ -91,8 +92,9 @@ pub struct LoopArgs {
     /// M of the hybrids' graphs (the NAI's and the NTA's).
     #[arg(long, default_value_t = 16)]
     pub connectivity: usize,
-    /// How the hybrids' NAI stores vectors: `f16`, `f32` or `i8` (`i8` with `--connectivity 8`
-    /// is the configuration that fits 10⁷ at d = 64 in 24 GiB).
+    /// How the hybrids' NAI stores vectors: `f16`, `f32` or `i8` (i8 meets the memory budget,
+    /// but its store-or-update search falls back to the scan; the 10⁷ run used f16 with
+    /// `--connectivity 8`, docs/benchmarks.md).
     #[arg(long, default_value = "f16")]
     pub nai_storage: String,
     /// Shared settings.
@@ -151,18 +153,19 @@ pub fn parse_hybrids(s: &str) -> Result<Vec<HybridGut>, EvalError> {
         .collect()
 }
 
-/// Parse `--nai-storage` (`f16`, `f32` or `i8`).
+/// Parse `--nai-storage` (the values of a scenario's `planes.nai.storage`).
 pub fn parse_storage(s: &str) -> Result<Storage, EvalError> {
-    match s.trim() {
-        "f16" => Ok(Storage::F16),
-        "f32" => Ok(Storage::F32),
-        "i8" => Ok(Storage::I8),
-        other => Err(EvalError::Scenario {
+    NaiStorage::parse(s.trim())
+        .map(NaiStorage::storage)
+        .ok_or_else(|| EvalError::Scenario {
             file: "--nai-storage".into(),
             line: 0,
-            message: format!("`{other}` is not a storage; expected `f16`, `f32` or `i8`"),
-        }),
-    }
+            message: format!(
+                "`{}` is not a storage; expected one of {}",
+                s.trim(),
+                NaiStorage::ALLOWED.join(", ")
+            ),
+        })
 }
 
 /// Check `--connectivity` (a graph's M: 2 to 256).
