@@ -255,6 +255,12 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     assert!(rows.iter().all(|r| r.p50_ms > 0.0 && r.cycles_per_s > 0.0));
     // The serial agent has no threading plane; a hybrid's share is a fraction of its cycles.
     assert_eq!(rows[0].threading_share, 0.0);
+    assert_eq!(rows[0].nai_per_cycle, [0.0; 3]);
+    for r in &rows[1..] {
+        let [queries, searches, fallbacks] = r.nai_per_cycle;
+        // Every query searches at least once; a fallback is one of the queries.
+        assert!(queries > 0.0 && searches >= queries && fallbacks <= queries, "{r:?}");
+    }
     assert!(
         rows[1..].iter().all(|r| (0.0..=1.0).contains(&r.threading_share)),
         "{rows:?}"

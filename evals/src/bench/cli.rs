@@ -654,13 +654,13 @@ pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
     );
     let _ = writeln!(
         s,
-        "| \\|A\\| | agent | planes | p50 ms | p99 ms | cycles/s | drives / gut feel / emotion+Linking / retrieval / learning ms | warm-up s | agreement with serial | cycles threading | RSS MB |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "| \\|A\\| | agent | planes | p50 ms | p99 ms | cycles/s | drives / gut feel / emotion+Linking / retrieval / learning ms | warm-up s | agreement with serial | cycles threading | NAI per cycle: queries / searches / fallbacks | RSS MB |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in rows {
         let st: Vec<String> = r.stages_ms.iter().map(|v| format!("{v:.3}")).collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {:.3} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {:.3} | {:.2} / {:.2} / {:.3} | {:.0} |",
             r.size,
             r.agent,
             r.planes,
@@ -671,6 +671,9 @@ pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
             fmt(Some(r.warmup_s)),
             r.agreement,
             r.threading_share,
+            r.nai_per_cycle[0],
+            r.nai_per_cycle[1],
+            r.nai_per_cycle[2],
             r.rss_mb
         );
     }

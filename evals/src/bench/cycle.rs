@@ -18,6 +18,7 @@ use xmmm_core::motion::ActionSource;
 use xmmm_core::seams::GutFeel;
 use xmmm_core::world::NoTutor;
 use xmmm_core::{Agent, Planes};
+use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
     HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, NtaCounters, SMatchConfig, SMatchIndex, Storage,
     UsearchParams,
@@ -94,6 +95,17 @@ pub struct LoopRow {
     /// Fraction of cycles (warm-up included) that called the threading plane: the core
     /// threads only beside an approximate retrieval answer (spec-notes §30); serial: 0.
     pub threading_share: f64,
+    /// The NAI's work per cycle (warm-up included; serial: zeros): `candidates` queries, index
+    /// searches (each widening is one more), and queries answered by the exact fallback.
+    pub nai_per_cycle: [f64; 3],
+}
+
+/// Shared counters of a hybrid's planes, readable after they are boxed into the agent.
+pub struct PlaneCounters {
+    /// The NAI's.
+    pub nai: Arc<NaiCounters>,
+    /// The NTA's.
+    pub nta: Arc<NtaCounters>,
 }
 
 /// A hybrid agent's gut feel.
@@ -143,7 +155,7 @@ pub fn hybrid_planes(
     nai_storage: Storage,
     capacity: usize,
     gut: HybridGut,
-) -> (Planes, String, Arc<NtaCounters>) {
+) -> (Planes, String, PlaneCounters) {
     let graph = |p: UsearchParams| UsearchParams {
         connectivity: hnsw.max_connections,
         expansion_add: hnsw.ef_construction,
@@ -163,7 +175,10 @@ pub fn hybrid_planes(
         usearch: graph(nta_config.usearch),
         ..nta_config
     });
-    let threading = nta.stats_handle();
+    let counters = PlaneCounters {
+        nai: nai.stats_handle(),
+        nta: nta.stats_handle(),
+    };
     let (gut_feel, name): (Box<dyn GutFeel + Send>, _) = match gut {
         HybridGut::Nga => (Box::new(Nga::new(NgaConfig::default())), "nga"),
         HybridGut::SMatchIndex => (Box::new(SMatchIndex::new(SMatchConfig::default())), "smatch-index"),
@@ -178,7 +193,7 @@ pub fn hybrid_planes(
             "{} + {name} + nta-usearch",
             nai_label(nai_storage, hnsw.max_connections)
         ),
-        threading,
+        counters,
     )
 }
 
@@ -238,8 +253,17 @@ struct Driven {
     decisions: Vec<String>,
 }
 
-fn row(size: usize, agent: &str, planes: &str, d: &Driven, agree: f64, rss: f64, threading_calls: u64) -> LoopRow {
+fn row(
+    size: usize,
+    agent: &str,
+    planes: &str,
+    d: &Driven,
+    agree: f64,
+    rss: f64,
+    planes_seen: Option<&PlaneCounters>,
+) -> LoopRow {
     let (t, st, warm) = (&d.times, &d.stages, d.warm);
+    let cycles = (t.len() + 1) as f64;
     let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
     let mut stages_ms = [0.0; 5];
     for (i, s) in stages_ms.iter_mut().enumerate() {
@@ -258,7 +282,11 @@ fn row(size: usize, agent: &str, planes: &str, d: &Driven, agree: f64, rss: f64,
         warmup_s: warm,
         agreement: agree,
         rss_mb: rss / 1e6,
-        threading_share: threading_calls as f64 / (t.len() + 1) as f64,
+        threading_share: planes_seen.map_or(0.0, |c| c.nta.get().calls as f64 / cycles),
+        nai_per_cycle: planes_seen.map_or([0.0; 3], |c| {
+            let n = c.nai.get();
+            [n.queries, n.searches, n.fallbacks].map(|v| v as f64 / cycles)
+        }),
     }
 }
 
@@ -283,18 +311,18 @@ pub fn run_loop(
         let s = drive(&mut serial, &rec.percepts, cfg.cycles)?;
         let rs = rss_bytes().saturating_sub(r0) as f64;
         drop(serial);
-        rows.push(row(n, "serial", "none", &s, 1.0, rs, 0));
+        rows.push(row(n, "serial", "none", &s, 1.0, rs, None));
         for (i, &gut) in cfg.hybrids.iter().enumerate() {
             let r0 = rss_bytes();
             let last = i + 1 == cfg.hybrids.len();
             let mut hybrid = rec.agent_with(take(last).expect("held until the last agent"), cfg.seed)?;
-            let (planes, names, threading) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
+            let (planes, names, counters) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
             hybrid.set_planes(planes);
             let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
             let rh = rss_bytes().saturating_sub(r0) as f64;
             let agree = s.decisions.iter().zip(&h.decisions).filter(|(a, b)| a == b).count() as f64
                 / s.decisions.len().max(1) as f64;
-            rows.push(row(n, gut.agent(), &names, &h, agree, rh, threading.get().calls));
+            rows.push(row(n, gut.agent(), &names, &h, agree, rh, Some(&counters)));
         }
     }
     Ok(rows)
