@@ -291,6 +291,12 @@ fn kth_best(scores: &mut [f32], k: usize) -> f32 {
 /// independent of the index; reading goes on for one while the members read stay within
 /// `budget`, and otherwise the first form that held with `unseen` is returned. `None`: no
 /// certificate within the budget (the caller drops what was appended).
+///
+/// `sims` keeps the members' similarities to the query between calls for the same query
+/// (members are read in the same order each time; NaN: not computed), so that a second read
+/// after the search has widened costs no dot products for what the first one read. Pass an
+/// empty vector for a new query.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn tier_certificate(
     view: &AssociationView<'_>,
     query: &ContextQuery<'_>,
@@ -298,6 +304,7 @@ pub(crate) fn tier_certificate(
     scores: &mut Vec<f32>,
     unseen: f32,
     budget: usize,
+    sims: &mut Vec<f32>,
     out: &mut Vec<AssociationId>,
 ) -> Option<bool> {
     if budget == 0 {
@@ -318,6 +325,7 @@ pub(crate) fn tier_certificate(
     let mut seen: Vec<u32> = found.iter().map(|f| f.0).collect();
     seen.sort_unstable();
     let (mut read, mut conditional) = (0, false);
+    let mut at = 0usize;
     let mut kth = kth_best(scores, k);
     for t in 0..ImpactTiers::COUNT {
         let n: usize = drives.iter().map(|&pd| tiers.members(pd, t).len()).sum();
@@ -332,12 +340,24 @@ pub(crate) fn tier_certificate(
         for &pd in &drives {
             let rows = tiers.member_anchors(pd, t);
             for (m, &j) in tiers.members(pd, t).iter().enumerate() {
+                let ordinal = at;
+                at += 1;
                 if seen.binary_search(&j).is_ok() {
                     continue;
                 }
                 let a = AssociationId(j);
-                let anchor = rows.map_or_else(|| db.anchor(a), |r| &r[m * w..(m + 1) * w]);
-                let s = dot(query.anchor, anchor).clamp(0.0, 1.0);
+                let s = match sims.get(ordinal) {
+                    Some(&v) if !v.is_nan() => v,
+                    _ => {
+                        let anchor = rows.map_or_else(|| db.anchor(a), |r| &r[m * w..(m + 1) * w]);
+                        let v = dot(query.anchor, anchor).clamp(0.0, 1.0);
+                        if sims.len() <= ordinal {
+                            sims.resize(ordinal + 1, f32::NAN);
+                        }
+                        sims[ordinal] = v;
+                        v
+                    }
+                };
                 if ceiling * s < kth {
                     continue;
                 }
@@ -671,6 +691,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
         let mut fetch = self.first_fetch(query.k.max(1));
         let mut scores: Vec<f32> = Vec::new();
         let mut tier_tried = false;
+        let mut tier_sims = Vec::new();
         loop {
             let found = self.search(view, query.anchor, fetch, query.prime_drive);
             scores.clear();
@@ -692,8 +713,16 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
             if !tier_tried || last {
                 tier_tried = true;
                 let budget = (found.largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, found.unseen, budget, out)
-                {
+                if let Some(proof) = tier_certificate(
+                    view,
+                    query,
+                    &self.found,
+                    &mut scores,
+                    found.unseen,
+                    budget,
+                    &mut tier_sims,
+                    out,
+                ) {
                     self.counters.bump(CERTIFIED);
                     self.counters.bump(TIER_CERTIFIED);
                     if proof {

@@ -714,6 +714,7 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
         let mut fetch = (self.config.over_fetch * k).max(self.config.initial_fetch).max(1);
         let mut scores: Vec<f32> = Vec::new();
         let mut tier_tried = false;
+        let mut tier_sims = Vec::new();
         loop {
             let (unseen, largest) = self.search(view, query.anchor, query.prime_drive, fetch);
             scores.clear();
@@ -732,7 +733,16 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
             if !tier_tried || !can_widen {
                 tier_tried = true;
                 let budget = (largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) = tier_certificate(view, query, &self.found, &mut scores, unseen, budget, out) {
+                if let Some(proof) = tier_certificate(
+                    view,
+                    query,
+                    &self.found,
+                    &mut scores,
+                    unseen,
+                    budget,
+                    &mut tier_sims,
+                    out,
+                ) {
                     self.bump(|s| {
                         s.certified += 1;
                         s.tier_certified += 1;
