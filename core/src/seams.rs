@@ -220,7 +220,7 @@ pub struct SerialScan {
     /// The drive part of the anchors of each `by_prime` list, contiguous and in the list's
     /// order (scratch, like `columns`).
     drive_rows: Vec<Vec<f32>>,
-    heap: BinaryHeap<Kept>,
+    top: TopK,
 }
 
 /// A candidate kept by the top-k scan. The order puts the *worst* first (lowest score, then
@@ -251,6 +251,74 @@ impl PartialEq for Kept {
 }
 
 impl Eq for Kept {}
+
+/// The best `k` of the (id, IF · sim) pairs offered, ties going to the lower id: the serial
+/// scan's kept set, whatever order the pairs are offered in, so a plane that proves it holds
+/// the exact top k can return exactly the serial scan's answer (and the core re-scores `k`
+/// ids, not every one the plane looked at).
+#[derive(Debug, Default, Clone)]
+pub struct TopK {
+    k: usize,
+    heap: BinaryHeap<Kept>,
+}
+
+impl TopK {
+    /// Empty, keeping at most `k` (at least one).
+    pub fn new(k: usize) -> Self {
+        Self {
+            k: k.max(1),
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    /// Empty again, keeping at most `k` (at least one); the allocation is reused.
+    pub fn reset(&mut self, k: usize) {
+        self.k = k.max(1);
+        self.heap.clear();
+    }
+
+    /// How many are kept.
+    pub fn len(&self) -> usize {
+        self.heap.len()
+    }
+
+    /// Whether none are kept.
+    pub fn is_empty(&self) -> bool {
+        self.heap.is_empty()
+    }
+
+    /// The k-th best score kept, −∞ while fewer than `k` are: an offer scoring below it is
+    /// not kept, so a bound below it rules a candidate out without computing its score.
+    pub fn floor(&self) -> f32 {
+        if self.heap.len() < self.k {
+            f32::NEG_INFINITY
+        } else {
+            self.heap.peek().map_or(f32::NEG_INFINITY, |w| w.score)
+        }
+    }
+
+    /// Offer `id` with `score` (offer each id at most once).
+    #[inline]
+    pub fn offer(&mut self, id: u32, score: f32) {
+        // `+ 0.0` turns a −0 product into +0, so zero scores tie and fall to the id.
+        let kept = Kept { score: score + 0.0, id };
+        if self.heap.len() < self.k {
+            self.heap.push(kept);
+        } else if let Some(mut worst) = self.heap.peek_mut()
+            && kept < *worst
+        {
+            *worst = kept;
+        }
+    }
+
+    /// Append the kept ids to `out`, best first (a deterministic order), and empty this.
+    pub fn drain_into(&mut self, out: &mut Vec<AssociationId>) {
+        let mut kept = std::mem::take(&mut self.heap).into_sorted_vec();
+        out.extend(kept.iter().map(|e| AssociationId(e.id)));
+        kept.clear();
+        self.heap = BinaryHeap::from(kept);
+    }
+}
 
 impl SerialScan {
     /// A new scanner.
@@ -403,7 +471,7 @@ impl CandidateRetrieval for SerialScan {
     ///
     /// Rows are visited partition by partition (one prime drive at a time), reading each row's
     /// drive part from the partition's contiguous copy rather than from the scattered anchor
-    /// rows. The kept set does not depend on the visiting order (see [`Kept`]), so this is the
+    /// rows. The kept set does not depend on the visiting order (see [`TopK`]), so this is the
     /// same answer as a scan in id order. Once `k` are kept, a row whose bound
     /// IF · min(1, sensory + 1 − λ_S) cannot beat the worst kept score skips its drive part
     /// (both anchor parts are weighted unit vectors; the slack covers rounding).
@@ -422,8 +490,8 @@ impl CandidateRetrieval for SerialScan {
         let reach = 1.0 - db.sensory_weight() + 1e-5;
         let q = &query.anchor[ws..];
         let dots = &self.sensory_dots;
-        let heap = &mut self.heap;
-        heap.clear();
+        let top = &mut self.top;
+        top.reset(k);
         let partitions = match query.prime_drive {
             Some(pd) => pd as usize..(pd as usize + 1).min(self.by_prime.len()),
             None => 0..self.by_prime.len(),
@@ -433,34 +501,17 @@ impl CandidateRetrieval for SerialScan {
             for (&j, row) in self.by_prime[p].iter().zip(rows) {
                 let f = view.impact(AssociationId(j));
                 let sd = dots[j as usize];
-                if f < query.min_impact
-                    || heap.len() == k && heap.peek().is_some_and(|worst| f * (sd + reach).min(1.0) < worst.score)
-                {
+                if f < query.min_impact || f * (sd + reach).min(1.0) < top.floor() {
                     continue;
                 }
                 let s = (sd + dot(q, row)).clamp(0.0, 1.0);
                 if s < cs[j as usize] * query.cs_scale {
                     continue;
                 }
-                // `+ 0.0` turns a −0 product into +0, so zero scores tie and fall to the id.
-                let kept = Kept {
-                    score: f * s + 0.0,
-                    id: j,
-                };
-                if heap.len() < k {
-                    heap.push(kept);
-                } else if let Some(mut worst) = heap.peek_mut()
-                    && kept < *worst
-                {
-                    *worst = kept;
-                }
+                top.offer(j, f * s);
             }
         }
-        // Best first (the heap's order puts the worst first): a deterministic order for callers.
-        let mut kept = std::mem::take(heap).into_sorted_vec();
-        out.extend(kept.iter().map(|e| AssociationId(e.id)));
-        kept.clear();
-        *heap = BinaryHeap::from(kept);
+        top.drain_into(out);
         Recall::Exact
     }
 

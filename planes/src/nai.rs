@@ -60,7 +60,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use xmmm_core::association::{AssociationDb, AssociationId, ImpactTiers, dot};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, TopK, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
 use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
@@ -213,6 +213,8 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     /// Scratch: a representative's code, for the exact-duplicate lookup.
     rep_code: Vec<f32>,
     found: Vec<(u32, f32)>,
+    /// Scratch: the best candidates of the query being answered.
+    top: TopK,
     /// Representatives in the index segment, by a hash of their code's bits.
     reps: HashMap<u64, Vec<u32>>,
     /// Ids whose code equals a representative's, by representative (kept out of the index).
@@ -244,16 +246,9 @@ pub(crate) fn dedup_found(found: &mut Vec<(u32, f32)>, before: usize) {
     }
 }
 
-/// Score `found` (ids with exact similarities) under `query`'s filters (prime drive,
-/// IF ≥ min_impact, sim ≥ CS_j · cs_scale), appending the ids that pass to `out` and their
-/// IF · sim to `scores`; returns the k-th best score (−∞ when fewer than k pass).
-pub(crate) fn score_found(
-    view: &AssociationView<'_>,
-    query: &ContextQuery<'_>,
-    found: &[(u32, f32)],
-    out: &mut Vec<AssociationId>,
-    scores: &mut Vec<f32>,
-) -> f32 {
+/// Offer `found` (ids with exact similarities) to `top` under `query`'s filters (prime
+/// drive, IF ≥ min_impact, sim ≥ CS_j · cs_scale), scored by IF · sim.
+pub(crate) fn score_found(view: &AssociationView<'_>, query: &ContextQuery<'_>, found: &[(u32, f32)], top: &mut TopK) {
     let db = view.db();
     for &(id, sim) in found {
         let a = AssociationId(id);
@@ -265,52 +260,39 @@ pub(crate) fn score_found(
         if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
             continue;
         }
-        out.push(a);
-        scores.push(f * s);
-    }
-    kth_best(scores, query.k.max(1))
-}
-
-fn kth_best(scores: &mut [f32], k: usize) -> f32 {
-    if scores.len() >= k {
-        scores.select_nth_unstable_by(k - 1, |a, b| b.total_cmp(a));
-        scores[k - 1]
-    } else {
-        f32::NEG_INFINITY
+        top.offer(id, f * s);
     }
 }
 
-/// The IF-tier certificate (spec-notes §26). `found` holds what a search returned and
-/// `scores` the scores of those that passed the filters ([`score_found`]); `unseen` bounds the
-/// exact similarity of every association the search did not return (`+∞`: unknown).
+/// The IF-tier certificate (spec-notes §26). `found` holds what a search returned and `top`
+/// the best of those that passed the filters ([`score_found`]); `unseen` bounds the exact
+/// similarity of every association the search did not return (`+∞`: unknown).
 ///
-/// Tiers are read best first, each member scored exactly (those that pass the filters and
-/// could still enter the top k are appended to `out` and `scores`). Once tiers 0..=t are read, every other association has
-/// IF ≤ θ_t and so scores at most θ_t · min(1, unseen⁺): when that is below the k-th best
-/// score, the exact top k is in hand. With the similarity bound taken as 1 this is a *proof*,
-/// independent of the index; reading goes on for one while the members read stay within
-/// `budget`, and otherwise the first form that held with `unseen` is returned. `None`: no
-/// certificate within the budget (the caller drops what was appended).
+/// Tiers are read best first, each member's similarity computed exactly; a member of tier t
+/// has IF ≤ θ_{t−1}, so one whose similarity cannot lift that to the k-th score kept so far
+/// is passed over without reading its IF or CS, and the others are offered to `top`. Once
+/// tiers 0..=t are read, every other association has IF ≤ θ_t and so scores at most
+/// θ_t · min(1, unseen⁺): when that is below the k-th best score, `top` holds the exact top
+/// k. With the similarity bound taken as 1 this is a *proof*, independent of the index;
+/// reading goes on for one while the members read stay within `budget`, and otherwise the
+/// first form that held with `unseen` is returned. `None`: no certificate within the budget.
 ///
 /// `sims` keeps the members' similarities to the query between calls for the same query
 /// (members are read in the same order each time; NaN: not computed), so that a second read
 /// after the search has widened costs no dot products for what the first one read. Pass an
 /// empty vector for a new query.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn tier_certificate(
     view: &AssociationView<'_>,
     query: &ContextQuery<'_>,
     found: &[(u32, f32)],
-    scores: &mut Vec<f32>,
+    top: &mut TopK,
     unseen: f32,
     budget: usize,
     sims: &mut Vec<f32>,
-    out: &mut Vec<AssociationId>,
 ) -> Option<bool> {
     if budget == 0 {
         return None;
     }
-    let k = query.k.max(1);
     let db = view.db();
     let tiers = db.impact_tiers();
     let drives: Vec<u8> = match query.prime_drive {
@@ -326,17 +308,14 @@ pub(crate) fn tier_certificate(
     seen.sort_unstable();
     let (mut read, mut conditional) = (0, false);
     let mut at = 0usize;
-    let mut kth = kth_best(scores, k);
+    let w = db.width();
     for t in 0..ImpactTiers::COUNT {
         let n: usize = drives.iter().map(|&pd| tiers.members(pd, t).len()).sum();
         if read + n > budget {
             break;
         }
         read += n;
-        // A member of tier t has IF ≤ θ_{t−1}: one whose similarity cannot lift that above
-        // the k-th score already held is not a top-k candidate, and its IF and CS are not read.
         let ceiling = if t == 0 { 1.0 } else { ImpactTiers::threshold(t - 1) };
-        let w = db.width();
         for &pd in &drives {
             let rows = tiers.member_anchors(pd, t);
             for (m, &j) in tiers.members(pd, t).iter().enumerate() {
@@ -358,18 +337,17 @@ pub(crate) fn tier_certificate(
                         v
                     }
                 };
-                if ceiling * s < kth {
+                if ceiling * s < top.floor() {
                     continue;
                 }
                 let f = view.impact(a);
                 if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
                     continue;
                 }
-                out.push(a);
-                scores.push(f * s);
+                top.offer(j, f * s);
             }
         }
-        kth = kth_best(scores, k);
+        let kth = top.floor();
         if ImpactTiers::threshold(t) < kth {
             return Some(true);
         }
@@ -432,6 +410,7 @@ impl<I: VectorIndex> Nai<I> {
             code: Vec::new(),
             rep_code: Vec::new(),
             found: Vec::new(),
+            top: TopK::default(),
             reps: HashMap::new(),
             aliases: HashMap::new(),
         }
@@ -459,6 +438,7 @@ impl<I: VectorIndex> Nai<I> {
             code: Vec::new(),
             rep_code: Vec::new(),
             found: Vec::new(),
+            top: TopK::default(),
             reps: self.reps.clone(),
             aliases: self.aliases.clone(),
         }
@@ -687,21 +667,22 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
     ) -> Recall {
         self.counters.bump(QUERIES);
         self.sync(view);
+        let k = query.k.max(1);
         let bound = view.db().impact_bound();
-        let mut fetch = self.first_fetch(query.k.max(1));
-        let mut scores: Vec<f32> = Vec::new();
+        let mut fetch = self.first_fetch(k);
+        let mut top = std::mem::take(&mut self.top);
         let mut tier_tried = false;
         let mut tier_sims = Vec::new();
-        loop {
+        let recall = loop {
             let found = self.search(view, query.anchor, fetch, query.prime_drive);
-            scores.clear();
-            let before = out.len();
-            let kth = score_found(view, query, &self.found, out, &mut scores);
+            top.reset(k);
+            score_found(view, query, &self.found, &mut top);
+            let kth = top.floor();
             let certified =
                 found.unseen == f32::NEG_INFINITY || (found.unseen.is_finite() && bound * found.unseen.max(0.0) < kth);
             if certified {
                 self.counters.bump(CERTIFIED);
-                return if found.unseen == f32::NEG_INFINITY || found.exact {
+                break if found.unseen == f32::NEG_INFINITY || found.exact {
                     Recall::Exact
                 } else {
                     Recall::Approximate
@@ -713,23 +694,16 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
             if !tier_tried || last {
                 tier_tried = true;
                 let budget = (found.largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) = tier_certificate(
-                    view,
-                    query,
-                    &self.found,
-                    &mut scores,
-                    found.unseen,
-                    budget,
-                    &mut tier_sims,
-                    out,
-                ) {
+                if let Some(proof) =
+                    tier_certificate(view, query, &self.found, &mut top, found.unseen, budget, &mut tier_sims)
+                {
                     self.counters.bump(CERTIFIED);
                     self.counters.bump(TIER_CERTIFIED);
                     if proof {
                         self.counters.bump(TIER_PROOFS);
                     }
                     // The form with `unseen` is a proof too when an exact index gave `unseen`.
-                    return if proof || found.exact {
+                    break if proof || found.exact {
                         Recall::Exact
                     } else {
                         Recall::Approximate
@@ -738,16 +712,18 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
             }
             if last {
                 if self.config.exact_fallback {
-                    out.truncate(before);
                     self.counters.bump(FALLBACKS);
+                    self.top = top;
                     return self.serial.candidates(view, query, out);
                 }
                 self.counters.bump(UNCERTIFIED);
-                return Recall::Approximate;
+                break Recall::Approximate;
             }
-            out.truncate(before);
             fetch = (fetch * 2).min(self.config.max_fetch);
-        }
+        };
+        top.drain_into(out);
+        self.top = top;
+        recall
     }
 
     fn nearest(

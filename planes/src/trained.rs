@@ -58,7 +58,7 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use xmmm_core::association::{AssociationDb, AssociationId, dot};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, TopK, exact_nearest};
 use xmmm_models::{AssociationEncoder, Corpus, EncoderConfig, FrozenEncoder, ModelError, QueryInput, TrainConfig};
 
 use crate::index::{FlatIndex, VectorIndex};
@@ -712,19 +712,20 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
         let k = query.k.max(1);
         let bound = view.db().impact_bound();
         let mut fetch = (self.config.over_fetch * k).max(self.config.initial_fetch).max(1);
-        let mut scores: Vec<f32> = Vec::new();
+        let mut top = TopK::new(k);
         let mut tier_tried = false;
         let mut tier_sims = Vec::new();
         loop {
             let (unseen, largest) = self.search(view, query.anchor, query.prime_drive, fetch);
-            scores.clear();
-            let before = out.len();
-            let kth = score_found(view, query, &self.found, out, &mut scores);
+            top.reset(k);
+            score_found(view, query, &self.found, &mut top);
+            let kth = top.floor();
             if unseen == f32::NEG_INFINITY || (unseen.is_finite() && bound * unseen.max(0.0) < kth) {
                 self.bump(|s| s.certified += 1);
                 if unseen == f32::NEG_INFINITY {
                     recall = Recall::Exact;
                 }
+                top.drain_into(out);
                 break;
             }
             let can_widen =
@@ -733,16 +734,9 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
             if !tier_tried || !can_widen {
                 tier_tried = true;
                 let budget = (largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) = tier_certificate(
-                    view,
-                    query,
-                    &self.found,
-                    &mut scores,
-                    unseen,
-                    budget,
-                    &mut tier_sims,
-                    out,
-                ) {
+                if let Some(proof) =
+                    tier_certificate(view, query, &self.found, &mut top, unseen, budget, &mut tier_sims)
+                {
                     self.bump(|s| {
                         s.certified += 1;
                         s.tier_certified += 1;
@@ -751,20 +745,20 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
                     if proof {
                         recall = Recall::Exact;
                     }
+                    top.drain_into(out);
                     break;
                 }
             }
             if can_widen {
-                out.truncate(before);
                 fetch = (fetch * 2).min(self.config.max_fetch);
                 continue;
             }
             if self.config.mix.is_some() && self.config.exact_fallback {
-                out.truncate(before);
                 self.bump(|s| s.fallbacks += 1);
                 recall = self.serial.candidates(view, query, out);
             } else {
                 self.bump(|s| s.uncertified += 1);
+                top.drain_into(out);
             }
             break;
         }

@@ -11,7 +11,8 @@ use xmmm_planes::{Nai, NaiConfig, VectorIndex};
 
 /// `max_misses`: queries (of 480) whose candidates may lack an exact top-k id: 0 for the exact
 /// index, where the certificate is a proof; a few for HNSW, whose certificate inherits its recall.
-/// An answer the NAI calls [`Recall::Exact`] must never miss. Returns how many it called exact.
+/// An answer the NAI calls [`Recall::Exact`] must be the serial scan's (the same ids, best
+/// first, ties to the lower id). Returns how many it called exact.
 fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses: usize) -> usize {
     let mut synth = Synth::new(SynthSpec::default(), 21);
     let mut db = synth.empty_db();
@@ -37,11 +38,12 @@ fn check<I: VectorIndex + Send + Sync>(mut nai: Nai<I>, label: &str, max_misses:
                 let complete = want.iter().all(|w| got.contains(w));
                 if recall == Recall::Exact {
                     exact += 1;
-                    assert!(
-                        complete,
-                        "{label} round {round}: an answer called exact lacks a top-k id"
+                    assert_eq!(
+                        got, want,
+                        "{label} round {round}: an answer called exact is the serial scan's"
                     );
                 }
+                assert!(got.len() <= query.k, "{label}: at most k candidates");
                 misses += usize::from(!complete);
             }
             let (pd, act) = ((qn % 4) as u8, (qn % 3) as u8);
@@ -232,7 +234,14 @@ fn tier_proofs_hold_whatever_the_index_returns() {
         .enumerate()
         {
             let mut got = Vec::new();
-            exact[i] += usize::from(nai.candidates(&view, &query, &mut got) == Recall::Exact);
+            let recall = nai.candidates(&view, &query, &mut got);
+            exact[i] += usize::from(recall == Recall::Exact);
+            if recall == Recall::Exact {
+                assert_eq!(
+                    got, want,
+                    "{label}, query {qn}: an answer called exact is the serial scan's"
+                );
+            }
             assert!(
                 want.iter().all(|w| got.contains(w)),
                 "{label}, query {qn}: an exact top-k id is missing"

@@ -50,8 +50,11 @@ fn a_held_round_never_blocks_queries_and_the_swap_preserves_every_id() {
     let view = AssociationView::new(&db, &decay, 0, 0);
     nai.sync(&view);
     assert!(nai.is_rebuilding(), "round 1 started");
+    let mut serial = SerialScan::new();
+    let mut new_in_top = 0;
     for j in (1200..2200u32).step_by(50) {
-        // A query in the state of a new association (only in the exact segment) finds it.
+        // A query in the state of a new association: every new association (only in the
+        // exact segment) of the exact top k is in the answer, the top k of what was found.
         let anchor = db.anchor(AssociationId(j)).to_vec();
         let query = ContextQuery {
             anchor: &anchor,
@@ -62,10 +65,16 @@ fn a_held_round_never_blocks_queries_and_the_swap_preserves_every_id() {
         };
         let mut got = Vec::new();
         nai.candidates(&view, &query, &mut got);
-        assert!(
-            got.contains(&AssociationId(j)),
-            "new association {j} found during the rebuild"
-        );
+        let mut exact = Vec::new();
+        serial.candidates(&view, &query, &mut exact);
+        for id in exact.iter().filter(|id| id.0 >= 1200) {
+            new_in_top += 1;
+            assert!(
+                got.contains(id),
+                "new association {} found during the rebuild (query {j})",
+                id.0
+            );
+        }
         assert_eq!(nai.round(), Some(0), "answered from the old snapshot");
         assert!(nai.is_rebuilding());
         assert_eq!(
@@ -74,6 +83,10 @@ fn a_held_round_never_blocks_queries_and_the_swap_preserves_every_id() {
             "old snapshot + segment"
         );
     }
+    assert!(
+        new_in_top >= 10,
+        "the queries' exact top k held {new_in_top} new associations"
+    );
     drop(hold);
     nai.finish_rebuild();
     assert_eq!(nai.round(), Some(1));
