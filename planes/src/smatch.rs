@@ -42,11 +42,14 @@
 //! A cone is "in" when the smallest `s_j` its geometry allows is at least `cut` plus a slack
 //! that covers the f32 rounding of the serial inner product (`(ws + 8)·1.2·10⁻⁷·|q|·|x|`) and
 //! of the angles (10⁻⁵ rad), "out" when the largest is below `cut` less the slack, and cut
-//! otherwise. A cut cone's members are scored from their f16 keys (blocks of 16,
-//! column-major, only the query's active channels); a member whose f16 score is within the
-//! f16 error bound of the cut (`2⁻¹¹·|q|·|x|` plus rounding) is re-scored from its anchor row
-//! with the serial scan's own f32 sum, in its order, so it is in the cap exactly when the
-//! serial scan says so. Cut cones holding 32,768 rows or more are scored on every
+//! otherwise. A cut cone's members are scored from codes: each member's key is held as its
+//! difference from the cone's first key (the *leader*, kept in f32), one i8 per channel times
+//! a per-member scale (blocks of 16, column-major, only the query's active channels are
+//! read), so s_j = q·leader + scale_j·Σ q_k·code_jk within ½·scale_j·Σ|q_k|. The differences
+//! are small (a cone is narrow), so this is tighter than an f16 key (`2⁻¹¹·|q|·|x|`) in half
+//! its bytes. A member whose estimate is within that bound (plus rounding) of the cut is
+//! re-scored from its anchor row with the serial scan's own f32 sum, in its order, so it is
+//! in the cap exactly when the serial scan says so. Cut cones holding 32,768 rows or more are scored on every
 //! core, their partial sums added in the cones' order (the result does not depend on the
 //! thread count). GF differs from the serial value only by the rounding of the sums (both in
 //! f64, over cones here, in id order there) and of `β^(P−R)·β^(R−p)` against `β^(P−p)`
@@ -55,8 +58,6 @@
 //!
 //! Nothing here writes to the database.
 
-use half::f16;
-use half::slice::HalfFloatSliceExt;
 use rayon::prelude::*;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, WriteCursor, dot_each};
 use xmmm_core::seams::{AssociationView, GutFeel, gut_feel_from_sums};
@@ -90,7 +91,7 @@ pub struct SMatchStats {
     pub cones_out: u64,
     /// Cones the cap's edge cut (their members scanned).
     pub cones_scanned: u64,
-    /// Members of cut cones whose similarity was computed (from their f16 keys).
+    /// Members of cut cones whose similarity was estimated (from their codes).
     pub rows_scanned: u64,
     /// Of those, the ones so close to the cut that their anchor row was read for the serial
     /// scan's exact sum.
@@ -108,6 +109,8 @@ const BULK: usize = 256;
 const PARALLEL_ROWS: usize = 32_768;
 /// Members per key block of a cone (one AVX-512 register of f32).
 const SCAN_ROWS: usize = 16;
+/// Key blocks per piece of work when cut cones are scored on every core.
+const PIECE_BLOCKS: usize = 128;
 /// Angle slack (radians) for the rounding of axis and member angles.
 const ANGLE_SLACK: f64 = 1e-5;
 
@@ -128,11 +131,15 @@ struct Cone {
     trig: [f64; 2],
     /// Smallest and largest member key norm.
     norm: [f32; 2],
-    /// Per member, in the order they joined: its id, its key (f16; blocks of [`SCAN_ROWS`]
-    /// members, column-major within a block, the last block zero-padded), its two terms and
-    /// how they enter the sums.
+    /// The first member's key (f32): every member's key is coded as its difference from it.
+    leader: Vec<f32>,
+    /// Per member, in the order they joined: its id, its key's difference from the leader
+    /// (`scale · code`, codes in i8; blocks of [`SCAN_ROWS`] members, column-major within a
+    /// block, the last block zero-padded), the scale, its two terms and how they enter the
+    /// sums.
     ids: Vec<u32>,
-    keys: Vec<f16>,
+    codes: Vec<i8>,
+    scales: Vec<f32>,
     terms: Vec<[f32; 2]>,
     kinds: Vec<Kind>,
     sums: Sums,
@@ -224,11 +231,12 @@ impl SMatchIndex {
         self.synced == 0
     }
 
-    /// Bytes this index holds: per row its cone and place (8 B), id (4 B), f16 key
-    /// (2 B per sensory channel), terms (8 B) and kind (1 B); and the cone axes.
+    /// Bytes this index holds: per row its cone and place (8 B), id (4 B), key code (1 B per
+    /// sensory channel) and scale (4 B), terms (8 B) and kind (1 B); and per cone its axis and
+    /// leader key (f32).
     pub fn bytes(&self) -> usize {
-        let per_row = 8 + 4 + 2 * self.width + 8 + 1;
-        self.synced * per_row + self.axes.len() * 4 + (self.cones.len() + 1) * std::mem::size_of::<Cone>()
+        let per_row = 8 + 4 + self.width + 4 + 8 + 1;
+        self.synced * per_row + 2 * self.axes.len() * 4 + (self.cones.len() + 1) * std::mem::size_of::<Cone>()
     }
 
     fn reset(&mut self, width: usize) {
@@ -380,6 +388,7 @@ impl SMatchIndex {
                             self.axes.extend_from_slice(x);
                             self.cones.push(Cone {
                                 norm: [m as f32, m as f32],
+                                leader: key.to_vec(),
                                 ..Cone::default()
                             });
                             self.cones.len() - 1
@@ -402,12 +411,23 @@ impl SMatchIndex {
                 cone.ids.push(j as u32);
                 if c != ZERO {
                     if at % SCAN_ROWS == 0 {
-                        cone.keys.resize(cone.keys.len() + SCAN_ROWS * ws, f16::ZERO);
+                        cone.codes.resize(cone.codes.len() + SCAN_ROWS * ws, 0);
                     }
                     let block = (at / SCAN_ROWS) * SCAN_ROWS * ws;
-                    for (k, &v) in key.iter().enumerate() {
-                        cone.keys[block + k * SCAN_ROWS + at % SCAN_ROWS] = f16::from_f32(v);
+                    // The difference from the leader is exact in f64; with the scale taken
+                    // from 126.5 every code rounds to within half a step without clipping.
+                    let diff = |k: usize| f64::from(key[k]) - f64::from(cone.leader[k]);
+                    let largest = (0..ws).map(|k| diff(k).abs()).fold(0.0, f64::max);
+                    let scale = (largest / 126.5) as f32;
+                    for k in 0..ws {
+                        let code = if scale > 0.0 {
+                            (diff(k) / f64::from(scale)).round()
+                        } else {
+                            0.0
+                        };
+                        cone.codes[block + k * SCAN_ROWS + at % SCAN_ROWS] = code as i8;
                     }
+                    cone.scales.push(scale);
                 }
                 cone.terms.push([0.0; 2]);
                 cone.kinds.push(Kind::Fixed);
@@ -547,12 +567,25 @@ impl GutFeel for SMatchIndex {
             w,
             ws,
             cut,
-            band: ((2.0f64.powi(-11) + 2.0 * rounding) * qn, 3e-8 * qabs),
+            qabs,
+            band: (2.0 * rounding * qn, 3e-8 * qabs),
         };
         let parts: Vec<(Sums, u64)> = if cut_rows >= PARALLEL_ROWS {
-            scan.par_iter().map(|&c| pass.cone(&cones[c])).collect()
+            // Pieces of at most PIECE_BLOCKS key blocks, so that one large cone does not
+            // leave a core idle; they are added in order, as the cones are.
+            let pieces: Vec<(usize, usize)> = scan
+                .iter()
+                .flat_map(|&c| {
+                    let blocks = cones[c].ids.len().div_ceil(SCAN_ROWS);
+                    (0..blocks.div_ceil(PIECE_BLOCKS)).map(move |p| (c, p * PIECE_BLOCKS))
+                })
+                .collect();
+            pieces
+                .par_iter()
+                .map(|&(c, first)| pass.cone(&cones[c], first..first + PIECE_BLOCKS))
+                .collect()
         } else {
-            scan.iter().map(|&c| pass.cone(&cones[c])).collect()
+            scan.iter().map(|&c| pass.cone(&cones[c], 0..usize::MAX)).collect()
         };
         let (mut matched, mut exact) = (Sums::default(), 0u64);
         for (part, e) in &parts {
@@ -578,6 +611,13 @@ impl GutFeel for SMatchIndex {
     }
 }
 
+/// [`Sums`] per lane of a key block (added up once per cone).
+#[derive(Default)]
+struct Lanes {
+    decaying: [[f64; SCAN_ROWS]; 2],
+    fixed: [[f64; SCAN_ROWS]; 2],
+}
+
 /// What scoring a cut cone needs from the query.
 struct CutPass<'a> {
     active: &'a [(usize, f32)],
@@ -585,7 +625,10 @@ struct CutPass<'a> {
     w: usize,
     ws: usize,
     cut: f32,
-    /// The f16 score's error bound is `band.0 · |x|max + band.1`.
+    /// Σ |q_k| over the query's channels.
+    qabs: f64,
+    /// The rounding of the serial sum and of the estimate, `band.0 · |x|max + band.1`; a
+    /// member's code adds half its scale times `qabs`.
     band: (f64, f64),
 }
 
@@ -603,34 +646,93 @@ impl CutPass<'_> {
         s
     }
 
-    /// The matched members' sums of one cone, and how many were re-scored exactly. Each
-    /// member's s_j comes from its f16 key, within the band of the serial value (f16 rounding
-    /// 2⁻¹¹ relative, subnormals 2⁻²⁵ absolute, and both f32 sums); a member that close to the
-    /// cut gets the serial scan's own sum from its anchor row, in a second loop so that the
-    /// rows' cache misses overlap.
-    fn cone(&self, cone: &Cone) -> (Sums, u64) {
+    /// The matched members' sums of key blocks `blocks` of one cone, and how many were
+    /// re-scored exactly. Each
+    /// member's s_j is estimated as `q · leader + scale_j · Σ_k q_k · code_jk`; its codes are
+    /// within half a step of its difference from the leader, so the estimate is within
+    /// `½ · scale_j · Σ|q_k|` of the true s_j, and within that plus both f32 sums' rounding of
+    /// the serial value. A member that close to the cut gets the serial scan's own sum from its
+    /// anchor row, in a second loop so that the rows' cache misses overlap.
+    fn cone(&self, cone: &Cone, blocks: std::ops::Range<usize>) -> (Sums, u64) {
         let ws = self.ws;
-        let band = (self.band.0 * f64::from(cone.norm[1]) + self.band.1) as f32;
-        let (hi, lo) = (self.cut + band, self.cut - band);
+        let fixed = (self.band.0 * f64::from(cone.norm[1]) + self.band.1) as f32;
+        // Half a step, with room for the f32 sum of up to 127 · Σ|q_k| and the last product.
+        let per_scale = (0.5 + (ws as f64 + 4.0) * 1.2e-7 * 127.0) * self.qabs;
+        let per_scale = per_scale as f32 * (1.0 + 1e-6);
+        let base: f64 = self
+            .active
+            .iter()
+            .map(|&(k, qk)| f64::from(qk) * f64::from(cone.leader[k]))
+            .sum();
+        let (base, cut) = (base as f32, self.cut);
         let mut matched = Sums::default();
+        let mut lanes = Lanes::default();
         let mut close: Vec<usize> = Vec::new();
-        for (b, keys) in cone.keys.chunks(SCAN_ROWS * ws.max(1)).enumerate() {
-            let mut s16 = [0.0f32; SCAN_ROWS];
-            let mut col = [0.0f32; SCAN_ROWS];
-            for &(k, qk) in self.active {
-                keys[k * SCAN_ROWS..(k + 1) * SCAN_ROWS].convert_to_f32_slice(&mut col);
+        let chunks = cone.codes.chunks(SCAN_ROWS * ws.max(1)).enumerate();
+        for (b, codes) in chunks.skip(blocks.start).take(blocks.len()) {
+            // Two partial sums, so that the additions do not wait on each other.
+            let (mut a0, mut a1) = ([0.0f32; SCAN_ROWS], [0.0f32; SCAN_ROWS]);
+            let mut pairs = self.active.chunks_exact(2);
+            for pair in &mut pairs {
+                let (k0, q0, k1, q1) = (pair[0].0, pair[0].1, pair[1].0, pair[1].1);
+                let c0: &[i8; SCAN_ROWS] = codes[k0 * SCAN_ROWS..(k0 + 1) * SCAN_ROWS].try_into().expect("block");
+                let c1: &[i8; SCAN_ROWS] = codes[k1 * SCAN_ROWS..(k1 + 1) * SCAN_ROWS].try_into().expect("block");
                 for i in 0..SCAN_ROWS {
-                    s16[i] += qk * col[i];
+                    a0[i] += q0 * f32::from(c0[i]);
+                    a1[i] += q1 * f32::from(c1[i]);
                 }
             }
-            let base = b * SCAN_ROWS;
-            for (i, &s16) in s16.iter().enumerate().take(cone.ids.len() - base) {
-                if s16 >= hi {
-                    SMatchIndex::add(&mut matched, cone.terms[base + i], cone.kinds[base + i], 1.0);
-                } else if s16 >= lo {
-                    close.push(base + i);
+            if let [(k, qk)] = *pairs.remainder() {
+                let c: &[i8; SCAN_ROWS] = codes[k * SCAN_ROWS..(k + 1) * SCAN_ROWS].try_into().expect("block");
+                for i in 0..SCAN_ROWS {
+                    a0[i] += qk * f32::from(c[i]);
                 }
             }
+            let mut acc = [0.0f32; SCAN_ROWS];
+            for i in 0..SCAN_ROWS {
+                acc[i] = a0[i] + a1[i];
+            }
+            let base_i = b * SCAN_ROWS;
+            let n = (cone.ids.len() - base_i).min(SCAN_ROWS);
+            if n < SCAN_ROWS {
+                for (i, &a) in acc.iter().enumerate().take(n) {
+                    let scale = cone.scales[base_i + i];
+                    let s = base + scale * a;
+                    let band = fixed + per_scale * scale;
+                    if s >= cut + band {
+                        SMatchIndex::add(&mut matched, cone.terms[base_i + i], cone.kinds[base_i + i], 1.0);
+                    } else if s >= cut - band {
+                        close.push(base_i + i);
+                    }
+                }
+                continue;
+            }
+            // A whole block without branches: each lane adds its terms times 0 or 1.
+            let scales: &[f32; SCAN_ROWS] = cone.scales[base_i..base_i + SCAN_ROWS].try_into().expect("block");
+            let terms: &[[f32; 2]; SCAN_ROWS] = cone.terms[base_i..base_i + SCAN_ROWS].try_into().expect("block");
+            let kinds: &[Kind; SCAN_ROWS] = cone.kinds[base_i..base_i + SCAN_ROWS].try_into().expect("block");
+            let mut near = 0u32;
+            for i in 0..SCAN_ROWS {
+                let s = base + scales[i] * acc[i];
+                let band = fixed + per_scale * scales[i];
+                let inside = s >= cut + band;
+                near |= u32::from(!inside && s >= cut - band) << i;
+                let decaying = f64::from(u8::from(inside && kinds[i] == Kind::Decaying));
+                let fixed_kind = f64::from(u8::from(inside && kinds[i] == Kind::Fixed));
+                let t = terms[i].map(f64::from);
+                lanes.decaying[0][i] += decaying * t[0];
+                lanes.decaying[1][i] += decaying * t[1];
+                lanes.fixed[0][i] += fixed_kind * t[0];
+                lanes.fixed[1][i] += fixed_kind * t[1];
+            }
+            while near != 0 {
+                close.push(base_i + near.trailing_zeros() as usize);
+                near &= near - 1;
+            }
+        }
+        for k in 0..2 {
+            matched.decaying[k] += lanes.decaying[k].iter().sum::<f64>();
+            matched.fixed[k] += lanes.fixed[k].iter().sum::<f64>();
         }
         // Touch the rows first: a tight loop of independent loads keeps many of their cache
         // misses in flight, so the exact sums below mostly read from cache.
