@@ -109,6 +109,8 @@ const BULK: usize = 256;
 const PARALLEL_ROWS: usize = 32_768;
 /// Members per key block of a cone (one AVX-512 register of f32).
 const SCAN_ROWS: usize = 16;
+/// A cone's axis moves to its members' mean when it reaches 2ⁿ members, from this size on.
+const RECENTRE_FROM: usize = 16;
 /// Key blocks per piece of work when cut cones are scored on every core.
 const PIECE_BLOCKS: usize = 128;
 /// Angle slack (radians) for the rounding of axis and member angles.
@@ -334,6 +336,43 @@ impl SMatchIndex {
         best
     }
 
+    /// Move cone `c`'s axis to its members' mean direction and take its radius anew: the
+    /// first key, where the axis starts, lies off its cluster's centre, so the mean gives the
+    /// same members a narrower cone (fewer cones cut by a cap's edge). Done each time a cone
+    /// doubles, O(1) per row amortised.
+    fn recentre(&mut self, db: &AssociationDb, c: usize) {
+        let (w, ws) = (db.width(), self.width);
+        let unit = |j: u32, out: &mut Vec<f32>| {
+            let x = &db.anchors()[j as usize * w..j as usize * w + ws];
+            let m = norm(x);
+            out.clear();
+            out.extend(x.iter().map(|&v| (f64::from(v) / m) as f32));
+        };
+        let mut x = Vec::with_capacity(ws);
+        let mut mean = vec![0.0f64; ws];
+        for &j in &self.cones[c].ids {
+            unit(j, &mut x);
+            for (s, &v) in mean.iter_mut().zip(&x) {
+                *s += f64::from(v);
+            }
+        }
+        let length = mean.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if length == 0.0 {
+            return;
+        }
+        let axis: Vec<f32> = mean.iter().map(|&v| (v / length) as f32).collect();
+        let mut radius = 0.0f64;
+        for &j in &self.cones[c].ids {
+            unit(j, &mut x);
+            radius = radius.max(angle(&x, &axis) + 1e-6);
+        }
+        self.axes[c * ws..(c + 1) * ws].copy_from_slice(&axis);
+        let cone = &mut self.cones[c];
+        cone.radius = radius;
+        let r = (radius + ANGLE_SLACK).min(std::f64::consts::PI);
+        cone.trig = [r.cos(), r.sin()];
+    }
+
     /// Assign rows `synced..db.len()` to cones and add their terms.
     fn append(&mut self, db: &AssociationDb, decay: &DecayTable, p_now: u32) {
         let (n, w, ws) = (db.len(), db.width(), self.width);
@@ -431,6 +470,9 @@ impl SMatchIndex {
                 }
                 cone.terms.push([0.0; 2]);
                 cone.kinds.push(Kind::Fixed);
+                if c != ZERO && (at + 1).is_power_of_two() && at + 1 >= RECENTRE_FROM {
+                    self.recentre(db, c as usize);
+                }
                 self.cone_of.push(c);
                 self.synced = j + 1;
                 self.refresh(db, decay, j, p_now, false);
