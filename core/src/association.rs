@@ -998,11 +998,18 @@ pub fn dot(a: &[f32], b: &[f32]) -> f32 {
             acc[k] += x[k] * y[k];
         }
     }
+    let mut s = 0.0;
+    if ra.is_empty() {
+        // `acc[k] + 0` is `acc[k]` to the sum (see [`dot4`]).
+        for v in acc {
+            s += v;
+        }
+        return s;
+    }
     let mut tail = [0.0f32; 16];
     for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
         tail[k] = x * y;
     }
-    let mut s = 0.0;
     for k in 0..16 {
         s += acc[k] + tail[k];
     }
@@ -1031,13 +1038,23 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
             }
         }
     }
+    let mut s = [0.0f32; 4];
+    if n == chunks * 16 {
+        // No tail: `dot` adds `acc[k] + 0`, which is `acc[k]` for the sum (one that starts at
+        // +0 never becomes −0), so the results stay bit-identical with half the additions.
+        for k in 0..16 {
+            for r in 0..4 {
+                s[r] += acc[r][k];
+            }
+        }
+        return s;
+    }
     let mut tail = [[0.0f32; 16]; 4];
     for (r, row) in rows.iter().enumerate() {
         for (k, (x, y)) in a[chunks * 16..].iter().zip(&row[chunks * 16..]).enumerate() {
             tail[r][k] = x * y;
         }
     }
-    let mut s = [0.0f32; 4];
     for k in 0..16 {
         for r in 0..4 {
             s[r] += acc[r][k] + tail[r][k];
@@ -1167,6 +1184,32 @@ mod tests {
             for (g, row) in got.iter().zip(&rows) {
                 assert_eq!(g.to_bits(), dot(&a, row).to_bits(), "width {w}");
             }
+        }
+        // A width of whole 16-lane chunks, summed as before the tail-free path: every lane
+        // plus its (zero) tail lane. Skipping the zero tail must change no bit.
+        let reference = |a: &[f32], b: &[f32]| {
+            let mut acc = [0.0f32; 16];
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                acc[i % 16] += x * y;
+            }
+            let tail = [0.0f32; 16];
+            let mut s = 0.0f32;
+            for k in 0..16 {
+                s += acc[k] + tail[k];
+            }
+            s
+        };
+        let signed_zeros = vec![-0.0f32; 32];
+        for (a, b) in [
+            (signed_zeros.clone(), vec![1.0f32; 32]),
+            (vec![1.5; 64], signed_zeros.repeat(2)),
+        ] {
+            assert_eq!(dot(&a, &b).to_bits(), reference(&a, &b).to_bits());
+        }
+        for w in [16, 32, 64, 80] {
+            let a: Vec<f32> = (0..w).map(|_| r()).collect();
+            let b: Vec<f32> = (0..w).map(|_| r()).collect();
+            assert_eq!(dot(&a, &b).to_bits(), reference(&a, &b).to_bits(), "width {w}");
         }
         // Rows of another length take the per-row path, which `dot` truncates to the shorter.
         let a = [1.0, 2.0, 3.0];
