@@ -20,9 +20,11 @@
 //! # What is kept, and how it stays exact
 //!
 //! - **Cones** (leader clustering, append-only like the anchors): a new key joins the cone
-//!   whose axis (its first key's direction) is nearest, if within [`SMatchConfig::radius`],
-//!   and otherwise starts a cone of its own, up to [`SMatchConfig::max_clusters`] (past that it
-//!   joins the nearest and the cone's radius grows). A cone records the largest angle between
+//!   whose axis is nearest, if within [`SMatchConfig::radius`], and otherwise starts a cone of
+//!   its own, up to [`SMatchConfig::max_clusters`] (past that it joins the nearest and the
+//!   cone's radius grows). An axis starts as its first key's direction and moves to the
+//!   members' mean direction each time the cone reaches 2ⁿ ≥ 16 members (the radius then
+//!   recomputed over them; O(1) per row amortised). A cone records the largest angle between
 //!   its axis and a member (by Kahan's `2·atan2(|x̂ − u|, |x̂ + u|)`, accurate at every angle)
 //!   and its members' smallest and largest key norm. Keys that are exactly zero (`s_j = 0`
 //!   for any query) form a cone of their own.
