@@ -1043,8 +1043,8 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
         // No tail: `dot` adds `acc[k] + 0`, which is `acc[k]` for the sum (one that starts at
         // +0 never becomes −0), so the results stay bit-identical with half the additions.
         for k in 0..16 {
-            for r in 0..4 {
-                s[r] += acc[r][k];
+            for (s, row) in s.iter_mut().zip(&acc) {
+                *s += row[k];
             }
         }
         return s;
