@@ -16,6 +16,8 @@
 
 use std::collections::BTreeMap;
 
+use half::f16;
+use half::slice::HalfFloatSliceExt;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SpecError;
@@ -142,7 +144,7 @@ impl AssociationDb {
             writes: WriteLog::new(),
             non_modifiable: Vec::new(),
             impact_bound: 0.0,
-            tiers: ImpactTiers::new(sensory_width + drive_count),
+            tiers: ImpactTiers::new(),
         }
     }
 
@@ -287,11 +289,13 @@ impl AssociationDb {
     #[inline]
     pub fn impact_at(&self, id: AssociationId, decay: &DecayTable, period: u32) -> f32 {
         let i = id.index();
-        if self.modifiable[i] {
-            self.impact[i] * decay.factor(period.saturating_sub(self.written_period[i]))
-        } else {
-            self.impact[i]
-        }
+        decayed_impact(
+            self.impact[i],
+            self.written_period[i],
+            self.modifiable[i],
+            decay,
+            period,
+        )
     }
 
     /// Raw arrays for a fast scan: (written IF, written period, modifiable).
@@ -366,8 +370,11 @@ impl AssociationDb {
             self.non_modifiable.push(id.0);
         }
         self.impact_bound = self.impact_bound.max(impact.clamp(0.0, 1.0));
-        self.tiers
-            .push(snapshot.prime_drive, impact.clamp(0.0, 1.0), snapshot.anchor);
+        self.tiers.push(
+            snapshot.prime_drive,
+            Written::new(impact.clamp(0.0, 1.0), period, modifiable),
+            snapshot.anchor,
+        );
         id
     }
 
@@ -401,8 +408,9 @@ impl AssociationDb {
         self.written_period[i] = period;
         self.impact_bound = self.impact_bound.max(v);
         let w = self.width();
+        let written = Written::new(v, period, self.modifiable[i]);
         self.tiers
-            .set(id.0, self.prime_drive[i], v, &self.anchors[i * w..(i + 1) * w]);
+            .set(id.0, self.prime_drive[i], written, &self.anchors[i * w..(i + 1) * w]);
         v
     }
 
@@ -708,9 +716,10 @@ impl AssociationDb {
             .filter(|(_, m)| !**m)
             .map(|(i, _)| i as u32)
             .collect();
-        let mut tiers = ImpactTiers::new(w);
+        let mut tiers = ImpactTiers::new();
         for (j, (&pd, &v)) in c.prime_drive.iter().zip(&c.impact).enumerate() {
-            tiers.push(pd, v, &c.anchors[j * w..(j + 1) * w]);
+            let written = Written::new(v, c.written_period[j], c.modifiable[j]);
+            tiers.push(pd, written, &c.anchors[j * w..(j + 1) * w]);
         }
         Ok(Self {
             sensory_width: c.sensory_width,
@@ -787,11 +796,12 @@ impl From<AssociationDb> for AssociationColumns {
 ///
 /// Storage: one byte and one position per association, and per (prime drive, tier) a list of
 /// ids (9 bytes per association in all). The members of the first [`ImpactTiers::COPIED`]
-/// tiers (IF > 0.25) also have their anchors copied, row-major in list order, so that a
-/// plane reads them as one stream instead of one cache miss each; in experience-shaped data
-/// they are 1–2 % of the database. An IF write that changes an association's tier moves it
-/// between lists in O(1) (swap-remove, rows with it), so membership is always a function of
-/// the written IFs alone; equality compares that membership, not the lists' order.
+/// tiers (IF > 0.25) also have their anchors copied in half precision with their written IFs
+/// ([`CodedRows`], 2w + 20 bytes a row), in list order, so that a plane bounds their scores
+/// from one stream instead of several cache misses each; in experience-shaped data they are 1–2 % of the database. An IF
+/// write that changes an association's tier moves it between lists in O(1) (swap-remove,
+/// rows with it), so membership is always a function of the written IFs alone; equality
+/// compares that membership, not the lists' order.
 #[derive(Clone, Debug, Default)]
 pub struct ImpactTiers {
     /// Tier per association ([`Self::NONE`]: below every threshold).
@@ -800,10 +810,8 @@ pub struct ImpactTiers {
     pos: Vec<u32>,
     /// Per prime drive, per tier: the ids in it.
     lists: Vec<[Vec<u32>; ImpactTiers::COUNT]>,
-    /// Per prime drive, per copied tier: the members' anchors in list order.
-    rows: Vec<[Vec<f32>; ImpactTiers::COPIED]>,
-    /// Anchor width.
-    width: usize,
+    /// Per prime drive, per copied tier: the members' anchors as codes, in list order.
+    rows: Vec<[CodedRows; ImpactTiers::COPIED]>,
 }
 
 impl PartialEq for ImpactTiers {
@@ -839,12 +847,9 @@ impl ImpactTiers {
         0.003_906_25,
     ];
 
-    /// Empty, for anchors of `width`.
-    pub fn new(width: usize) -> Self {
-        Self {
-            width,
-            ..Self::default()
-        }
+    /// Empty.
+    pub fn new() -> Self {
+        Self::default()
     }
 
     /// θ_t.
@@ -880,22 +885,23 @@ impl ImpactTiers {
         self.lists.get(pd as usize).map_or(&[], |l| &l[t])
     }
 
-    /// The anchors of [`Self::members`]`(pd, t)`, row-major in the same order, for the copied
-    /// tiers (`t < COPIED`); `None` for the others.
-    pub fn member_anchors(&self, pd: u8, t: usize) -> Option<&[f32]> {
-        (t < Self::COPIED).then(|| self.rows.get(pd as usize).map_or(&[][..], |r| &r[t][..]))
+    /// The anchors of [`Self::members`]`(pd, t)` as codes, row `m` for member `m`, for the
+    /// copied tiers (`t < COPIED`); `None` for the others.
+    pub fn member_codes(&self, pd: u8, t: usize) -> Option<&CodedRows> {
+        static EMPTY: CodedRows = CodedRows::empty();
+        (t < Self::COPIED).then(|| self.rows.get(pd as usize).map_or(&EMPTY, |r| &r[t]))
     }
 
-    /// Bytes held (ids, positions, tiers and the copied anchors).
+    /// Bytes held (ids, positions, tiers and the coded anchors).
     pub fn bytes(&self) -> usize {
         let ids: usize = self.lists.iter().flatten().map(Vec::len).sum();
-        let rows: usize = self.rows.iter().flatten().map(Vec::len).sum();
-        self.tier.len() * 5 + ids * 4 + rows * 4
+        let rows: usize = self.rows.iter().flatten().map(CodedRows::bytes).sum();
+        self.tier.len() * 5 + ids * 4 + rows
     }
 
-    /// Append `id` (with its anchor, for a copied tier) to tier `t` of prime drive `pd`;
-    /// returns its position.
-    fn add(&mut self, pd: u8, t: u8, id: u32, anchor: &[f32]) -> u32 {
+    /// Append `id` (with its anchor and written IF, for a copied tier) to tier `t` of prime
+    /// drive `pd`; returns its position.
+    fn add(&mut self, pd: u8, t: u8, id: u32, anchor: &[f32], written: Written) -> u32 {
         let p = pd as usize;
         if self.lists.len() <= p {
             self.lists.resize_with(p + 1, Default::default);
@@ -904,47 +910,45 @@ impl ImpactTiers {
         let list = &mut self.lists[p][t as usize];
         list.push(id);
         if (t as usize) < Self::COPIED {
-            self.rows[p][t as usize].extend_from_slice(anchor);
+            self.rows[p][t as usize].push(anchor, written);
         }
         (list.len() - 1) as u32
     }
 
     /// Remove the entry at `at` of tier `t` of prime drive `pd` (swap-remove).
     fn remove(&mut self, pd: u8, t: u8, at: usize) {
-        let (p, w) = (pd as usize, self.width);
+        let p = pd as usize;
         let list = &mut self.lists[p][t as usize];
         list.swap_remove(at);
         if let Some(&moved) = list.get(at) {
             self.pos[moved as usize] = at as u32;
         }
         if (t as usize) < Self::COPIED {
-            let rows = &mut self.rows[p][t as usize];
-            let last = rows.len() / w.max(1) - 1;
-            if at != last {
-                rows.copy_within(last * w..(last + 1) * w, at * w);
-            }
-            rows.truncate(last * w);
+            self.rows[p][t as usize].swap_remove(at);
         }
     }
 
-    /// Account for a new association (the next id) of prime drive `pd` with IF `v`.
-    fn push(&mut self, pd: u8, v: f32, anchor: &[f32]) {
+    /// Account for a new association (the next id) of prime drive `pd` with its written IF.
+    fn push(&mut self, pd: u8, written: Written, anchor: &[f32]) {
         let id = self.tier.len() as u32;
-        let t = Self::tier_of(v);
+        let t = Self::tier_of(written.impact);
         self.tier.push(t);
         let at = if t == Self::NONE {
             0
         } else {
-            self.add(pd, t, id, anchor)
+            self.add(pd, t, id, anchor, written)
         };
         self.pos.push(at);
     }
 
-    /// Association `id` of prime drive `pd` (anchor `anchor`) now has the written IF `v`.
-    fn set(&mut self, id: u32, pd: u8, v: f32, anchor: &[f32]) {
+    /// Association `id` of prime drive `pd` (anchor `anchor`) now has this written IF.
+    fn set(&mut self, id: u32, pd: u8, written: Written, anchor: &[f32]) {
         let i = id as usize;
-        let (old, new) = (self.tier[i], Self::tier_of(v));
+        let (old, new) = (self.tier[i], Self::tier_of(written.impact));
         if old == new {
+            if (new as usize) < Self::COPIED {
+                self.rows[pd as usize][new as usize].set_written(self.pos[i] as usize, written);
+            }
             return;
         }
         if old != Self::NONE {
@@ -952,8 +956,197 @@ impl ImpactTiers {
         }
         self.tier[i] = new;
         if new != Self::NONE {
-            self.pos[i] = self.add(pd, new, id, anchor);
+            self.pos[i] = self.add(pd, new, id, anchor, written);
         }
+    }
+}
+
+/// An association's IF as last written, with what its decay (S0 Eq. 15) needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Written {
+    /// The written IF.
+    pub impact: f32,
+    /// The decay period it was written in.
+    pub period: u32,
+    /// Whether it decays (modifiable associations do; phobias do not).
+    pub decays: bool,
+}
+
+impl Written {
+    /// What was written.
+    pub fn new(impact: f32, period: u32, decays: bool) -> Self {
+        Self { impact, period, decays }
+    }
+
+    /// The IF in decay period `now`, exactly as [`AssociationDb::impact_at`] computes it.
+    pub fn at(self, decay: &DecayTable, now: u32) -> f32 {
+        decayed_impact(self.impact, self.period, self.decays, decay, now)
+    }
+}
+
+/// S0 Eq. 15 on a written IF (the one expression both the database and the tiers' rows use).
+#[inline]
+fn decayed_impact(impact: f32, period: u32, decays: bool, decay: &DecayTable, now: u32) -> f32 {
+    if decays {
+        impact * decay.factor(now.saturating_sub(period))
+    } else {
+        impact
+    }
+}
+
+/// Anchor rows in half precision with what bounds them, for a plane that must pass over
+/// most of a list of associations without reading their anchors and IFs one cache miss at a
+/// time: row `m` keeps `h = f16(a)` (each coordinate rounded to nearest), `|a − h|` and
+/// `max(|a|, |h|)` (both rounded up), and the association's written IF ([`Written`], so that
+/// its decayed IF is computed from the row exactly). For any query `q`,
+/// `|q·a − q·h| ≤ |q|·|a − h|`, and [`Self::upper_bound`] adds the f32 rounding of both sums
+/// on top. A row costs `2w + 20` bytes (an f32 anchor `4w`).
+#[derive(Clone, Debug, Default)]
+pub struct CodedRows {
+    /// The f16 copies, row-major.
+    half: Vec<f16>,
+    /// Per row: `|a − h|`, and the coefficient of `|q|` in the bound's slack,
+    /// `|a − h| + 2·γ_w·max(|a|, |h|)` (both rounded up; see [`Self::push`]).
+    error: Vec<[f32; 2]>,
+    /// Per row: the written IF.
+    written: Vec<Written>,
+}
+
+impl CodedRows {
+    const fn empty() -> Self {
+        Self {
+            half: Vec::new(),
+            error: Vec::new(),
+            written: Vec::new(),
+        }
+    }
+
+    /// Rows held.
+    pub fn len(&self) -> usize {
+        self.error.len()
+    }
+
+    /// Whether no row is held.
+    pub fn is_empty(&self) -> bool {
+        self.error.is_empty()
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.half.len() * 2 + self.error.len() * 8 + self.written.len() * std::mem::size_of::<Written>()
+    }
+
+    /// The `|q|` that [`Self::upper_bound`] takes, rounded up.
+    pub fn query_norm(q: &[f32]) -> f32 {
+        next_up_f32(q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt())
+    }
+
+    /// The coefficient of `|q|` in row `m`'s slack on top of `q·h` ([`Self::push`]).
+    fn slack(&self, m: usize, q_norm: f32) -> f64 {
+        f64::from(self.error[m][1]) * f64::from(q_norm)
+    }
+
+    /// An upper bound on `q · a` for row `m`'s anchor `a`, never below it nor below
+    /// [`dot`]`(q, a)` (`q_norm` from [`Self::query_norm`]); within `2·|q|·|a − h|` of it,
+    /// plus rounding.
+    pub fn upper_bound(&self, m: usize, q: &[f32], q_norm: f32) -> f32 {
+        let w = q.len();
+        let mut h = vec![0.0f32; w];
+        self.half[m * w..(m + 1) * w].convert_to_f32_slice(&mut h);
+        next_up_f32(f64::from(dot(q, &h)) + self.slack(m, q_norm))
+    }
+
+    /// For every row `m`, `IF_m(now) · min(1, max(0, upper_bound(m, q, q_norm)))` (f32
+    /// products; `IF_m(now)` is [`Written::at`]), into `out` (cleared first): an upper bound
+    /// on each member's score `IF · sim` that no rounding puts below the one computed from
+    /// its anchor and [`AssociationDb::impact_at`]. Rows are decoded four at a time (F16C
+    /// where the CPU has it) and summed with [`dot4`].
+    pub fn score_bounds(&self, q: &[f32], q_norm: f32, decay: &DecayTable, now: u32, out: &mut Vec<f32>) {
+        out.clear();
+        let (w, n) = (q.len(), self.len());
+        out.reserve(n);
+        let bound = |m: usize, sum: f32| {
+            let ub = next_up_f32(f64::from(sum) + self.slack(m, q_norm));
+            self.written[m].at(decay, now) * ub.clamp(0.0, 1.0)
+        };
+        let mut buf = vec![0.0f32; 4 * w];
+        let mut m = 0;
+        while m + 4 <= n {
+            self.half[m * w..(m + 4) * w].convert_to_f32_slice(&mut buf);
+            let (r0, rest) = buf.split_at(w);
+            let (r1, rest) = rest.split_at(w);
+            let (r2, r3) = rest.split_at(w);
+            let sums = dot4(q, [r0, r1, r2, r3]);
+            for (r, &sum) in sums.iter().enumerate() {
+                out.push(bound(m + r, sum));
+            }
+            m += 4;
+        }
+        for r in m..n {
+            self.half[r * w..(r + 1) * w].convert_to_f32_slice(&mut buf[..w]);
+            out.push(bound(r, dot(q, &buf[..w])));
+        }
+    }
+
+    /// The written IF kept with row `m`.
+    pub fn written(&self, m: usize) -> Written {
+        self.written[m]
+    }
+
+    /// Row `m`'s f16 copy (width `w`) and its `[|a − h|, slack coefficient]`.
+    pub fn row(&self, m: usize, w: usize) -> (&[f16], [f32; 2]) {
+        (&self.half[m * w..(m + 1) * w], self.error[m])
+    }
+
+    /// Append the row of anchor `a`. The slack coefficient: an f32 sum of w products
+    /// x_i·y_i is within γ_w · |x|·|y| of the exact one (γ_w = w·u / (1 − w·u), u = 2⁻²⁴;
+    /// one more for the products), once for the sum over `h` and once for `dot`'s over `a`,
+    /// on top of `|q·(a − h)| ≤ |q|·|a − h|`.
+    fn push(&mut self, a: &[f32], written: Written) {
+        let (mut err, mut na, mut nh) = (0.0f64, 0.0f64, 0.0f64);
+        for &v in a {
+            let h = f16::from_f32(v);
+            self.half.push(h);
+            let r = f64::from(h.to_f32());
+            err += (f64::from(v) - r).powi(2);
+            na += f64::from(v).powi(2);
+            nh += r * r;
+        }
+        let u = f64::powi(2.0, -24);
+        let n = (a.len() + 1) as f64;
+        let gamma = n * u / (1.0 - n * u);
+        let err = err.sqrt();
+        let coef = err + 2.0 * gamma * na.max(nh).sqrt();
+        // 1 + 10⁻¹² over, for the rounding of `coef` itself.
+        self.error.push([next_up_f32(err), next_up_f32(coef * (1.0 + 1e-12))]);
+        self.written.push(written);
+    }
+
+    fn set_written(&mut self, m: usize, written: Written) {
+        self.written[m] = written;
+    }
+
+    fn swap_remove(&mut self, at: usize) {
+        let last = self.error.len() - 1;
+        let w = self.half.len() / self.error.len();
+        if at != last {
+            self.half.copy_within(last * w..(last + 1) * w, at * w);
+        }
+        self.half.truncate(last * w);
+        self.error.swap_remove(at);
+        self.written.swap_remove(at);
+    }
+}
+
+/// The smallest f32 at or above `x` (rounded up, not to nearest).
+fn next_up_f32(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) >= x {
+        f
+    } else if f >= 0.0 {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f32::from_bits(f.to_bits() - 1)
     }
 }
 
@@ -1245,6 +1438,68 @@ mod tests {
         assert_eq!(db.writes_since(recent), Some(&[7][..]));
     }
 
+    /// The coded rows' bound is never below `dot` (nor the exact product), and is tight:
+    /// within 2·|q|·|a − h| plus rounding. Rows removed by swap keep their neighbours'. The
+    /// batched score bounds equal the one-row bound times the IF.
+    #[test]
+    fn coded_rows_bound_the_inner_product() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for w in [5usize, 16, 64, 80] {
+            let mut rows = CodedRows::default();
+            let mut anchors: Vec<Vec<f32>> = Vec::new();
+            for i in 0..300 {
+                let scale = if i % 7 == 0 { 1e-3 } else { 1.0 / (w as f32).sqrt() };
+                let a: Vec<f32> = (0..w).map(|_| rng.random_range(-1.0f32..1.0) * scale).collect();
+                let a = if i % 11 == 0 { vec![0.0; w] } else { a };
+                rows.push(&a, Written::new(i as f32 / 300.0, i as u32 % 5, i % 4 != 0));
+                anchors.push(a);
+            }
+            for at in [0usize, 17, 150] {
+                rows.swap_remove(at);
+                anchors.swap_remove(at);
+            }
+            assert_eq!(rows.len(), anchors.len());
+            let mut widest = 0.0f64;
+            for _ in 0..40 {
+                let q: Vec<f32> = (0..w).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+                let qn = CodedRows::query_norm(&q);
+                for (m, a) in anchors.iter().enumerate() {
+                    let ub = rows.upper_bound(m, &q, qn);
+                    let exact: f64 = q.iter().zip(a).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
+                    let d = dot(&q, a);
+                    assert!(
+                        f64::from(ub) >= exact && ub >= d,
+                        "w {w}, row {m}: bound {ub} under {d} ({exact})"
+                    );
+                    let [error, _] = rows.row(m, w).1;
+                    let gap = f64::from(ub) - exact;
+                    assert!(
+                        gap <= 2.0 * f64::from(error) * f64::from(qn) + 1e-5,
+                        "w {w}, row {m}: loose by {gap}"
+                    );
+                    widest = widest.max(gap / (f64::from(error) * f64::from(qn)).max(1e-12));
+                }
+            }
+            assert!(
+                widest > 0.1,
+                "w {w}: the bound never came near its error term ({widest})"
+            );
+            let q: Vec<f32> = (0..w).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+            let qn = CodedRows::query_norm(&q);
+            let mut bounds = Vec::new();
+            let decay = DecayTable::new(&Params::default());
+            rows.score_bounds(&q, qn, &decay, 7, &mut bounds);
+            assert_eq!(bounds.len(), rows.len());
+            for (m, (&b, a)) in bounds.iter().zip(&anchors).enumerate() {
+                let f = rows.written(m).at(&decay, 7);
+                let one = f * rows.upper_bound(m, &q, qn).clamp(0.0, 1.0);
+                assert_eq!(b.to_bits(), one.to_bits(), "w {w}, row {m}: batched bound");
+                assert!(b >= f * dot(&q, a).clamp(0.0, 1.0), "w {w}, row {m}: score bound");
+            }
+        }
+    }
+
     /// The tiers after random inserts and IF writes (both directions, three prime drives)
     /// hold exactly the associations a brute-force pass over the written IFs puts there, and
     /// a database rebuilt from its columns (or through serde) has the same tiers.
@@ -1295,14 +1550,34 @@ mod tests {
                     })
                     .collect();
                 assert_eq!(got, want, "prime drive {pd}, tier {t}");
-                if let Some(rows) = tiers.member_anchors(pd, t) {
+                if let Some(rows) = tiers.member_codes(pd, t) {
                     let ids = tiers.members(pd, t);
-                    assert_eq!(rows.len(), ids.len() * db.width());
-                    for (&j, row) in ids.iter().zip(rows.chunks_exact(db.width())) {
+                    assert_eq!(rows.len(), ids.len());
+                    for (m, &j) in ids.iter().enumerate() {
+                        let id = AssociationId(j);
+                        let a = db.anchor(id);
+                        let (half, [error, _]) = rows.row(m, db.width());
+                        let written = rows.written(m);
                         assert_eq!(
-                            row,
-                            db.anchor(AssociationId(j)),
-                            "prime drive {pd}, tier {t}: copied anchor"
+                            written.impact,
+                            db.impact_written(id),
+                            "prime drive {pd}, tier {t}: written IF"
+                        );
+                        for now in [0, 3, 40] {
+                            assert_eq!(
+                                written.at(&decay, now).to_bits(),
+                                db.impact_at(id, &decay, now).to_bits(),
+                                "prime drive {pd}, tier {t}: decayed IF"
+                            );
+                        }
+                        let off: f64 = a
+                            .iter()
+                            .zip(half)
+                            .map(|(&v, &h)| (f64::from(v) - f64::from(h.to_f32())).powi(2))
+                            .sum();
+                        assert!(
+                            off.sqrt() <= f64::from(error),
+                            "prime drive {pd}, tier {t}: row off by {off}"
                         );
                     }
                 }

@@ -67,6 +67,14 @@ pub trait VectorIndex {
         0.0
     }
 
+    /// The same bound for one query `q` (what the search with `q` may report off the exact
+    /// inner product); by default [`Self::similarity_tolerance`]. Backends that can bound it
+    /// tighter per query (f16 storage, [`crate::UsearchIndex`]) override it; it must never
+    /// be smaller than the true error.
+    fn query_tolerance(&self, _q: &[f32]) -> f32 {
+        self.similarity_tolerance()
+    }
+
     /// Bytes held by the index, where the backend can tell (`None`: measure the process).
     fn memory_bytes(&self) -> Option<usize> {
         None
@@ -163,6 +171,11 @@ impl<I: VectorIndex> Layered<I> {
     /// The largest similarity tolerance of any layer.
     pub fn similarity_tolerance(&self) -> f32 {
         self.layers.iter().map(|l| l.similarity_tolerance()).fold(0.0, f32::max)
+    }
+
+    /// The largest tolerance of any layer for the query `q` ([`VectorIndex::query_tolerance`]).
+    pub fn query_tolerance(&self, q: &[f32]) -> f32 {
+        self.layers.iter().map(|l| l.query_tolerance(q)).fold(0.0, f32::max)
     }
 
     /// Bytes held by every layer, where each backend can tell (layers shared with forks are

@@ -54,12 +54,12 @@
 //! index similarity is below both the best match found and the merge threshold; otherwise the
 //! exact scan.
 
-use std::collections::HashMap;
+use std::collections::{BinaryHeap, HashMap};
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use xmmm_core::association::{AssociationDb, AssociationId, ImpactTiers, dot};
+use xmmm_core::association::{AssociationDb, AssociationId, CodedRows, ImpactTiers, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, TopK, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
@@ -139,6 +139,8 @@ pub struct NaiStats {
     pub nearest_certified: u64,
     /// … that fell back to the exact scan.
     pub nearest_fallbacks: u64,
+    /// Index searches made by `nearest` calls (part of [`Self::searches`]).
+    pub nearest_searches: u64,
 }
 
 impl NaiStats {
@@ -155,7 +157,7 @@ impl NaiStats {
 /// Shared counters behind [`NaiStats`].
 #[derive(Debug, Default)]
 pub struct NaiCounters {
-    c: [AtomicU64; 10],
+    c: [AtomicU64; 11],
 }
 
 impl NaiCounters {
@@ -177,6 +179,7 @@ impl NaiCounters {
             nearest_fallbacks: g(7),
             tier_certified: g(8),
             tier_proofs: g(9),
+            nearest_searches: g(10),
         }
     }
 }
@@ -191,6 +194,7 @@ const N_CERTIFIED: usize = 6;
 const N_FALLBACKS: usize = 7;
 const TIER_CERTIFIED: usize = 8;
 const TIER_PROOFS: usize = 9;
+const N_SEARCHES: usize = 10;
 
 /// The Neural Association Index over index backend `I`.
 pub struct Nai<I: VectorIndex = HnswIndex> {
@@ -215,6 +219,8 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     found: Vec<(u32, f32)>,
     /// Scratch: the best candidates of the query being answered.
     top: TopK,
+    /// Scratch of the IF-tier read.
+    tier_scratch: TierScratch,
     /// Representatives in the index segment, by a hash of their code's bits.
     reps: HashMap<u64, Vec<u32>>,
     /// Ids whose code equals a representative's, by representative (kept out of the index).
@@ -268,19 +274,24 @@ pub(crate) fn score_found(view: &AssociationView<'_>, query: &ContextQuery<'_>, 
 /// the best of those that passed the filters ([`score_found`]); `unseen` bounds the exact
 /// similarity of every association the search did not return (`+∞`: unknown).
 ///
-/// Tiers are read best first, each member's similarity computed exactly; a member of tier t
-/// has IF ≤ θ_{t−1}, so one whose similarity cannot lift that to the k-th score kept so far
-/// is passed over without reading its IF or CS, and the others are offered to `top`. Once
+/// Tiers are read best first. A member of tier t has IF ≤ θ_{t−1}, so one whose similarity
+/// cannot lift that to the k-th score kept so far is passed over without reading its IF or
+/// CS, and the others are offered to `top`. In the copied tiers (IF > 0.25) every member's
+/// score is first bounded from its row ([`CodedRows`]: its IF now, exactly, times an upper
+/// bound of its similarity from the f16 copy of its anchor, about half the anchor's bytes,
+/// read in one stream), and members are then read best bound first, their similarity
+/// computed exactly from their anchor and their CS read, until a bound falls below the k-th
+/// score. Once
 /// tiers 0..=t are read, every other association has IF ≤ θ_t and so scores at most
 /// θ_t · min(1, unseen⁺): when that is below the k-th best score, `top` holds the exact top
 /// k. With the similarity bound taken as 1 this is a *proof*, independent of the index;
 /// reading goes on for one while the members read stay within `budget`, and otherwise the
 /// first form that held with `unseen` is returned. `None`: no certificate within the budget.
 ///
-/// `sims` keeps the members' similarities to the query between calls for the same query
-/// (members are read in the same order each time; NaN: not computed), so that a second read
-/// after the search has widened costs no dot products for what the first one read. Pass an
-/// empty vector for a new query.
+/// `scratch` keeps the uncopied members' similarities to the query between calls for the
+/// same query (members are read in the same order each time), so that a second read after
+/// the search has widened costs no dot products for what the first one read: call
+/// [`TierScratch::new_query`] before the first read of a query.
 pub(crate) fn tier_certificate(
     view: &AssociationView<'_>,
     query: &ContextQuery<'_>,
@@ -288,7 +299,7 @@ pub(crate) fn tier_certificate(
     top: &mut TopK,
     unseen: f32,
     budget: usize,
-    sims: &mut Vec<f32>,
+    scratch: &mut TierScratch,
 ) -> Option<bool> {
     if budget == 0 {
         return None;
@@ -308,7 +319,8 @@ pub(crate) fn tier_certificate(
     seen.sort_unstable();
     let (mut read, mut conditional) = (0, false);
     let mut at = 0usize;
-    let w = db.width();
+    let q_norm = CodedRows::query_norm(query.anchor);
+    let TierScratch { sims, bounds, order } = scratch;
     for t in 0..ImpactTiers::COUNT {
         let n: usize = drives.iter().map(|&pd| tiers.members(pd, t).len()).sum();
         if read + n > budget {
@@ -317,35 +329,71 @@ pub(crate) fn tier_certificate(
         read += n;
         let ceiling = if t == 0 { 1.0 } else { ImpactTiers::threshold(t - 1) };
         for &pd in &drives {
-            let rows = tiers.member_anchors(pd, t);
-            for (m, &j) in tiers.members(pd, t).iter().enumerate() {
-                let ordinal = at;
-                at += 1;
+            let ids = tiers.members(pd, t);
+            let base = at;
+            at += ids.len();
+            // Offer member `m` (not yet offered) to `top`, from its exact similarity `s`.
+            let offer = |m: usize, s: f32, top: &mut TopK| {
+                let j = ids[m];
+                if ceiling * s < top.floor() {
+                    return;
+                }
+                let a = AssociationId(j);
+                let f = view.impact(a);
+                if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
+                    return;
+                }
+                top.offer(j, f * s);
+            };
+            let Some(rows) = tiers.member_codes(pd, t) else {
+                for (m, &j) in ids.iter().enumerate() {
+                    if seen.binary_search(&j).is_ok() {
+                        continue;
+                    }
+                    let ordinal = base + m;
+                    let s = match sims.get(ordinal) {
+                        Some(&v) if !v.is_nan() => v,
+                        _ => {
+                            let v = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
+                            if sims.len() <= ordinal {
+                                sims.resize(ordinal + 1, f32::NAN);
+                            }
+                            sims[ordinal] = v;
+                            v
+                        }
+                    };
+                    offer(m, s, top);
+                }
+                continue;
+            };
+            // A copied tier: bound every member's score from the stream of f16 rows and
+            // written IFs (the decayed IF exactly), then read members best bound first. The k-th score reaches its
+            // final value within the first few, and reading stops at the first bound below
+            // it. The bound is never below the score from the anchor (rounding is
+            // monotone), so a member passed over would not have entered `top`.
+            rows.score_bounds(query.anchor, q_norm, view.decay(), view.period(), bounds);
+            let floor = top.floor();
+            order.clear();
+            order.extend(
+                bounds
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &b)| b >= floor)
+                    .map(|(m, &b)| ByBound(b, m as u32)),
+            );
+            let mut heap = BinaryHeap::from(std::mem::take(order));
+            while let Some(ByBound(b, m)) = heap.pop() {
+                if b < top.floor() {
+                    break;
+                }
+                let j = ids[m as usize];
                 if seen.binary_search(&j).is_ok() {
                     continue;
                 }
-                let a = AssociationId(j);
-                let s = match sims.get(ordinal) {
-                    Some(&v) if !v.is_nan() => v,
-                    _ => {
-                        let anchor = rows.map_or_else(|| db.anchor(a), |r| &r[m * w..(m + 1) * w]);
-                        let v = dot(query.anchor, anchor).clamp(0.0, 1.0);
-                        if sims.len() <= ordinal {
-                            sims.resize(ordinal + 1, f32::NAN);
-                        }
-                        sims[ordinal] = v;
-                        v
-                    }
-                };
-                if ceiling * s < top.floor() {
-                    continue;
-                }
-                let f = view.impact(a);
-                if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
-                    continue;
-                }
-                top.offer(j, f * s);
+                let s = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
+                offer(m as usize, s, top);
             }
+            *order = heap.into_vec();
         }
         let kth = top.floor();
         if ImpactTiers::threshold(t) < kth {
@@ -354,6 +402,42 @@ pub(crate) fn tier_certificate(
         conditional |= ImpactTiers::threshold(t) * s_unseen < kth;
     }
     conditional.then_some(false)
+}
+
+/// Buffers of [`tier_certificate`], kept between queries.
+#[derive(Debug, Default)]
+pub(crate) struct TierScratch {
+    /// Per member read in order: its exact similarity (NaN: not computed), uncopied tiers only.
+    sims: Vec<f32>,
+    /// Score bounds of one copied tier's members.
+    bounds: Vec<f32>,
+    /// The members whose bound reaches the k-th score (a heap's storage).
+    order: Vec<ByBound>,
+}
+
+impl TierScratch {
+    /// Forget the last query's similarities.
+    pub(crate) fn new_query(&mut self) {
+        self.sims.clear();
+    }
+}
+
+/// A member of a copied tier by its score bound (then by position, for a total order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ByBound(f32, u32);
+
+impl Eq for ByBound {}
+
+impl PartialOrd for ByBound {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for ByBound {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0).then(other.1.cmp(&self.1))
+    }
 }
 
 /// What one widened search found.
@@ -411,6 +495,7 @@ impl<I: VectorIndex> Nai<I> {
             rep_code: Vec::new(),
             found: Vec::new(),
             top: TopK::default(),
+            tier_scratch: TierScratch::default(),
             reps: HashMap::new(),
             aliases: HashMap::new(),
         }
@@ -439,6 +524,7 @@ impl<I: VectorIndex> Nai<I> {
             rep_code: Vec::new(),
             found: Vec::new(),
             top: TopK::default(),
+            tier_scratch: TierScratch::default(),
             reps: self.reps.clone(),
             aliases: self.aliases.clone(),
         }
@@ -609,8 +695,9 @@ impl<I: VectorIndex> Nai<I> {
             let res = index.search(&self.code, fetch);
             exact &= index.is_exact();
             let u = if res.len() >= fetch {
-                // The index's similarity can be off by its storage rounding (f16: ≈ 10⁻³).
-                let margin = self.config.epsilon + index.similarity_tolerance();
+                // The index's similarity can be off by its storage rounding (f16: ≤ 2·10⁻³,
+                // bounded per query).
+                let margin = self.config.epsilon + index.query_tolerance(&self.code);
                 res.last().map_or(f32::NEG_INFINITY, |r| r.1 + margin)
             } else if res.len() >= index.len() || index.is_exact() {
                 // Everything (an exact index returns fewer only when the rest are tombstoned).
@@ -672,7 +759,8 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
         let mut fetch = self.first_fetch(k);
         let mut top = std::mem::take(&mut self.top);
         let mut tier_tried = false;
-        let mut tier_sims = Vec::new();
+        let mut tier_scratch = std::mem::take(&mut self.tier_scratch);
+        tier_scratch.new_query();
         let recall = loop {
             let found = self.search(view, query.anchor, fetch, query.prime_drive);
             top.reset(k);
@@ -694,9 +782,15 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
             if !tier_tried || last {
                 tier_tried = true;
                 let budget = (found.largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) =
-                    tier_certificate(view, query, &self.found, &mut top, found.unseen, budget, &mut tier_sims)
-                {
+                if let Some(proof) = tier_certificate(
+                    view,
+                    query,
+                    &self.found,
+                    &mut top,
+                    found.unseen,
+                    budget,
+                    &mut tier_scratch,
+                ) {
                     self.counters.bump(CERTIFIED);
                     self.counters.bump(TIER_CERTIFIED);
                     if proof {
@@ -714,6 +808,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                 if self.config.exact_fallback {
                     self.counters.bump(FALLBACKS);
                     self.top = top;
+                    self.tier_scratch = tier_scratch;
                     return self.serial.candidates(view, query, out);
                 }
                 self.counters.bump(UNCERTIFIED);
@@ -723,6 +818,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
         };
         top.drain_into(out);
         self.top = top;
+        self.tier_scratch = tier_scratch;
         recall
     }
 
@@ -740,6 +836,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
         let (pds, acts) = (db.prime_drives_raw(), db.actions_raw());
         let mut fetch = self.config.initial_fetch.max(1);
         loop {
+            self.counters.bump(N_SEARCHES);
             let found = self.search(view, anchor, fetch, Some(prime_drive));
             let mut best: Option<(f32, u32)> = None;
             for &(id, s) in &self.found {

@@ -62,7 +62,7 @@ use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall
 use xmmm_models::{AssociationEncoder, Corpus, EncoderConfig, FrozenEncoder, ModelError, QueryInput, TrainConfig};
 
 use crate::index::{FlatIndex, VectorIndex};
-use crate::nai::{dedup_found, push_with_aliases, score_found, tier_certificate};
+use crate::nai::{TierScratch, dedup_found, push_with_aliases, score_found, tier_certificate};
 
 /// Parameters of the trained-encoder NAI.
 #[derive(Debug, Clone, Copy)]
@@ -563,7 +563,7 @@ impl<I: VectorIndex + Send + 'static> TrainedNai<I> {
                     f32::NEG_INFINITY
                 } else if let (Some(m), true) = (self.config.mix, res.len() >= fetch) {
                     let last = res.last().map_or(f32::NEG_INFINITY, |r| r.1);
-                    (1.0 + m) * (last + self.config.epsilon + index.similarity_tolerance()) + m
+                    (1.0 + m) * (last + self.config.epsilon + index.query_tolerance(&self.code)) + m
                 } else {
                     f32::INFINITY
                 };
@@ -714,7 +714,7 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
         let mut fetch = (self.config.over_fetch * k).max(self.config.initial_fetch).max(1);
         let mut top = TopK::new(k);
         let mut tier_tried = false;
-        let mut tier_sims = Vec::new();
+        let mut tier_scratch = TierScratch::default();
         loop {
             let (unseen, largest) = self.search(view, query.anchor, query.prime_drive, fetch);
             top.reset(k);
@@ -735,7 +735,7 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
                 tier_tried = true;
                 let budget = (largest as f32 * self.config.tier_scan) as usize;
                 if let Some(proof) =
-                    tier_certificate(view, query, &self.found, &mut top, unseen, budget, &mut tier_sims)
+                    tier_certificate(view, query, &self.found, &mut top, unseen, budget, &mut tier_scratch)
                 {
                     self.bump(|s| {
                         s.certified += 1;

@@ -4,9 +4,17 @@
 //! Vectors are stored with the same MIPS-to-cosine reduction as [`crate::HnswIndex`] (a
 //! stored `x`, `|x| ≤ 1`, becomes the unit `[x, √(1 − |x|²)]`; a query `q` becomes
 //! `[q/|q|, 0]`), searched with USearch's inner-product metric (distance `1 − a·b`), and the
-//! reported similarity is rescaled by `|q|` back to `x·q`. With f16 storage each coordinate
-//! carries a relative rounding error of at most 2⁻¹¹, so a reported similarity can be off by
-//! about `|q| · 10⁻³`; [`VectorIndex::similarity_tolerance`] says so, and the NAI widens its
+//! reported similarity is rescaled by `|q|` back to `x·q`.
+//!
+//! With f16 storage the vectors and queries are rounded here (to nearest, ties to even) and
+//! handed to USearch as f16, so the index knows exactly what it stores. Each coordinate carries
+//! a relative rounding error of at most 2⁻¹¹, so a reported similarity can be off by about
+//! `|q| · 10⁻³` ([`VectorIndex::similarity_tolerance`], the worst case). The index also keeps
+//! the largest rounding error `ε = max |a − f16(a)|` of any stored vector, and bounds one
+//! query's error by Cauchy–Schwarz ([`VectorIndex::query_tolerance`]):
+//! `|q̂·a − f16(q̂)·f16(a)| ≤ |q̂|·ε + |q̂ − f16(q̂)|·max |f16(a)|`, plus the f32 accumulation
+//! of USearch's kernels (NumKong's f16 dot converts to f32 and accumulates in f32). On the
+//! benchmark's unit anchors that is ≈ 4 · 10⁻⁴ instead of 2 · 10⁻³; the NAI widens its
 //! certificate by it.
 //!
 //! i8 storage (one byte a coordinate, for the memory budget at 10⁷) uses USearch's cosine
@@ -23,6 +31,9 @@
 //! are added from rayon tasks (USearch's adds are thread-safe); the graph then depends on
 //! thread timing. Smaller batches are added in order, which is deterministic.
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use half::f16;
 use rayon::prelude::*;
 use thiserror::Error;
 use usearch::{Index, IndexOptions, MetricKind, ScalarKind};
@@ -99,6 +110,39 @@ pub struct UsearchIndex {
     params: UsearchParams,
     index: Index,
     len: usize,
+    /// f16 storage: the largest `|a − f16(a)|` of any stored (augmented) vector.
+    f16_error: MaxF32,
+    /// f16 storage: the largest `|f16(a)|`.
+    f16_norm: MaxF32,
+}
+
+/// A running maximum of non-negative f32s, updated from parallel adds (the bit patterns of
+/// non-negative floats order as the floats do).
+#[derive(Debug, Default)]
+struct MaxF32(AtomicU32);
+
+impl MaxF32 {
+    fn offer(&self, v: f32) {
+        self.0.fetch_max(v.max(0.0).to_bits(), Ordering::Relaxed);
+    }
+
+    fn get(&self) -> f32 {
+        f32::from_bits(self.0.load(Ordering::Relaxed))
+    }
+}
+
+/// Round `x` to f16 (to nearest, ties to even) into `bits`; return `(|x − f16(x)|, |f16(x)|)`.
+fn to_f16(x: &[f32], bits: &mut Vec<i16>) -> (f64, f64) {
+    bits.clear();
+    let (mut err, mut norm) = (0.0f64, 0.0f64);
+    for &v in x {
+        let h = f16::from_f32(v);
+        bits.push(h.to_bits() as i16);
+        let r = f64::from(h.to_f32());
+        err += (f64::from(v) - r).powi(2);
+        norm += r * r;
+    }
+    (err.sqrt(), norm.sqrt())
 }
 
 impl std::fmt::Debug for UsearchIndex {
@@ -150,6 +194,8 @@ impl UsearchIndex {
             params,
             index,
             len: 0,
+            f16_error: MaxF32::default(),
+            f16_norm: MaxF32::default(),
         };
         this.reserve(params.capacity.max(16))?;
         Ok(this)
@@ -226,12 +272,59 @@ impl UsearchIndex {
         out
     }
 
-    fn add_one(&self, id: u32, a: &[f32]) {
+    /// Add the augmented `a` (rounded to f16 first with f16 storage; `bits` is scratch).
+    fn add_one(&self, id: u32, a: &[f32], bits: &mut Vec<i16>) {
+        let key = u64::from(id);
+        let added = if self.params.storage == Storage::F16 {
+            let (err, norm) = to_f16(a, bits);
+            // Rounded up so that the bound stays a bound after the cast.
+            self.f16_error.offer(next_up(err));
+            self.f16_norm.offer(next_up(norm));
+            self.index.add(key, usearch::f16::from_i16s(bits))
+        } else {
+            self.index.add(key, a)
+        };
         // The capacity was reserved and the width checked, so an error is a broken invariant
         // (a duplicate key in a non-multi index).
-        if let Err(e) = self.index.add(u64::from(id), a) {
+        if let Err(e) = added {
             panic!("usearch add {id}: {e}");
         }
+    }
+
+    /// Search for the augmented query `qa` (rounded to f16 first with f16 storage, as the
+    /// tolerance assumes), through `keep` when given.
+    fn search_augmented(
+        &self,
+        qa: &[f32],
+        k: usize,
+        keep: Option<&(dyn Fn(u32) -> bool + Sync)>,
+    ) -> usearch::ffi::Matches {
+        let found = if self.params.storage == Storage::F16 {
+            let mut bits = Vec::with_capacity(qa.len());
+            to_f16(qa, &mut bits);
+            let q = usearch::f16::from_i16s(&bits);
+            match keep {
+                Some(keep) => self.index.filtered_search(q, k, |key| keep(key as u32)),
+                None => self.index.search(q, k),
+            }
+        } else {
+            match keep {
+                Some(keep) => self.index.filtered_search(qa, k, |key| keep(key as u32)),
+                None => self.index.search(qa, k),
+            }
+        };
+        // The width is checked by `query`'s construction; USearch fails only on allocation.
+        found.unwrap_or_else(|e| panic!("usearch search: {e}"))
+    }
+}
+
+/// The smallest f32 above `x` (non-negative `x`), from an f64.
+fn next_up(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) >= x {
+        f
+    } else {
+        f32::from_bits(f.to_bits() + 1)
     }
 }
 
@@ -240,24 +333,27 @@ impl VectorIndex for UsearchIndex {
         self.grow(1);
         let mut a = Vec::with_capacity(self.dim + 1);
         self.augment(v, &mut a);
-        self.add_one(id, &a);
+        self.add_one(id, &a, &mut Vec::new());
         self.len += 1;
     }
 
     fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
         self.grow(items.len());
         if items.len() < self.params.parallel_batch {
-            let mut a = Vec::with_capacity(self.dim + 1);
+            let (mut a, mut bits) = (Vec::with_capacity(self.dim + 1), Vec::new());
             for &(id, v) in items {
                 self.augment(v, &mut a);
-                self.add_one(id, &a);
+                self.add_one(id, &a, &mut bits);
             }
         } else {
             let this = &*self;
-            items.par_iter().for_each_init(Vec::new, |a, &(id, v)| {
-                this.augment(v, a);
-                this.add_one(id, a);
-            });
+            items.par_iter().for_each_init(
+                || (Vec::new(), Vec::new()),
+                |(a, bits), &(id, v)| {
+                    this.augment(v, a);
+                    this.add_one(id, a, bits);
+                },
+            );
         }
         self.len += items.len();
     }
@@ -274,11 +370,7 @@ impl VectorIndex for UsearchIndex {
         let Some((qa, qn)) = self.query(q) else {
             return Vec::new();
         };
-        match self.index.search(&qa, k) {
-            Ok(m) => self.results(m, qn),
-            // The width is checked by `query`'s construction; USearch fails only on allocation.
-            Err(e) => panic!("usearch search: {e}"),
-        }
+        self.results(self.search_augmented(&qa, k, None), qn)
     }
 
     fn search_filtered(&self, q: &[f32], k: usize, keep: &(dyn Fn(u32) -> bool + Sync)) -> Vec<(u32, f32)> {
@@ -288,10 +380,7 @@ impl VectorIndex for UsearchIndex {
         let Some((qa, qn)) = self.query(q) else {
             return Vec::new();
         };
-        match self.index.filtered_search(&qa, k, |key| keep(key as u32)) {
-            Ok(m) => self.results(m, qn),
-            Err(e) => panic!("usearch filtered search: {e}"),
-        }
+        self.results(self.search_augmented(&qa, k, Some(keep)), qn)
     }
 
     fn len(&self) -> usize {
@@ -316,6 +405,31 @@ impl VectorIndex for UsearchIndex {
                 (2.0 * (d.sqrt() / 127.0).min(1.0).asin() + 1e-3) as f32
             }
         }
+    }
+
+    /// f16 storage: the Cauchy–Schwarz bound of the module doc for this query, never above
+    /// [`Self::similarity_tolerance`]; other storage: that constant.
+    fn query_tolerance(&self, q: &[f32]) -> f32 {
+        let worst = self.similarity_tolerance();
+        if self.params.storage != Storage::F16 || self.len == 0 {
+            return worst;
+        }
+        let Some((qa, qn)) = self.query(q) else {
+            return 0.0;
+        };
+        let mut bits = Vec::with_capacity(qa.len());
+        let (q_err, q16_norm) = to_f16(&qa, &mut bits);
+        let qa_norm = qa.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
+        let (a_err, a16_norm) = (f64::from(self.f16_error.get()), f64::from(self.f16_norm.get()));
+        // f32 accumulation of `n` products (γₙ = n·u / (1 − n·u), u = 2⁻²⁴), then USearch's
+        // `1 − ip` and the cast of the rescaled similarity back to f32 (2⁻²⁴ each).
+        let u = f64::powi(2.0, -24);
+        let n = qa.len() as f64;
+        let gamma = n * u / (1.0 - n * u);
+        let ip = qa_norm * a_err + q_err * a16_norm + gamma * q16_norm * a16_norm + u;
+        let tol = qn / (UNIT * UNIT) * ip + u * qn;
+        // 1 % over, for the rounding of this sum itself.
+        ((tol * 1.01) as f32).min(worst)
     }
 
     fn memory_bytes(&self) -> Option<usize> {

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 use xmmm_planes::{HnswParams, Storage};
 
-use super::cycle::{BUDGET_MS, HybridGut, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
+use super::cycle::{BUDGET_MS, CycleTime, HybridGut, LoopConfig, LoopRow, PAPER_MS_AT_1E4, run_loop};
 use super::data::{ExperienceModel, Recording, record_scenario};
 use super::machine::{cpu_description, measure_bandwidth, total_memory_bytes};
 use super::peers::{PeerRatio, ratios, run_peers, setup};
@@ -611,6 +611,8 @@ pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
 pub fn write_loop(dir: &Path, rows: &[LoopRow], world_s: f64) -> Result<(), EvalError> {
     write_json(&dir.join("loop.json"), &rows)?;
     write_csv(&dir.join("loop.csv"), rows)?;
+    let cycles: Vec<&CycleTime> = rows.iter().flat_map(|r| &r.cycles).collect();
+    write_csv(&dir.join("loop-cycles.csv"), &cycles)?;
     write_text(&dir.join("summary.md"), &loop_markdown(rows, world_s))?;
     let series = ["serial", "hybrid", "hybrid-smatch"]
         .iter()
@@ -675,6 +677,23 @@ pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
             r.nai_per_cycle[1],
             r.nai_per_cycle[2],
             r.rss_mb
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe tail by stage: p99 ms of drives / gut feel / emotion+Linking / retrieval / learning, and the NAI's store-or-update lookups per cycle (`nearest` calls / their index searches / exact-scan answers).\n\n| \\|A\\| | agent | stage p99 ms | nearest per cycle: calls / searches / exact scans |\n|---|---|---|---|"
+    );
+    for r in rows {
+        let st: Vec<String> = r.stages_p99_ms.iter().map(|v| format!("{v:.3}")).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.2} / {:.2} / {:.3} |",
+            r.size,
+            r.agent,
+            st.join(" / "),
+            r.nearest_per_cycle[0],
+            r.nearest_per_cycle[1],
+            r.nearest_per_cycle[2]
         );
     }
     s

@@ -85,6 +85,8 @@ pub struct LoopRow {
     pub cycles_per_s: f64,
     /// Median per-stage times, ms: drives, gut feel, emotion+Linking, retrieval, learning.
     pub stages_ms: [f64; 5],
+    /// Per-stage p99, ms (same order): which stage the cycle's tail comes from.
+    pub stages_p99_ms: [f64; 5],
     /// The first cycle (the hybrid builds its index here), s.
     pub warmup_s: f64,
     /// Fraction of cycles whose decision ([`decision`]: action and source) equals the serial
@@ -98,6 +100,35 @@ pub struct LoopRow {
     /// The NAI's work per cycle (warm-up included; serial: zeros): `candidates` queries, index
     /// searches (each widening is one more), and queries answered by the exact fallback.
     pub nai_per_cycle: [f64; 3],
+    /// The NAI's store-or-update lookups per cycle (warm-up included; serial: zeros):
+    /// `nearest` calls, their index searches, and the calls answered by the exact scan.
+    pub nearest_per_cycle: [f64; 3],
+    /// Every timed cycle (for `loop-cycles.csv`; not in the row's JSON or CSV).
+    #[serde(skip)]
+    pub cycles: Vec<CycleTime>,
+}
+
+/// One timed cycle of one agent, ms.
+#[derive(Debug, Clone, Serialize)]
+pub struct CycleTime {
+    /// |A| at the start.
+    pub size: usize,
+    /// The agent label.
+    pub agent: String,
+    /// The cycle's index among the timed ones.
+    pub cycle: usize,
+    /// The whole cycle.
+    pub total_ms: f64,
+    /// Drives.
+    pub drives_ms: f64,
+    /// Gut feel.
+    pub gut_feel_ms: f64,
+    /// Emotion and Linking.
+    pub emotion_ms: f64,
+    /// Retrieval.
+    pub retrieval_ms: f64,
+    /// Learning (motion, satiation, store-or-update).
+    pub learning_ms: f64,
 }
 
 /// Shared counters of a hybrid's planes, readable after they are boxed into the agent.
@@ -266,9 +297,11 @@ fn row(
     let cycles = (t.len() + 1) as f64;
     let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
     let mut stages_ms = [0.0; 5];
-    for (i, s) in stages_ms.iter_mut().enumerate() {
+    let mut stages_p99_ms = [0.0; 5];
+    for i in 0..5 {
         let col: Vec<f64> = st.iter().map(|x| x[i]).collect();
-        *s = median(&col);
+        stages_ms[i] = median(&col);
+        stages_p99_ms[i] = percentile(&col, 0.99);
     }
     LoopRow {
         size,
@@ -279,6 +312,23 @@ fn row(
         mean_ms: mean,
         cycles_per_s: 1e3 / mean.max(1e-12),
         stages_ms,
+        stages_p99_ms,
+        cycles: t
+            .iter()
+            .zip(st)
+            .enumerate()
+            .map(|(cycle, (&total_ms, x))| CycleTime {
+                size,
+                agent: agent.into(),
+                cycle,
+                total_ms,
+                drives_ms: x[0],
+                gut_feel_ms: x[1],
+                emotion_ms: x[2],
+                retrieval_ms: x[3],
+                learning_ms: x[4],
+            })
+            .collect(),
         warmup_s: warm,
         agreement: agree,
         rss_mb: rss / 1e6,
@@ -286,6 +336,10 @@ fn row(
         nai_per_cycle: planes_seen.map_or([0.0; 3], |c| {
             let n = c.nai.get();
             [n.queries, n.searches, n.fallbacks].map(|v| v as f64 / cycles)
+        }),
+        nearest_per_cycle: planes_seen.map_or([0.0; 3], |c| {
+            let n = c.nai.get();
+            [n.nearest_queries, n.nearest_searches, n.nearest_fallbacks].map(|v| v as f64 / cycles)
         }),
     }
 }
