@@ -1041,7 +1041,8 @@ impl CodedRows {
         next_up_f32(q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt())
     }
 
-    /// The coefficient of `|q|` in row `m`'s slack on top of `q·h` ([`Self::push`]).
+    /// Row `m`'s slack on top of `q·h` for a query of norm `q_norm`: its coefficient
+    /// ([`Self::push`]) times `q_norm`.
     fn slack(&self, m: usize, q_norm: f32) -> f64 {
         f64::from(self.error[m][1]) * f64::from(q_norm)
     }
