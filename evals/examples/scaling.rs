@@ -41,9 +41,24 @@ impl SeedSource for RandomSeeds {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cycles = 3000;
-    for n in [0usize, 1_000, 10_000, 100_000] {
+    // `scaling [SIZE…] [--serial]`: the seeded sizes (default 0, 10³, 10⁴, 10⁵), and whether
+    // to skip the planes' run (for profiling the serial agent alone).
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let serial_only = args.iter().any(|a| a == "--serial");
+    let mut sizes = Vec::new();
+    for a in args.iter().filter(|a| *a != "--serial") {
+        let n: f64 = a
+            .parse()
+            .map_err(|e| format!("size {a:?}: {e} (sizes are numbers such as 1e5)"))?;
+        sizes.push(n as usize);
+    }
+    if sizes.is_empty() {
+        sizes = vec![0, 1_000, 10_000, 100_000];
+    }
+    let arms: &[bool] = if serial_only { &[false] } else { &[false, true] };
+    for n in sizes {
         let mut decisions: Vec<Vec<String>> = Vec::new();
-        for exact_planes in [false, true] {
+        for &exact_planes in arms {
             let mut s = Scenario::default_scenario()?;
             s.cycles = cycles;
             if exact_planes {
@@ -77,8 +92,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 st.other_ns / 1e3
             );
         }
-        let same = decisions[0].iter().zip(&decisions[1]).filter(|(a, b)| a == b).count();
-        println!("    decisions equal on {same} of {} cycles", decisions[0].len());
+        if let [serial, planes] = &decisions[..] {
+            let same = serial.iter().zip(planes).filter(|(a, b)| a == b).count();
+            println!("    decisions equal on {same} of {} cycles", serial.len());
+        }
     }
     Ok(())
 }

@@ -75,6 +75,21 @@ pub trait VectorIndex {
         self.similarity_tolerance()
     }
 
+    /// The form in which this index would store `v`, into `out` (by default `v` itself).
+    /// Two vectors of equal stored form are one point to the index, so the NAI keeps the
+    /// later ones out of the graph as aliases of the first ([`Self::cover`]): a graph of many
+    /// identical points forms islands that a search cannot reach.
+    fn stored_form(&self, v: &[f32], out: &mut Vec<f32>) {
+        out.clear();
+        out.extend_from_slice(v);
+    }
+
+    /// Count `v`, an alias of a stored vector of the same [`Self::stored_form`], in
+    /// [`Self::query_tolerance`] as if it were stored: a reported similarity then bounds the
+    /// alias's exact one as well as its representative's. Backends whose tolerance does not
+    /// depend on what is stored do nothing (the default).
+    fn cover(&self, _v: &[f32]) {}
+
     /// Bytes held by the index, where the backend can tell (`None`: measure the process).
     fn memory_bytes(&self) -> Option<usize> {
         None
@@ -166,6 +181,14 @@ impl<I: VectorIndex> Layered<I> {
     /// Whether a search is exact (every layer's is).
     pub fn is_exact(&self) -> bool {
         self.layers.iter().all(|l| l.is_exact())
+    }
+
+    /// [`VectorIndex::cover`] in the top layer (every layer's tolerance counts in
+    /// [`Self::query_tolerance`]; a layer shared with forks only grows looser for them).
+    pub fn cover(&self, v: &[f32]) {
+        if let Some(top) = self.layers.last() {
+            top.cover(v);
+        }
     }
 
     /// The largest similarity tolerance of any layer.

@@ -10,7 +10,8 @@
 //! prime-drive filter costs nothing; an undirected query searches every part). A large
 //! backlog (a loaded checkpoint) goes straight to the index in one batch. A query searches
 //! both segments: every entry of the mutable segment, and the top `k′` of each index part.
-//! Exact duplicates of an indexed code are kept out of the graph as aliases of the first.
+//! Codes whose stored form ([`VectorIndex::stored_form`]: on f16 storage, the f16 rounding)
+//! equals an indexed one's are kept out of the graph as aliases of the first.
 //! A database that is shorter than what was indexed, of another width, or whose first or
 //! last indexed anchor differs (a different database), is re-indexed.
 //!
@@ -216,14 +217,21 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     code: Vec<f32>,
     /// Scratch: a representative's code, for the exact-duplicate lookup.
     rep_code: Vec<f32>,
+    /// Scratch: stored forms ([`VectorIndex::stored_form`]) of a code and of a representative's.
+    form: Vec<f32>,
+    rep_form: Vec<f32>,
+    /// An empty index part, made on first use, that tells codes' stored forms (the identity
+    /// of representatives and aliases) before any part holding them exists.
+    keyer: Option<Arc<I>>,
     found: Vec<(u32, f32)>,
     /// Scratch: the best candidates of the query being answered.
     top: TopK,
     /// Scratch of the IF-tier read.
     tier_scratch: TierScratch,
-    /// Representatives in the index segment, by a hash of their code's bits.
+    /// Representatives in the index segment, by a hash of their stored form's bits.
     reps: HashMap<u64, Vec<u32>>,
-    /// Ids whose code equals a representative's, by representative (kept out of the index).
+    /// Ids whose stored form equals a representative's, by representative (kept out of the
+    /// index).
     aliases: HashMap<u32, Vec<u32>>,
 }
 
@@ -493,6 +501,9 @@ impl<I: VectorIndex> Nai<I> {
             serial: SerialScan::new(),
             code: Vec::new(),
             rep_code: Vec::new(),
+            form: Vec::new(),
+            rep_form: Vec::new(),
+            keyer: None,
             found: Vec::new(),
             top: TopK::default(),
             tier_scratch: TierScratch::default(),
@@ -522,6 +533,9 @@ impl<I: VectorIndex> Nai<I> {
             serial: SerialScan::new(),
             code: Vec::new(),
             rep_code: Vec::new(),
+            form: Vec::new(),
+            rep_form: Vec::new(),
+            keyer: self.keyer.clone(),
             found: Vec::new(),
             top: TopK::default(),
             tier_scratch: TierScratch::default(),
@@ -538,6 +552,12 @@ impl<I: VectorIndex> Nai<I> {
     /// A snapshot of the counters.
     pub fn stats(&self) -> NaiStats {
         self.counters.get()
+    }
+
+    /// Associations kept out of the index's graph as aliases of one with the same stored
+    /// form (returned with it; see [`VectorIndex::stored_form`]).
+    pub fn aliased(&self) -> usize {
+        self.aliases.values().map(Vec::len).sum()
     }
 
     /// Associations indexed so far (both segments).
@@ -582,6 +602,7 @@ impl<I: VectorIndex> Nai<I> {
             self.segment = FlatIndex::new(self.encoder.dim(w));
             self.reps.clear();
             self.aliases.clear();
+            self.keyer = None;
         }
         let n = db.len();
         if n == self.indexed {
@@ -624,21 +645,29 @@ impl<I: VectorIndex> Nai<I> {
         }
     }
 
-    /// Insert into the index segment, keeping exact duplicates of an indexed code out of it
-    /// (as aliases of the first, returned with it): an HNSW graph with many identical points
-    /// forms islands that a search cannot reach (hnsw_rs keeps the nearest 2M back-edges,
-    /// which are then all duplicates of each other).
+    /// Insert into the index segment, keeping codes whose stored form equals an indexed one's
+    /// out of it (as aliases of the first, returned with it): an HNSW graph with many
+    /// identical points forms islands that a search cannot reach (hnsw_rs keeps the nearest
+    /// 2M back-edges, which are then all duplicates of each other; on f16 storage, anchors
+    /// that differ by less than its rounding are identical points). Each alias is
+    /// [covered](VectorIndex::cover) by its part, so the part's tolerance bounds it too.
     fn add_to_index(&mut self, db: &AssociationDb, items: &[(u32, &[f32])]) {
         let pds = db.prime_drives_raw();
         let mut fresh: Vec<Vec<(u32, &[f32])>> = Vec::new();
-        let mut rep_code = Vec::new();
+        let mut covered: Vec<(usize, &[f32])> = Vec::new();
+        let dim = self.encoder.dim(self.width);
+        let keyer = Arc::clone(self.keyer.get_or_insert_with(|| Arc::new((self.factory)(dim))));
+        let (mut rep_code, mut form, mut rep_form) = (Vec::new(), Vec::new(), Vec::new());
         'items: for &(id, code) in items {
             let pd = pds[id as usize];
-            let list = self.reps.entry(code_hash(code) ^ u64::from(pd)).or_default();
+            keyer.stored_form(code, &mut form);
+            let list = self.reps.entry(code_hash(&form) ^ u64::from(pd)).or_default();
             for &rep in list.iter() {
                 self.encoder.encode(db.anchor(AssociationId(rep)), &mut rep_code);
-                if pds[rep as usize] == pd && rep_code[..] == code[..] {
+                keyer.stored_form(&rep_code, &mut rep_form);
+                if pds[rep as usize] == pd && rep_form == form {
                     self.aliases.entry(rep).or_default().push(id);
+                    covered.push((pd as usize, code));
                     continue 'items;
                 }
             }
@@ -653,7 +682,6 @@ impl<I: VectorIndex> Nai<I> {
             self.parts.resize_with(fresh.len(), || None);
             self.part_ids.resize_with(fresh.len(), Vec::new);
         }
-        let dim = self.encoder.dim(self.width);
         for (pd, batch) in fresh.iter().enumerate() {
             if batch.is_empty() {
                 continue;
@@ -663,14 +691,22 @@ impl<I: VectorIndex> Nai<I> {
                 .get_or_insert_with(Layered::default)
                 .insert_batch(batch, || (self.factory)(dim));
         }
+        for (pd, code) in covered {
+            // A representative is in its part already (from this batch or an earlier one).
+            if let Some(part) = &self.parts[pd] {
+                part.cover(code);
+            }
+        }
     }
 
-    /// Search both segments for `anchor` with `fetch` from each searched index part (only the
-    /// prime drive's own part when `prime` is set); fills `self.found` with
-    /// `(id, exact similarity)` (unclipped inner product).
+    /// Search both segments for `anchor`: the top `fetch` of each index part searched (every
+    /// part, or `prime`'s), every entry of the mutable segment and of the parts small enough to
+    /// scan, and the representatives of the query's stored form, each with its aliases; fills
+    /// `self.found` with `(id, exact similarity)` (unclipped inner product).
     fn search(&mut self, view: &AssociationView<'_>, anchor: &[f32], fetch: usize, prime: Option<u8>) -> Found {
         self.counters.bump(SEARCHES);
         let db = view.db();
+        let pds = db.prime_drives_raw();
         self.found.clear();
         self.encoder.encode(anchor, &mut self.code);
         for (id, _) in self.segment.iter() {
@@ -710,22 +746,25 @@ impl<I: VectorIndex> Nai<I> {
                 push_with_aliases(&mut self.found, r.0, &self.aliases);
             }
         }
-        // Exact duplicates of the query are looked up by hash, not left to the graph: an
-        // identical anchor is the store-or-update match (sim 1.0), and a graph search from an
-        // entry point in an orthogonal cluster can miss it while the certificate passes
+        // Duplicates of the query's stored form are looked up by hash, not left to the graph:
+        // an identical anchor is the store-or-update match (sim 1.0), and a graph search from
+        // an entry point in an orthogonal cluster can miss it while the certificate passes
         // (observed in the corridor world of `tests/agreement.rs`).
-        let pds = db.prime_drives_raw();
         let before = self.found.len();
+        if let Some(keyer) = &self.keyer {
+            keyer.stored_form(&self.code, &mut self.form);
+        }
         for (pd, part) in self.parts.iter().enumerate() {
             if part.is_none() || prime.is_some_and(|p| p as usize != pd) {
                 continue;
             }
-            let Some(list) = self.reps.get(&(code_hash(&self.code) ^ pd as u64)) else {
+            let (Some(keyer), Some(list)) = (&self.keyer, self.reps.get(&(code_hash(&self.form) ^ pd as u64))) else {
                 continue;
             };
             for &rep in list {
                 self.encoder.encode(db.anchor(AssociationId(rep)), &mut self.rep_code);
-                if pds[rep as usize] as usize == pd && self.rep_code == self.code {
+                keyer.stored_form(&self.rep_code, &mut self.rep_form);
+                if pds[rep as usize] as usize == pd && self.rep_form == self.form {
                     push_with_aliases(&mut self.found, rep, &self.aliases);
                 }
             }

@@ -272,14 +272,19 @@ impl UsearchIndex {
         out
     }
 
+    /// Round the augmented `a` to f16 into `bits` and count its rounding in the tolerance.
+    fn round_and_count(&self, a: &[f32], bits: &mut Vec<i16>) {
+        let (err, norm) = to_f16(a, bits);
+        // Rounded up so that the bound stays a bound after the cast.
+        self.f16_error.offer(next_up(err));
+        self.f16_norm.offer(next_up(norm));
+    }
+
     /// Add the augmented `a` (rounded to f16 first with f16 storage; `bits` is scratch).
     fn add_one(&self, id: u32, a: &[f32], bits: &mut Vec<i16>) {
         let key = u64::from(id);
         let added = if self.params.storage == Storage::F16 {
-            let (err, norm) = to_f16(a, bits);
-            // Rounded up so that the bound stays a bound after the cast.
-            self.f16_error.offer(next_up(err));
-            self.f16_norm.offer(next_up(norm));
+            self.round_and_count(a, bits);
             self.index.add(key, usearch::f16::from_i16s(bits))
         } else {
             self.index.add(key, a)
@@ -389,6 +394,28 @@ impl VectorIndex for UsearchIndex {
 
     fn is_exact(&self) -> bool {
         false
+    }
+
+    /// f16 storage: the augmented vector rounded to f16 (what USearch holds); other storage:
+    /// `v` (i8 quantisation happens inside USearch and is not reproduced here).
+    fn stored_form(&self, v: &[f32], out: &mut Vec<f32>) {
+        out.clear();
+        if self.params.storage != Storage::F16 {
+            out.extend_from_slice(v);
+            return;
+        }
+        self.augment(v, out);
+        for x in out.iter_mut() {
+            *x = f16::from_f32(*x).to_f32();
+        }
+    }
+
+    fn cover(&self, v: &[f32]) {
+        if self.params.storage == Storage::F16 {
+            let mut a = Vec::with_capacity(self.dim + 1);
+            self.augment(v, &mut a);
+            self.round_and_count(&a, &mut Vec::new());
+        }
     }
 
     fn similarity_tolerance(&self) -> f32 {

@@ -267,3 +267,117 @@ fn tier_proofs_hold_whatever_the_index_returns() {
         "tiers remove most fallbacks: {f:?} against {n:?}"
     );
 }
+
+/// A database of `n_cluster` anchors around one centre, each coordinate of the centre's
+/// sensory part moved by up to `spread`, of which every `every`-th is of the action `target`
+/// (the rest of `other`), after 1,000 random ones of either action; one prime drive.
+fn cluster_db(spread: f32, n_cluster: usize, every: usize) -> (xmmm_core::AssociationDb, Vec<f32>, Vec<f32>) {
+    use rand::{Rng, SeedableRng};
+    use xmmm_core::association::{Origin, Snapshot};
+    use xmmm_core::world::MotorAction;
+
+    let (sensory, drives) = (24, 8);
+    let mut db = xmmm_core::AssociationDb::new(sensory, drives, 0.5);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let emotions = vec![0.0; 2 * drives];
+    let centre: Vec<f32> = (0..sensory).map(|_| rng.random::<f32>()).collect();
+    let centre_drives: Vec<f32> = (0..drives).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+    let (target, other) = (MotorAction::LOCOMOTION[0], MotorAction::LOCOMOTION[1]);
+    let mut anchor = Vec::new();
+    let mut add = |db: &mut xmmm_core::AssociationDb, s: &[f32], d: &[f32], action: MotorAction| {
+        db.build_anchor(s, d, &mut anchor);
+        let snap = Snapshot {
+            anchor: &anchor,
+            action,
+            prime_drive: 0,
+            autonomic: 0.0,
+            emotions: &emotions,
+        };
+        db.insert(&snap, 0.5, 0.1, 0, 0, Origin::Experience);
+    };
+    for i in 0..1000 {
+        let s: Vec<f32> = (0..sensory).map(|_| rng.random::<f32>()).collect();
+        let d: Vec<f32> = (0..drives).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+        add(&mut db, &s, &d, if i % 2 == 0 { target } else { other });
+    }
+    for i in 0..n_cluster {
+        let s: Vec<f32> = centre.iter().map(|&x| x + spread * rng.random::<f32>()).collect();
+        add(&mut db, &s, &centre_drives, if i % every == 0 { target } else { other });
+    }
+    (db, centre, centre_drives)
+}
+
+/// The store-or-update match for queries at the centre of `cluster_db`, against the exact scan.
+fn check_cluster_nearest<I: VectorIndex + Send + Sync>(
+    nai: &mut Nai<I>,
+    db: &xmmm_core::AssociationDb,
+    centre: &[f32],
+    centre_drives: &[f32],
+) {
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(db, &decay, 0, 0);
+    for t in 0..8 {
+        let s: Vec<f32> = centre.iter().map(|&x| x + 1e-5 * t as f32).collect();
+        let mut q = Vec::new();
+        db.build_anchor(&s, centre_drives, &mut q);
+        let locomotion = xmmm_core::world::MotorAction::LOCOMOTION;
+        for action in [locomotion[0].index() as u8, locomotion[1].index() as u8] {
+            let want = exact_nearest(&view, &q, 0, action, 0.9);
+            assert!(want.is_some(), "the cluster holds mergeable matches");
+            assert_eq!(
+                nai.nearest(&view, &q, 0, action, 0.9),
+                want,
+                "query {t}, action {action}"
+            );
+        }
+    }
+}
+
+/// Anchors that differ by less than f16 rounding are one point to an f16 index: the NAI keeps
+/// all but one of them out of the graph (aliases, returned with their representative), and
+/// `nearest` still finds the exact match among them. On f32 storage they stay distinct.
+#[test]
+fn anchors_equal_in_f16_are_aliases() {
+    use xmmm_planes::{Storage, UsearchParams};
+    // Centre coordinates are ≥ 0.14 after the anchor's scaling, where the f16 spacing is
+    // ≥ 6·10⁻⁵; moves of up to 10⁻⁷ leave most coordinates' rounding unchanged.
+    let (db, centre, centre_drives) = cluster_db(1e-7, 600, 7);
+    for (storage, aliased) in [(Storage::F16, true), (Storage::F32, false)] {
+        let mut nai = Nai::usearch(NaiConfig {
+            segment_cap: 64,
+            scan_ratio: 0,
+            usearch: UsearchParams {
+                storage,
+                ..UsearchParams::default()
+            },
+            ..NaiConfig::default()
+        });
+        check_cluster_nearest(&mut nai, &db, &centre, &centre_drives);
+        let n = nai.aliased();
+        eprintln!("{storage:?}: {n} aliases, {:?}", nai.stats());
+        // Observed: 255 on f16 (the rest differ in the rounding of a coordinate near a
+        // rounding boundary, or sit in the mutable segment), 0 on f32.
+        if aliased {
+            assert!(n >= 200, "{storage:?}: {n} of 600 near-identical anchors aliased");
+        } else {
+            assert_eq!(n, 0, "{storage:?}: distinct f32 anchors are not aliases");
+        }
+    }
+}
+
+/// Known limitation (spec-notes §27): a cluster of 3,000 anchors that are distinct in f16 but
+/// all within its tolerance of each other. The graph cannot order them (their f16
+/// similarities differ by less than the rounding), a search of 1,024 misses some of them, and
+/// the certificate (the 1,024th similarity plus the tolerance below the best match) holds
+/// for a match that is not the exact one: observed on 1 of 8 queries. Run with `--ignored`.
+#[test]
+#[ignore = "known: the graph's recall fails inside a cluster denser than the f16 tolerance (spec-notes §27)"]
+fn nearest_in_a_cluster_denser_than_the_f16_tolerance() {
+    let (db, centre, centre_drives) = cluster_db(1e-5, 3000, 75);
+    let mut nai = Nai::usearch(NaiConfig {
+        segment_cap: 64,
+        scan_ratio: 0,
+        ..NaiConfig::default()
+    });
+    check_cluster_nearest(&mut nai, &db, &centre, &centre_drives);
+}

@@ -97,3 +97,49 @@ fn reported_similarities_lie_within_the_query_tolerance() {
         }
     }
 }
+
+/// An alias (a vector of the same f16 stored form as a stored one, kept out of the graph by
+/// the NAI) is bounded by the tolerance once [`VectorIndex::cover`]ed: the stored vector's
+/// reported similarity is within `query_tolerance` of the alias's exact inner product. The
+/// stored vector and the query are exact in f16 (nothing to count but the accumulation), so
+/// without `cover` the alias's offset exceeds the tolerance.
+#[test]
+fn a_covered_alias_lies_within_the_query_tolerance() {
+    let d = 64;
+    // 48 coordinates of 0.125 (exact in f16, spacing 2⁻¹³ ≈ 1.2·10⁻⁴ there) and 16 zeros:
+    // |v|² = 3/4, so the augmenting coordinate √(1 − |v|²) = 1/2 is exact too.
+    let stored: Vec<f32> = (0..d).map(|i| if i < 48 { 0.125 } else { 0.0 }).collect();
+    // Moved by ±2.5·10⁻⁵ (under half the spacing) on 32 of them, the norm kept.
+    let alias: Vec<f32> = stored
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| match i {
+            0..16 => x + 2.5e-5,
+            16..32 => x - 2.5e-5,
+            _ => x,
+        })
+        .collect();
+    let mut index = UsearchIndex::new(d, UsearchParams::default()).expect("usearch index");
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    index.stored_form(&stored, &mut a);
+    index.stored_form(&alias, &mut b);
+    assert_eq!(a, b, "one stored form");
+    index.insert(0, &stored);
+    // Unit weight on the 16 raised coordinates: q/|q| = 1/4 there, exact in f16.
+    let q: Vec<f32> = (0..d).map(|i| if i < 16 { 1.0 } else { 0.0 }).collect();
+    let offset = |index: &UsearchIndex| {
+        let (_, reported) = index.search(&q, 1)[0];
+        (
+            (f64::from(reported) - exact(&q, &alias)).abs(),
+            f64::from(index.query_tolerance(&q)),
+        )
+    };
+    let (err, before) = offset(&index);
+    assert!(
+        err > before,
+        "uncovered: the alias is {err:e} off, tolerance {before:e}"
+    );
+    index.cover(&alias);
+    let (err, after) = offset(&index);
+    assert!(err <= after, "covered: the alias is {err:e} off, tolerance {after:e}");
+}
