@@ -136,6 +136,18 @@ impl<I> Default for Layered<I> {
 }
 
 impl<I: VectorIndex> Layered<I> {
+    /// A part of one (empty or not) layer.
+    pub(crate) fn with_layer(index: I) -> Self {
+        Self {
+            layers: vec![std::sync::Arc::new(index)],
+        }
+    }
+
+    /// The top layer, where inserts go (`None` while there is none).
+    pub(crate) fn top(&self) -> Option<&std::sync::Arc<I>> {
+        self.layers.last()
+    }
+
     /// Insert `items` into the top layer, or into a new one made by `make` when the top layer
     /// is shared with a fork (or there is none yet).
     pub fn insert_batch(&mut self, items: &[(u32, &[f32])], make: impl FnOnce() -> I) {

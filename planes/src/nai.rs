@@ -220,9 +220,6 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     /// Scratch: stored forms ([`VectorIndex::stored_form`]) of a code and of a representative's.
     form: Vec<f32>,
     rep_form: Vec<f32>,
-    /// An empty index part, made on first use, that tells codes' stored forms (the identity
-    /// of representatives and aliases) before any part holding them exists.
-    keyer: Option<Arc<I>>,
     found: Vec<(u32, f32)>,
     /// Scratch: the best candidates of the query being answered.
     top: TopK,
@@ -503,7 +500,6 @@ impl<I: VectorIndex> Nai<I> {
             rep_code: Vec::new(),
             form: Vec::new(),
             rep_form: Vec::new(),
-            keyer: None,
             found: Vec::new(),
             top: TopK::default(),
             tier_scratch: TierScratch::default(),
@@ -535,7 +531,6 @@ impl<I: VectorIndex> Nai<I> {
             rep_code: Vec::new(),
             form: Vec::new(),
             rep_form: Vec::new(),
-            keyer: self.keyer.clone(),
             found: Vec::new(),
             top: TopK::default(),
             tier_scratch: TierScratch::default(),
@@ -602,7 +597,6 @@ impl<I: VectorIndex> Nai<I> {
             self.segment = FlatIndex::new(self.encoder.dim(w));
             self.reps.clear();
             self.aliases.clear();
-            self.keyer = None;
         }
         let n = db.len();
         if n == self.indexed {
@@ -656,7 +650,22 @@ impl<I: VectorIndex> Nai<I> {
         let mut fresh: Vec<Vec<(u32, &[f32])>> = Vec::new();
         let mut covered: Vec<(usize, &[f32])> = Vec::new();
         let dim = self.encoder.dim(self.width);
-        let keyer = Arc::clone(self.keyer.get_or_insert_with(|| Arc::new((self.factory)(dim))));
+        if items.is_empty() {
+            return;
+        }
+        // Stored forms are told by an index part (any: one factory makes them all); the first
+        // batch makes the first part, empty, for that.
+        if self.keyer().is_none() {
+            let pd = pds[items[0].0 as usize] as usize;
+            if self.parts.len() <= pd {
+                self.parts.resize_with(pd + 1, || None);
+                self.part_ids.resize_with(pd + 1, Vec::new);
+            }
+            self.parts[pd] = Some(Layered::with_layer((self.factory)(dim)));
+        }
+        // A clone of the part's `Arc`, dropped before the inserts below (a shared top layer
+        // would not take them).
+        let keyer = Arc::clone(self.keyer().expect("a part exists"));
         let (mut rep_code, mut form, mut rep_form) = (Vec::new(), Vec::new(), Vec::new());
         'items: for &(id, code) in items {
             let pd = pds[id as usize];
@@ -682,6 +691,7 @@ impl<I: VectorIndex> Nai<I> {
             self.parts.resize_with(fresh.len(), || None);
             self.part_ids.resize_with(fresh.len(), Vec::new);
         }
+        drop(keyer);
         for (pd, batch) in fresh.iter().enumerate() {
             if batch.is_empty() {
                 continue;
@@ -751,14 +761,15 @@ impl<I: VectorIndex> Nai<I> {
         // an entry point in an orthogonal cluster can miss it while the certificate passes
         // (observed in the corridor world of `tests/agreement.rs`).
         let before = self.found.len();
-        if let Some(keyer) = &self.keyer {
+        let keyer = self.parts.iter().flatten().find_map(Layered::top);
+        if let Some(keyer) = keyer {
             keyer.stored_form(&self.code, &mut self.form);
         }
         for (pd, part) in self.parts.iter().enumerate() {
             if part.is_none() || prime.is_some_and(|p| p as usize != pd) {
                 continue;
             }
-            let (Some(keyer), Some(list)) = (&self.keyer, self.reps.get(&(code_hash(&self.form) ^ pd as u64))) else {
+            let (Some(keyer), Some(list)) = (keyer, self.reps.get(&(code_hash(&self.form) ^ pd as u64))) else {
                 continue;
             };
             for &rep in list {
@@ -774,6 +785,11 @@ impl<I: VectorIndex> Nai<I> {
             f.1 = dot(anchor, db.anchor(AssociationId(f.0)));
         }
         Found { unseen, exact, largest }
+    }
+
+    /// An index part's top layer, to tell stored forms with (`None` before the first part).
+    fn keyer(&self) -> Option<&Arc<I>> {
+        self.parts.iter().flatten().find_map(Layered::top)
     }
 
     fn first_fetch(&self, k: usize) -> usize {
