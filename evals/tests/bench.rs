@@ -243,6 +243,7 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     let lcfg = LoopConfig {
         sizes: vec![1_000],
         cycles: 30,
+        check_nearest: true,
         ..LoopConfig::default()
     };
     let rows = run_loop(&lcfg, &rec, &model, &mut |_| {}).expect("loop");
@@ -265,7 +266,18 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
         rows[1..].iter().all(|r| (0.0..=1.0).contains(&r.threading_share)),
         "{rows:?}"
     );
-    assert!(loop_markdown(&rows, rec.seconds_per_cycle).contains("| 1000 | hybrid |"));
+    // Every hybrid lookup was checked against the exact scan; at 10³ the NAI's parts are small
+    // enough to scan, so each answer is the exact one.
+    assert_eq!(rows[0].nearest_checked, [0, 0]);
+    for r in &rows[1..] {
+        let [checked, same] = r.nearest_checked;
+        assert!(checked > 0 && same == checked, "{r:?}");
+    }
+    let md = loop_markdown(&rows, rec.seconds_per_cycle);
+    assert!(
+        md.contains("| 1000 | hybrid |") && md.contains("lookups checked"),
+        "{md}"
+    );
     // `--hybrids` names what it refuses.
     let parse = xmmm_evals::bench::cli::parse_hybrids;
     assert_eq!(parse(" smatch-index ,nga").unwrap().len(), 2);

@@ -97,6 +97,11 @@ pub struct LoopArgs {
     /// `--connectivity 8`, docs/benchmarks.md).
     #[arg(long, default_value = "f16")]
     pub nai_storage: String,
+    /// Check every store-or-update lookup of the hybrids' NAI against the exact scan and
+    /// report how many agreed (the scan runs inside the timed cycle: the timings of such a
+    /// run are not the agent's).
+    #[arg(long)]
+    pub check_nearest: bool,
     /// Shared settings.
     #[command(flatten)]
     pub common: Common,
@@ -592,6 +597,7 @@ pub fn bench_loop(a: LoopArgs) -> Result<(), EvalError> {
             ..HnswParams::default()
         },
         nai_storage: parse_storage(&a.nai_storage)?,
+        check_nearest: a.check_nearest,
         seed: a.common.seed,
     };
     let (rec, model) = record(&a.common)?;
@@ -695,6 +701,23 @@ pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
             r.nearest_per_cycle[1],
             r.nearest_per_cycle[2]
         );
+    }
+    let checked: Vec<&LoopRow> = rows.iter().filter(|r| r.nearest_checked[0] > 0).collect();
+    if !checked.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nThe NAI's store-or-update answers checked against the exact scan (`--check-nearest`; the scan ran inside the timed cycles, so this run's timings are not the agent's).\n\n| \\|A\\| | agent | lookups checked | the same association |\n|---|---|---|---|"
+        );
+        for r in checked {
+            let [n, same] = r.nearest_checked;
+            let _ = writeln!(
+                s,
+                "| {} | {} | {n} | {same} ({:.4}) |",
+                r.size,
+                r.agent,
+                same as f64 / n as f64
+            );
+        }
     }
     s
 }

@@ -10,12 +10,14 @@
 //! S4 planes (NAI + NGA + NTA) and the same with the S-match index for gut feel.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use serde::Serialize;
 use xmmm_core::agent::CycleRecord;
+use xmmm_core::association::AssociationId;
 use xmmm_core::motion::ActionSource;
-use xmmm_core::seams::GutFeel;
+use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, exact_nearest};
 use xmmm_core::world::NoTutor;
 use xmmm_core::{Agent, Planes};
 use xmmm_planes::nai::NaiCounters;
@@ -49,6 +51,10 @@ pub struct LoopConfig {
     pub nai_storage: Storage,
     /// The hybrids to run, by their gut feel.
     pub hybrids: Vec<HybridGut>,
+    /// Check every store-or-update lookup of the hybrids' NAI against the exact scan
+    /// ([`LoopRow::nearest_checked`]); the scan is then inside the timed learning stage, so
+    /// the timings of a checked run are not the agent's.
+    pub check_nearest: bool,
     /// Seed.
     pub seed: u64,
 }
@@ -61,6 +67,7 @@ impl Default for LoopConfig {
             hnsw: HnswParams::default(),
             nai_storage: Storage::F16,
             hybrids: vec![HybridGut::Nga, HybridGut::SMatchIndex],
+            check_nearest: false,
             seed: 1,
         }
     }
@@ -103,6 +110,9 @@ pub struct LoopRow {
     /// The NAI's store-or-update lookups per cycle (warm-up included; serial: zeros):
     /// `nearest` calls, their index searches, and the calls answered by the exact scan.
     pub nearest_per_cycle: [f64; 3],
+    /// With [`LoopConfig::check_nearest`]: the NAI's `nearest` answers checked against the
+    /// exact scan, and how many were the same association (zeros otherwise).
+    pub nearest_checked: [u64; 2],
     /// Every timed cycle (for `loop-cycles.csv`; not in the row's JSON or CSV).
     #[serde(skip)]
     pub cycles: Vec<CycleTime>,
@@ -137,6 +147,67 @@ pub struct PlaneCounters {
     pub nai: Arc<NaiCounters>,
     /// The NTA's.
     pub nta: Arc<NtaCounters>,
+    /// The store-or-update checks, when the retrieval plane is wrapped in a [`CheckedNearest`]
+    /// (zeros otherwise).
+    pub nearest_check: Arc<NearestCheck>,
+}
+
+/// How many store-or-update answers a [`CheckedNearest`] compared, and how many were equal.
+#[derive(Debug, Default)]
+pub struct NearestCheck {
+    calls: AtomicU64,
+    equal: AtomicU64,
+}
+
+impl NearestCheck {
+    /// `[compared, equal]`.
+    pub fn get(&self) -> [u64; 2] {
+        [self.calls.load(Ordering::Relaxed), self.equal.load(Ordering::Relaxed)]
+    }
+}
+
+/// A retrieval plane whose every `nearest` answer is compared with [`exact_nearest`] (and
+/// returned as the plane gave it, so the agent runs as it would unchecked).
+pub struct CheckedNearest {
+    inner: Box<dyn CandidateRetrieval + Send>,
+    check: Arc<NearestCheck>,
+}
+
+impl CheckedNearest {
+    /// Check `inner`'s lookups, counting in `check`.
+    pub fn new(inner: Box<dyn CandidateRetrieval + Send>, check: Arc<NearestCheck>) -> Self {
+        Self { inner, check }
+    }
+}
+
+impl CandidateRetrieval for CheckedNearest {
+    fn candidates(
+        &mut self,
+        view: &AssociationView<'_>,
+        query: &ContextQuery<'_>,
+        out: &mut Vec<AssociationId>,
+    ) -> Recall {
+        self.inner.candidates(view, query, out)
+    }
+
+    fn nearest(
+        &mut self,
+        view: &AssociationView<'_>,
+        anchor: &[f32],
+        prime_drive: u8,
+        action: u8,
+        min_similarity: f32,
+    ) -> Option<AssociationId> {
+        let got = self.inner.nearest(view, anchor, prime_drive, action, min_similarity);
+        let want = exact_nearest(view, anchor, prime_drive, action, min_similarity);
+        self.check.calls.fetch_add(1, Ordering::Relaxed);
+        self.check.equal.fetch_add(u64::from(got == want), Ordering::Relaxed);
+        got
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
 }
 
 /// A hybrid agent's gut feel.
@@ -209,6 +280,7 @@ pub fn hybrid_planes(
     let counters = PlaneCounters {
         nai: nai.stats_handle(),
         nta: nta.stats_handle(),
+        nearest_check: Arc::default(),
     };
     let (gut_feel, name): (Box<dyn GutFeel + Send>, _) = match gut {
         HybridGut::Nga => (Box::new(Nga::new(NgaConfig::default())), "nga"),
@@ -341,6 +413,7 @@ fn row(
             let n = c.nai.get();
             [n.nearest_queries, n.nearest_searches, n.nearest_fallbacks].map(|v| v as f64 / cycles)
         }),
+        nearest_checked: planes_seen.map_or([0, 0], |c| c.nearest_check.get()),
     }
 }
 
@@ -370,7 +443,13 @@ pub fn run_loop(
             let r0 = rss_bytes();
             let last = i + 1 == cfg.hybrids.len();
             let mut hybrid = rec.agent_with(take(last).expect("held until the last agent"), cfg.seed)?;
-            let (planes, names, counters) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
+            let (mut planes, names, counters) = hybrid_planes(cfg.hnsw, cfg.nai_storage, n + cfg.cycles + 16, gut);
+            if cfg.check_nearest {
+                let check = Arc::clone(&counters.nearest_check);
+                planes.retrieval = planes
+                    .retrieval
+                    .map(|p| Box::new(CheckedNearest::new(p, check)) as Box<dyn CandidateRetrieval + Send>);
+            }
             hybrid.set_planes(planes);
             let h = drive(&mut hybrid, &rec.percepts, cfg.cycles)?;
             let rh = rss_bytes().saturating_sub(r0) as f64;
