@@ -369,7 +369,8 @@ fn anchors_equal_in_f16_are_aliases() {
 /// all within its tolerance of each other. The graph cannot order them (their f16
 /// similarities differ by less than the rounding), a search of 1,024 misses some of them, and
 /// the certificate (the 1,024th similarity plus the tolerance below the best match) holds
-/// for a match that is not the exact one: observed on 1 of 8 queries. Run with `--ignored`.
+/// for a match that is not the exact one (observed: the fourth of the 16 lookups). Run with
+/// `--ignored`.
 #[test]
 #[ignore = "known: the graph's recall fails inside a cluster denser than the f16 tolerance (spec-notes §27)"]
 fn nearest_in_a_cluster_denser_than_the_f16_tolerance() {
