@@ -13,7 +13,7 @@
 //! shares the cycle's sensory inner products between gut feel and contextual retrieval so the
 //! baseline is as fast as an exact scan can be.
 
-use crate::association::{AssociationDb, AssociationId, DecayTable, dot, dot_each};
+use crate::association::{AssociationDb, AssociationId, DecayTable, WriteCursor, dot, dot_each};
 use std::collections::BinaryHeap;
 
 /// A read-only view of the Association Database at the current cycle.
@@ -195,32 +195,77 @@ pub fn exact_nearest(
 
 /// The serial reference for every seam: exact linear scans.
 ///
-/// Within one cycle, [`GutFeel::gut_feel`] computes every association's sensory inner
-/// product once (summing the gut feel block by block as it goes); [`CandidateRetrieval::candidates`]
-/// and `nearest` reuse them when their query's sensory part is the same, and read the drive
-/// part only of the associations that pass the cheap filters (prime drive, IF floor, action,
-/// a score bound), from per-prime-drive contiguous copies. At |𝒜| = 10⁵ in `xmmm run`'s
-/// scenario this made the cycle 2.3× faster than scattered reads of the anchor rows
-/// (`examples/scaling.rs`: 824 → 1,863 cycles/s, same session); the pass over the sensory
-/// columns is what remains (≈ 280 µs there).
+/// The scanner keeps a copy of the database laid out for its scans: one [`Partition`] per
+/// prime drive, holding its rows in id order column by column (sensory and drive parts) with
+/// their IF now. Within one cycle, [`GutFeel::gut_feel`] computes every association's
+/// sensory inner product once, partition by partition (testing the S-match cut as each block
+/// is finished); [`CandidateRetrieval::candidates`] and `nearest` reuse them when their
+/// query's sensory part is the same, and read a row's drive part only where the cheap
+/// filters (IF floor, a score bound) let it through. Every read of a partition is a stream.
+/// At |𝒜| = 10⁵ in `xmmm run`'s scenario (`examples/scaling.rs`) the pass over the sensory
+/// columns is most of what remains (docs/benchmarks.md, "Serial scaling").
 #[derive(Debug, Default, Clone)]
 pub struct SerialScan {
     sensory_query: Vec<f32>,
     /// The query's non-zero sensory channels (index, value), scratch of `fill`.
     active: Vec<(usize, f32)>,
-    sensory_dots: Vec<f32>,
-    /// A column-major copy of the anchors' sensory part (scratch, rebuilt from the database
-    /// as it grows; anchors never change once stored). One query against many rows is then a
-    /// sequence of vectorised axpy passes over the columns of the query's non-zero channels.
-    columns: Vec<Vec<f32>>,
-    /// Ids of the associations stored under each prime drive (scratch, like `columns`).
-    by_prime: Vec<Vec<u32>>,
-    /// (len, period) the cache was computed for.
+    /// The rows of each prime drive (a copy, extended as the database grows: anchors never
+    /// change once stored, and IF changes are read from the database's write log).
+    parts: Vec<Partition>,
+    /// How many rows of the database `parts` holds.
+    synced: usize,
+    /// What the partitions' IF are for: (decay period, β, where the write log stood).
+    impact_for: Option<(u32, u32, WriteCursor)>,
+    /// (len, period) the sensory products were computed for.
     cached_for: Option<(usize, u32)>,
-    /// The drive part of the anchors of each `by_prime` list, contiguous and in the list's
-    /// order (scratch, like `columns`).
-    drive_rows: Vec<Vec<f32>>,
+    /// Gut-feel matches: one bit per id, and (IF, IF²·AS) per id where the bit is set
+    /// (scratch).
+    match_bits: Vec<u64>,
+    match_terms: Vec<(f32, f32)>,
+    /// One block's scores and drive-part products, scratch of `candidates`.
+    scores: Vec<f32>,
+    drive_dots: Vec<f32>,
     top: TopK,
+}
+
+/// The rows stored under one prime drive, in id order.
+#[derive(Debug, Default, Clone)]
+struct Partition {
+    ids: Vec<u32>,
+    /// The sensory part, one column per channel.
+    sensory: Vec<Vec<f32>>,
+    /// The drive part, one column per drive.
+    drives: Vec<Vec<f32>>,
+    /// IF now (S0 Eq. 15), as [`AssociationView::impact`] gives it.
+    impact: Vec<f32>,
+    /// This cycle's sensory products with the query.
+    dots: Vec<f32>,
+}
+
+impl Partition {
+    /// The drive part of row `m` against `q`, summed channel by channel: for fewer than 16
+    /// drives these are the operations of [`dot`] (its lanes hold one product each, and
+    /// the zeros it adds change no sum), so the value is `dot`'s.
+    #[inline]
+    fn drive_dot(&self, q: &[f32], m: usize) -> f32 {
+        let mut s = 0.0f32;
+        for (col, &x) in self.drives.iter().zip(q) {
+            s += x * col[m];
+        }
+        s
+    }
+
+    /// [`Self::drive_dot`] of rows `range` into `out`, one column at a time (the same
+    /// operations in the same order for each row, so the same values).
+    fn drive_dots(&self, q: &[f32], range: std::ops::Range<usize>, out: &mut Vec<f32>) {
+        out.clear();
+        out.resize(range.len(), 0.0);
+        for (col, &x) in self.drives.iter().zip(q) {
+            for (s, &c) in out.iter_mut().zip(&col[range.clone()]) {
+                *s += x * c;
+            }
+        }
+    }
 }
 
 /// A candidate kept by the top-k scan. The order puts the *worst* first (lowest score, then
@@ -332,48 +377,91 @@ impl SerialScan {
         self.cached_for == Some((view.len(), view.period())) && self.sensory_query[..] == anchor[..ws]
     }
 
-    /// Bring the column copy up to date with the database.
-    fn sync_columns(&mut self, db: &AssociationDb) {
+    /// Where row `j` of the copy lies: (partition, position).
+    fn locate(&self, db: &AssociationDb, j: u32) -> Option<(usize, usize)> {
+        let p = *db.prime_drives_raw().get(j as usize)? as usize;
+        let m = self.parts.get(p)?.ids.binary_search(&j).ok()?;
+        Some((p, m))
+    }
+
+    /// Bring the copy up to date with the database: new rows, then IF now.
+    fn sync(&mut self, view: &AssociationView<'_>) {
+        let db = view.db();
         let (w, ws) = (db.width(), db.sensory_width());
-        let synced: usize = self.by_prime.iter().map(Vec::len).sum();
         // The copy must be of this database: same width, not longer, and the same first and
         // last synced rows (anchors never change once stored, so this detects a swap).
         let same_row = |j: usize| {
-            self.columns
-                .iter()
-                .zip(&db.anchors()[j * w..j * w + ws])
-                .all(|(c, &x)| c[j] == x)
+            self.locate(db, j as u32).is_some_and(|(p, m)| {
+                let part = &self.parts[p];
+                let anchor = &db.anchors()[j * w..(j + 1) * w];
+                part.sensory.iter().zip(&anchor[..ws]).all(|(c, &x)| c[m] == x)
+                    && part.drives.iter().zip(&anchor[ws..]).all(|(c, &x)| c[m] == x)
+            })
         };
-        let stale = self.columns.len() != ws
-            || synced > db.len()
-            || self.columns.first().is_some_and(|c| c.len() != synced)
-            || (synced > 0 && !(same_row(0) && same_row(synced - 1)));
+        let shape_ok = self
+            .parts
+            .iter()
+            .all(|p| p.sensory.len() == ws && p.drives.len() == w - ws);
+        let stale =
+            !shape_ok || self.synced > db.len() || (self.synced > 0 && !(same_row(0) && same_row(self.synced - 1)));
         if stale {
-            self.columns = vec![Vec::new(); ws];
-            self.by_prime.clear();
-            self.drive_rows.clear();
+            self.parts.clear();
+            self.synced = 0;
+            self.impact_for = None;
+            self.cached_for = None;
         }
-        let have = self.columns.first().map_or(0, Vec::len);
-        for row in db.anchors()[have * w..].chunks_exact(w) {
-            for (col, &x) in self.columns.iter_mut().zip(&row[..ws]) {
+        let pds = db.prime_drives_raw();
+        for (j, &p) in pds.iter().enumerate().skip(self.synced) {
+            let p = p as usize;
+            if self.parts.len() <= p {
+                self.parts.resize_with(p + 1, || Partition {
+                    sensory: vec![Vec::new(); ws],
+                    drives: vec![Vec::new(); w - ws],
+                    ..Partition::default()
+                });
+            }
+            let part = &mut self.parts[p];
+            let anchor = &db.anchors()[j * w..(j + 1) * w];
+            part.ids.push(j as u32);
+            for (col, &x) in part.sensory.iter_mut().zip(&anchor[..ws]) {
                 col.push(x);
             }
-        }
-        for (j, &pd) in db.prime_drives_raw().iter().enumerate().skip(have) {
-            let pd = pd as usize;
-            if self.by_prime.len() <= pd {
-                self.by_prime.resize(pd + 1, Vec::new());
-                self.drive_rows.resize(pd + 1, Vec::new());
+            for (col, &x) in part.drives.iter_mut().zip(&anchor[ws..]) {
+                col.push(x);
             }
-            self.by_prime[pd].push(j as u32);
-            if w > ws {
-                self.drive_rows[pd].extend_from_slice(&db.anchors()[j * w + ws..(j + 1) * w]);
-            } else {
-                // No drive part: one placeholder per row keeps the rows aligned with the ids
-                // (the scans read rows of max(1, width) and the empty query part ignores it).
-                self.drive_rows[pd].push(0.0);
+            part.impact.push(view.impact(AssociationId(j as u32)));
+        }
+        self.synced = db.len();
+        self.sync_impact(view);
+    }
+
+    /// Make the partitions' IF those of `view`: all of them again when the decay period (or
+    /// the decay table) changed or the write log cannot say what was written, otherwise only
+    /// the rows written since.
+    fn sync_impact(&mut self, view: &AssociationView<'_>) {
+        let db = view.db();
+        let now = (view.period(), view.decay().factor(1).to_bits(), db.write_cursor());
+        let written = match self.impact_for {
+            Some((period, beta, cursor)) if (period, beta) == (now.0, now.1) => db.writes_since(cursor),
+            _ => None,
+        };
+        match written {
+            Some(ids) => {
+                for &j in ids {
+                    if let Some((p, m)) = self.locate(db, j) {
+                        self.parts[p].impact[m] = view.impact(AssociationId(j));
+                    }
+                }
+            }
+            None => {
+                for part in &mut self.parts {
+                    for (f, &j) in part.impact.iter_mut().zip(&part.ids) {
+                        *f = view.impact(AssociationId(j));
+                    }
+                }
             }
         }
+        self.impact_for = Some(now);
     }
 
     /// Fill the cache: the sensory product of every association.
@@ -384,45 +472,56 @@ impl SerialScan {
     /// against 1,923 cycles/s at |𝒜| = 10⁵), so the per-cycle pass stays on one thread; the
     /// benchmark's all-cores figures run queries in parallel instead.
     fn fill(&mut self, view: &AssociationView<'_>, sensory_query: &[f32]) {
-        self.fill_then(view, sensory_query, |_, _| {});
+        self.fill_then(view, sensory_query, |_, _, _| {});
     }
 
-    /// [`Self::fill`], handing each finished block (its first row, its products) to `then`
-    /// while the block is still in L1.
-    fn fill_then(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], mut then: impl FnMut(usize, &[f32])) {
+    /// [`Self::fill`], handing each finished block (its partition, first position, products)
+    /// to `then` while the block is still in L1.
+    fn fill_then(
+        &mut self,
+        view: &AssociationView<'_>,
+        sensory_query: &[f32],
+        mut then: impl FnMut(&Partition, usize, &[f32]),
+    ) {
         const BLOCK: usize = 1024;
-        let db = view.db();
-        self.sync_columns(db);
+        self.sync(view);
         self.sensory_query.clear();
         self.sensory_query.extend_from_slice(sensory_query);
         self.active.clear();
         self.active
             .extend(sensory_query.iter().copied().enumerate().filter(|&(_, q)| q != 0.0));
-        // Every element is written below, so stale values are never read.
-        self.sensory_dots.resize(db.len(), 0.0);
-        let (active, columns) = (&self.active, &self.columns);
-        for (b, dots) in self.sensory_dots.chunks_mut(BLOCK).enumerate() {
-            let start = b * BLOCK;
-            if let Some((&(k0, q0), rest)) = active.split_first() {
-                for (s, &x) in dots.iter_mut().zip(&columns[k0][start..]) {
-                    *s = q0 * x;
-                }
-                for &(k, q) in rest {
-                    for (s, &x) in dots.iter_mut().zip(&columns[k][start..]) {
-                        *s += q * x;
+        let active = &self.active;
+        for part in &mut self.parts {
+            // Every element is written below, so stale values are never read.
+            let mut dots = std::mem::take(&mut part.dots);
+            dots.resize(part.ids.len(), 0.0);
+            for (b, block) in dots.chunks_mut(BLOCK).enumerate() {
+                let start = b * BLOCK;
+                if let Some((&(k0, q0), rest)) = active.split_first() {
+                    for (s, &x) in block.iter_mut().zip(&part.sensory[k0][start..]) {
+                        *s = q0 * x;
                     }
+                    for &(k, q) in rest {
+                        for (s, &x) in block.iter_mut().zip(&part.sensory[k][start..]) {
+                            *s += q * x;
+                        }
+                    }
+                } else {
+                    block.fill(0.0);
                 }
-            } else {
-                dots.fill(0.0);
+                then(part, start, block);
             }
-            then(start, dots);
+            part.dots = dots;
         }
-        self.cached_for = Some((db.len(), view.period()));
+        self.cached_for = Some((view.len(), view.period()));
     }
 
-    /// Make sure the cache serves `anchor`, computing it if not.
+    /// Make sure the cache serves `anchor`, computing it if not; the IF are brought up to date
+    /// either way.
     fn ensure(&mut self, view: &AssociationView<'_>, anchor: &[f32]) {
-        if !self.cache_serves(view, anchor) {
+        if self.cache_serves(view, anchor) {
+            self.sync_impact(view);
+        } else {
             let ws = view.db().sensory_width();
             self.fill(view, &anchor[..ws]);
         }
@@ -434,19 +533,47 @@ impl GutFeel for SerialScan {
         let db = view.db();
         let cut = threshold * db.sensory_weight().max(1e-12);
         let autonomic = db.autonomic_raw();
-        // Summed in id order block by block as the cache is filled, in f64: an f32 running sum
-        // over 10⁷ matches drifts by ~10⁻² (measured against two f64 planes, spec-notes §29).
-        let (mut acc, mut weight) = (0.0f64, 0.0f64);
-        self.fill_then(view, sensory_query, |start, dots| {
-            for (j, &s) in (start..).zip(dots) {
-                // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
-                if s >= cut {
-                    let f = view.impact(AssociationId(j as u32));
-                    acc += f64::from(f * f * autonomic[j]);
-                    weight += f64::from(f);
+        // Where few rows match (0.6 % in `examples/scaling.rs` at 10⁵), each chunk of 16 is
+        // first tested at once (a vectorised comparison) and only a chunk holding a match is
+        // walked. The matches are summed in id order, in f64 (an f32 running sum over 10⁷
+        // matches drifts by ~10⁻², measured against two f64 planes, spec-notes §29); the
+        // partitions interleave in id order, so each match is marked in a bitmap over the
+        // ids with its terms beside it, and the set bits are then read in order.
+        const CHUNK: usize = 16;
+        let (mut bits, mut terms) = (
+            std::mem::take(&mut self.match_bits),
+            std::mem::take(&mut self.match_terms),
+        );
+        bits.clear();
+        bits.resize(db.len().div_ceil(64), 0);
+        terms.resize(db.len(), (0.0, 0.0));
+        self.fill_then(view, sensory_query, |part, start, dots| {
+            for (c, chunk) in dots.chunks(CHUNK).enumerate() {
+                if !chunk.iter().fold(false, |any, &s| any | (s >= cut)) {
+                    continue;
+                }
+                let at = start + c * CHUNK;
+                for (m, &s) in (at..).zip(chunk) {
+                    // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
+                    if s >= cut {
+                        let (j, f) = (part.ids[m] as usize, part.impact[m]);
+                        bits[j / 64] |= 1 << (j % 64);
+                        terms[j] = (f, f * f * autonomic[j]);
+                    }
                 }
             }
         });
+        let (mut acc, mut weight) = (0.0f64, 0.0f64);
+        for (w, &word) in bits.iter().enumerate() {
+            let mut rest = word;
+            while rest != 0 {
+                let (f, term) = terms[w * 64 + rest.trailing_zeros() as usize];
+                acc += f64::from(term);
+                weight += f64::from(f);
+                rest &= rest - 1;
+            }
+        }
+        (self.match_bits, self.match_terms) = (bits, terms);
         gut_feel_from_sums(acc as f32, weight as f32)
     }
 
@@ -469,46 +596,68 @@ pub fn gut_feel_from_sums(weighted_sum: f32, impact_sum: f32) -> f32 {
 impl CandidateRetrieval for SerialScan {
     /// The exact top `k` by IF · sim under the query's filters, ties going to the lower id.
     ///
-    /// Rows are visited partition by partition (one prime drive at a time), reading each row's
-    /// drive part from the partition's contiguous copy rather than from the scattered anchor
-    /// rows. The kept set does not depend on the visiting order (see [`TopK`]), so this is the
-    /// same answer as a scan in id order. Once `k` are kept, a row whose bound
-    /// IF · min(1, sensory + 1 − λ_S) cannot beat the worst kept score skips its drive part
-    /// (both anchor parts are weighted unit vectors; the slack covers rounding).
+    /// Rows are visited partition by partition (one prime drive at a time), in blocks. The
+    /// kept set does not depend on the visiting order (see [`TopK`]), so this is the same
+    /// answer as a scan in id order. A block's drive parts are summed column by column and
+    /// its scores IF · sim computed together (vectorised streams); each chunk of 16 is then
+    /// tested at once against the worst kept score as it stood at the block's start (it only
+    /// rises, so a row below it is never kept), and only a chunk with a row through is
+    /// walked, reading CS and offering rows one by one against the current floor.
     fn candidates(
         &mut self,
         view: &AssociationView<'_>,
         query: &ContextQuery<'_>,
         out: &mut Vec<AssociationId>,
     ) -> Recall {
+        const BLOCK: usize = 256;
+        const CHUNK: usize = 16;
         self.ensure(view, query.anchor);
         let db = view.db();
         let ws = db.sensory_width();
-        let wd = db.width() - ws;
         let cs = db.cs_raw();
         let k = query.k.max(1);
-        let reach = 1.0 - db.sensory_weight() + 1e-5;
         let q = &query.anchor[ws..];
-        let dots = &self.sensory_dots;
-        let top = &mut self.top;
+        let (top, scores, drive_dots) = (&mut self.top, &mut self.scores, &mut self.drive_dots);
         top.reset(k);
+        let n = self.parts.len();
         let partitions = match query.prime_drive {
-            Some(pd) => pd as usize..(pd as usize + 1).min(self.by_prime.len()),
-            None => 0..self.by_prime.len(),
+            Some(pd) => (pd as usize).min(n)..(pd as usize + 1).min(n),
+            None => 0..n,
         };
-        for p in partitions {
-            let rows = self.drive_rows[p].chunks_exact(wd.max(1));
-            for (&j, row) in self.by_prime[p].iter().zip(rows) {
-                let f = view.impact(AssociationId(j));
-                let sd = dots[j as usize];
-                if f < query.min_impact || f * (sd + reach).min(1.0) < top.floor() {
-                    continue;
+        let min_impact = query.min_impact;
+        for part in &self.parts[partitions] {
+            for start in (0..part.ids.len()).step_by(BLOCK) {
+                let range = start..(start + BLOCK).min(part.ids.len());
+                let (impact, dots) = (&part.impact[range.clone()], &part.dots[range.clone()]);
+                part.drive_dots(q, range.clone(), drive_dots);
+                scores.clear();
+                scores.extend(
+                    impact
+                        .iter()
+                        .zip(dots.iter().zip(drive_dots.iter()))
+                        .map(|(&f, (&sd, &dd))| f * (sd + dd).clamp(0.0, 1.0)),
+                );
+                let floor = top.floor();
+                for (c, chunk) in scores.chunks(CHUNK).enumerate() {
+                    let at = c * CHUNK;
+                    let through = impact[at..]
+                        .iter()
+                        .zip(chunk)
+                        .fold(false, |any, (&f, &v)| any | !(f < min_impact || v < floor));
+                    if !through {
+                        continue;
+                    }
+                    for (i, &v) in (at..).zip(chunk) {
+                        if impact[i] < min_impact || v < top.floor() {
+                            continue;
+                        }
+                        let j = part.ids[start + i];
+                        let s = (dots[i] + drive_dots[i]).clamp(0.0, 1.0);
+                        if s >= cs[j as usize] * query.cs_scale {
+                            top.offer(j, v);
+                        }
+                    }
                 }
-                let s = (sd + dot(q, row)).clamp(0.0, 1.0);
-                if s < cs[j as usize] * query.cs_scale {
-                    continue;
-                }
-                top.offer(j, f * s);
             }
         }
         top.drain_into(out);
@@ -527,28 +676,20 @@ impl CandidateRetrieval for SerialScan {
             return exact_nearest(view, anchor, prime_drive, action, min_similarity);
         }
         let db = view.db();
-        let (w, ws) = (db.width(), db.sensory_width());
-        let (pds, acts) = (db.prime_drives_raw(), db.actions_raw());
+        let ws = db.sensory_width();
+        let acts = db.actions_raw();
         let (_, _, modifiable) = db.impact_raw();
         // The drive part contributes at most 1 − λ_S: skip rows that cannot reach the bar.
         let reach = 1.0 - db.sensory_weight();
         let mut best: Option<(f32, u32)> = None;
-        let p = prime_drive as usize;
-        let subset = self.by_prime.get(p).map_or(&[][..], Vec::as_slice);
-        let rows = self
-            .drive_rows
-            .get(p)
-            .map_or(&[][..], Vec::as_slice)
-            .chunks_exact((w - ws).max(1));
-        for (&j, row) in subset.iter().zip(rows) {
-            let j = j as usize;
-            let sd = self.sensory_dots[j];
-            if sd + reach < min_similarity || pds[j] != prime_drive || acts[j] != action || !modifiable[j] {
+        let part = self.parts.get(prime_drive as usize)?;
+        for (m, (&j, &sd)) in part.ids.iter().zip(&part.dots).enumerate() {
+            if sd + reach < min_similarity || acts[j as usize] != action || !modifiable[j as usize] {
                 continue;
             }
-            let s = sd + dot(&anchor[ws..], row);
+            let s = sd + part.drive_dot(&anchor[ws..], m);
             if s >= min_similarity && best.is_none_or(|(b, _)| s > b) {
-                best = Some((s, j as u32));
+                best = Some((s, j));
             }
         }
         best.map(|(_, j)| AssociationId(j))
@@ -713,6 +854,93 @@ mod tests {
                     exact_nearest(&view, &q, pd, act, 0.5),
                     "round {round}: nearest"
                 );
+            }
+        }
+    }
+
+    /// One scanner over one database that grows, has IF written and decays between queries
+    /// (its copy follows by appending rows, reading the write log and recomputing IF when the
+    /// period turns), and is queried twice within a cycle after IF writes: every answer is
+    /// the brute-force one, and the gut feel is bit-identical to a row-by-row sum in id order.
+    #[test]
+    fn serial_scan_follows_a_growing_database() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let decay = DecayTable::new(&Params::default());
+        let mut scan = SerialScan::new();
+        let mut db = AssociationDb::new(12, 4, 0.7);
+        let (mut a, emotions) = (Vec::new(), [0.0; 8]);
+        for round in 0..24u32 {
+            let period = round / 3;
+            for _ in 0..60 {
+                let (s, d) = random_parts(&mut rng, 0.4);
+                db.build_anchor(&s, &d, &mut a);
+                let snap = Snapshot {
+                    anchor: &a,
+                    action: MotorAction::ALL[rng.random_range(0..4)],
+                    prime_drive: rng.random_range(0..3),
+                    autonomic: rng.random::<f32>() * 2.0 - 1.0,
+                    emotions: &emotions,
+                };
+                let impact = rng.random::<f32>() * 0.2;
+                db.insert(&snap, impact, rng.random::<f32>() * 0.3, 0, period, Origin::Experience);
+            }
+            let (s, d) = random_parts(&mut rng, 0.5);
+            let mut q = Vec::new();
+            db.build_anchor(&s, &d, &mut q);
+            for pass in 0..2 {
+                if pass == 1 {
+                    for _ in 0..25 {
+                        let id = AssociationId(rng.random_range(0..db.len() as u32));
+                        db.reinforce(id, rng.random(), 0.5, &decay, period);
+                    }
+                }
+                let view = AssociationView::new(&db, &decay, period, u64::from(round));
+                let got = scan.gut_feel(&view, &q[..12], 0.6);
+                let cut = 0.6 * db.sensory_weight();
+                let (mut acc, mut weight) = (0.0f64, 0.0f64);
+                for j in 0..db.len() {
+                    let id = AssociationId(j as u32);
+                    if dot(&q[..12], &db.anchor(id)[..12]) >= cut {
+                        let f = view.impact(id);
+                        acc += f64::from(f * f * db.autonomic(id));
+                        weight += f64::from(f);
+                    }
+                }
+                let want = gut_feel_from_sums(acc as f32, weight as f32);
+                assert_eq!(got.to_bits(), want.to_bits(), "round {round}, pass {pass}: GF");
+                for pd in [None, Some(1u8), Some(7)] {
+                    let query = ContextQuery {
+                        anchor: &q,
+                        prime_drive: pd,
+                        cs_scale: 0.5,
+                        min_impact: 0.05,
+                        k: 10,
+                    };
+                    let mut out = Vec::new();
+                    scan.candidates(&view, &query, &mut out);
+                    let mut exact: Vec<(f32, u32)> = (0..db.len() as u32)
+                        .filter_map(|j| {
+                            let id = AssociationId(j);
+                            let sim = similarity(&q, db.anchor(id));
+                            let f = view.impact(id);
+                            let ok = pd.is_none_or(|p| db.prime_drive(id) == p)
+                                && f >= 0.05
+                                && sim >= db.correlation_sensitivity(id) * 0.5;
+                            ok.then_some((f * sim, j))
+                        })
+                        .collect();
+                    exact.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                    let want: Vec<u32> = exact.iter().take(10).map(|e| e.1).collect();
+                    let got: Vec<u32> = out.iter().map(|i| i.0).collect();
+                    assert_eq!(got, want, "round {round}, pass {pass}, filter {pd:?}: exact top-10");
+                }
+                for (pd, act) in [(0u8, 0u8), (1, 1), (2, 3), (9, 0)] {
+                    assert_eq!(
+                        scan.nearest(&view, &q, pd, act, 0.3),
+                        exact_nearest(&view, &q, pd, act, 0.3),
+                        "round {round}, pass {pass}: nearest"
+                    );
+                }
             }
         }
     }
