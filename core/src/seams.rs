@@ -196,24 +196,29 @@ pub fn exact_nearest(
 /// The serial reference for every seam: exact linear scans.
 ///
 /// The scanner keeps a copy of the database laid out for its scans: one [`Partition`] per
-/// prime drive, holding its rows in id order column by column (sensory and drive parts) with
-/// their IF now. Within one cycle, [`GutFeel::gut_feel`] computes every association's
-/// sensory inner product once, partition by partition (testing the S-match cut as each block
-/// is finished); [`CandidateRetrieval::candidates`] and `nearest` reuse them when their
-/// query's sensory part is the same, and read a row's drive part only where the cheap
-/// filters (IF floor, a score bound) let it through. Every read of a partition is a stream.
-/// At |𝒜| = 10⁵ in `xmmm run`'s scenario (`examples/scaling.rs`) the pass over the sensory
-/// columns is most of what remains (docs/benchmarks.md, "Serial scaling").
+/// prime drive, holding its rows in id order column by column, in bfloat16, with their IF
+/// now. Every answer is still the exact one, computed from the database's f32 anchors: the
+/// bf16 columns only *bound* each row's products, and a row is read exactly where the bound
+/// cannot decide (see [`Slack`]). Within one cycle, [`GutFeel::gut_feel`] computes every
+/// association's bounded sensory product once, partition by partition (testing the S-match
+/// cut as each block is finished); [`CandidateRetrieval::candidates`] and `nearest` reuse
+/// them when their query's sensory part is the same. The pass streams half the bytes of f32
+/// columns, and at |𝒜| = 10⁵ in `xmmm run`'s scenario (`examples/scaling.rs`) it is still
+/// most of the cycle (docs/benchmarks.md, "Serial scaling").
 #[derive(Debug, Default, Clone)]
 pub struct SerialScan {
     sensory_query: Vec<f32>,
     /// The query's non-zero sensory channels (index, value), scratch of `fill`.
     active: Vec<(usize, f32)>,
+    /// The bound on |bf16 product − exact product| of the sensory part for this query.
+    sensory_slack: f32,
     /// The rows of each prime drive (a copy, extended as the database grows: anchors never
     /// change once stored, and IF changes are read from the database's write log).
     parts: Vec<Partition>,
     /// How many rows of the database `parts` holds.
     synced: usize,
+    /// The largest Euclidean norm of a stored sensory part and drive part.
+    norms: [f64; 2],
     /// What the partitions' IF are for: (decay period, β, where the write log stood).
     impact_for: Option<(u32, u32, WriteCursor)>,
     /// (len, period) the sensory products were computed for.
@@ -222,7 +227,7 @@ pub struct SerialScan {
     /// (scratch).
     match_bits: Vec<u64>,
     match_terms: Vec<(f32, f32)>,
-    /// One block's scores and drive-part products, scratch of `candidates`.
+    /// One block's score bounds and drive-part products, scratch of `candidates`.
     scores: Vec<f32>,
     drive_dots: Vec<f32>,
     top: TopK,
@@ -232,40 +237,89 @@ pub struct SerialScan {
 #[derive(Debug, Default, Clone)]
 struct Partition {
     ids: Vec<u32>,
-    /// The sensory part, one column per channel.
-    sensory: Vec<Vec<f32>>,
-    /// The drive part, one column per drive.
-    drives: Vec<Vec<f32>>,
+    /// The sensory part in bf16 (its bits), one column per channel.
+    sensory: Vec<Vec<u16>>,
+    /// The drive part in bf16, one column per drive.
+    drives: Vec<Vec<u16>>,
     /// IF now (S0 Eq. 15), as [`AssociationView::impact`] gives it.
     impact: Vec<f32>,
-    /// This cycle's sensory products with the query.
+    /// This cycle's sensory products with the query, from the bf16 columns: each within
+    /// [`SerialScan::sensory_slack`] of the exact one.
     dots: Vec<f32>,
 }
 
-impl Partition {
-    /// The drive part of row `m` against `q`, summed channel by channel: for fewer than 16
-    /// drives these are the operations of [`dot`] (its lanes hold one product each, and
-    /// the zeros it adds change no sum), so the value is `dot`'s.
-    #[inline]
-    fn drive_dot(&self, q: &[f32], m: usize) -> f32 {
-        let mut s = 0.0f32;
-        for (col, &x) in self.drives.iter().zip(q) {
-            s += x * col[m];
-        }
-        s
-    }
+/// A bf16 value as f32 (exact: bf16 is the top half of an f32).
+#[inline]
+fn widen(bits: u16) -> f32 {
+    f32::from_bits(u32::from(bits) << 16)
+}
 
-    /// [`Self::drive_dot`] of rows `range` into `out`, one column at a time (the same
-    /// operations in the same order for each row, so the same values).
+/// An f32 rounded to the nearest bf16 (its bits).
+fn narrow(x: f32) -> u16 {
+    half::bf16::from_f32(x).to_bits()
+}
+
+/// How far a product taken from bf16 copies can lie from the exact f32 one.
+///
+/// A row `x` is stored rounded to nearest in bf16 (8 significant bits, so each value within
+/// a relative 2⁻⁸), and both the bounded and the exact products are f32 sums of n terms, each
+/// within γₙ = n·2⁻²⁴ (to first order) of the real sum of its terms. So
+/// |Σ q·x̃ (f32) − Σ q·x (f32)| ≤ (2⁻⁸ + 2.02·γₙ)·Σ|q|·|x| ≤ (2⁻⁸ + 2.02·γₙ)·‖q‖·‖x‖, with
+/// ‖x‖ at most the largest stored norm (Cauchy–Schwarz), plus what underflow can lose
+/// (2⁻¹⁴⁹ per term). The slack is taken a little wider (1 %, and 10⁻⁶ for the roundings of
+/// the comparisons that use it).
+struct Slack;
+
+impl Slack {
+    fn of(query: impl IntoIterator<Item = f32>, row_norm: f64) -> f32 {
+        let (mut n, mut norm2) = (0usize, 0.0f64);
+        for q in query {
+            if q != 0.0 {
+                n += 1;
+                norm2 += f64::from(q) * f64::from(q);
+            }
+        }
+        let gamma = n as f64 * 2f64.powi(-24);
+        let relative = 2f64.powi(-8) + 2.02 * gamma;
+        (1.01 * relative * norm2.sqrt() * row_norm + n as f64 * 2f64.powi(-149) + 1e-6) as f32
+    }
+}
+
+impl Partition {
+    /// The bounded drive parts of rows `range` against `q` into `out`, one column at a time.
     fn drive_dots(&self, q: &[f32], range: std::ops::Range<usize>, out: &mut Vec<f32>) {
         out.clear();
         out.resize(range.len(), 0.0);
         for (col, &x) in self.drives.iter().zip(q) {
             for (s, &c) in out.iter_mut().zip(&col[range.clone()]) {
-                *s += x * c;
+                *s += x * widen(c);
             }
         }
     }
+}
+
+/// The exact sensory product of an anchor row with the query's non-zero channels, summed in
+/// index order from +0 (the operations of a column-by-column pass over f32 columns, whose
+/// skipped zero channels would add ±0 and change no value).
+#[inline]
+fn exact_sensory(active: &[(usize, f32)], row: &[f32]) -> f32 {
+    let mut s = 0.0f32;
+    for &(k, q) in active {
+        s += q * row[k];
+    }
+    s
+}
+
+/// The exact drive-part product of an anchor row, summed drive by drive: for fewer than 16
+/// drives these are the operations of [`dot`] (its lanes hold one product each, and the zeros
+/// it adds change no sum), so the value is `dot`'s.
+#[inline]
+fn exact_drive(q: &[f32], row: &[f32]) -> f32 {
+    let mut s = 0.0f32;
+    for (&x, &c) in q.iter().zip(row) {
+        s += x * c;
+    }
+    s
 }
 
 /// A candidate kept by the top-k scan. The order puts the *worst* first (lowest score, then
@@ -389,13 +443,13 @@ impl SerialScan {
         let db = view.db();
         let (w, ws) = (db.width(), db.sensory_width());
         // The copy must be of this database: same width, not longer, and the same first and
-        // last synced rows (anchors never change once stored, so this detects a swap).
+        // last synced rows (to bf16; anchors never change once stored, so this detects a swap).
         let same_row = |j: usize| {
             self.locate(db, j as u32).is_some_and(|(p, m)| {
                 let part = &self.parts[p];
                 let anchor = &db.anchors()[j * w..(j + 1) * w];
-                part.sensory.iter().zip(&anchor[..ws]).all(|(c, &x)| c[m] == x)
-                    && part.drives.iter().zip(&anchor[ws..]).all(|(c, &x)| c[m] == x)
+                part.sensory.iter().zip(&anchor[..ws]).all(|(c, &x)| c[m] == narrow(x))
+                    && part.drives.iter().zip(&anchor[ws..]).all(|(c, &x)| c[m] == narrow(x))
             })
         };
         let shape_ok = self
@@ -407,6 +461,7 @@ impl SerialScan {
         if stale {
             self.parts.clear();
             self.synced = 0;
+            self.norms = [0.0; 2];
             self.impact_for = None;
             self.cached_for = None;
         }
@@ -423,11 +478,16 @@ impl SerialScan {
             let part = &mut self.parts[p];
             let anchor = &db.anchors()[j * w..(j + 1) * w];
             part.ids.push(j as u32);
-            for (col, &x) in part.sensory.iter_mut().zip(&anchor[..ws]) {
-                col.push(x);
-            }
-            for (col, &x) in part.drives.iter_mut().zip(&anchor[ws..]) {
-                col.push(x);
+            for (half, (cols, norm)) in [&anchor[..ws], &anchor[ws..]]
+                .into_iter()
+                .zip([&mut part.sensory, &mut part.drives].into_iter().zip(&mut self.norms))
+            {
+                let mut norm2 = 0.0f64;
+                for (col, &x) in cols.iter_mut().zip(half) {
+                    col.push(narrow(x));
+                    norm2 += f64::from(x) * f64::from(x);
+                }
+                *norm = norm.max(norm2.sqrt());
             }
             part.impact.push(view.impact(AssociationId(j as u32)));
         }
@@ -464,7 +524,7 @@ impl SerialScan {
         self.impact_for = Some(now);
     }
 
-    /// Fill the cache: the sensory product of every association.
+    /// Fill the cache: the bounded sensory product of every association.
     ///
     /// Blocks of rows small enough that their partial sums stay in L1 while every active column
     /// streams past once (the query's non-zero channels, in index order). Spreading the blocks
@@ -472,16 +532,17 @@ impl SerialScan {
     /// against 1,923 cycles/s at |𝒜| = 10⁵), so the per-cycle pass stays on one thread; the
     /// benchmark's all-cores figures run queries in parallel instead.
     fn fill(&mut self, view: &AssociationView<'_>, sensory_query: &[f32]) {
-        self.fill_then(view, sensory_query, |_, _, _| {});
+        self.fill_then(view, sensory_query, |_, _, _, _, _| {});
     }
 
-    /// [`Self::fill`], handing each finished block (its partition, first position, products)
-    /// to `then` while the block is still in L1.
+    /// [`Self::fill`], handing each finished block (its partition, first position, bounded
+    /// products, the query's active channels and the products' slack) to `then` while the
+    /// block is still in L1.
     fn fill_then(
         &mut self,
         view: &AssociationView<'_>,
         sensory_query: &[f32],
-        mut then: impl FnMut(&Partition, usize, &[f32]),
+        mut then: impl FnMut(&Partition, usize, &[f32], &[(usize, f32)], f32),
     ) {
         const BLOCK: usize = 1024;
         self.sync(view);
@@ -490,26 +551,40 @@ impl SerialScan {
         self.active.clear();
         self.active
             .extend(sensory_query.iter().copied().enumerate().filter(|&(_, q)| q != 0.0));
-        let active = &self.active;
+        self.sensory_slack = Slack::of(sensory_query.iter().copied(), self.norms[0]);
+        let (active, slack) = (&self.active, self.sensory_slack);
         for part in &mut self.parts {
             // Every element is written below, so stale values are never read.
             let mut dots = std::mem::take(&mut part.dots);
             dots.resize(part.ids.len(), 0.0);
             for (b, block) in dots.chunks_mut(BLOCK).enumerate() {
                 let start = b * BLOCK;
-                if let Some((&(k0, q0), rest)) = active.split_first() {
-                    for (s, &x) in block.iter_mut().zip(&part.sensory[k0][start..]) {
-                        *s = q0 * x;
-                    }
-                    for &(k, q) in rest {
-                        for (s, &x) in block.iter_mut().zip(&part.sensory[k][start..]) {
-                            *s += q * x;
+                // Channel by channel in index order, two to a pass over the block (the same
+                // additions in the same order, with half the reads and writes of the sums).
+                let len = block.len();
+                let col = |k: usize| &part.sensory[k][start..start + len];
+                let (first, rest) = active.split_first().map_or((None, &[][..]), |(f, r)| (Some(f), r));
+                match first {
+                    Some(&(k, q)) => {
+                        for (s, &x) in block.iter_mut().zip(col(k)) {
+                            *s = q * widen(x);
                         }
                     }
-                } else {
-                    block.fill(0.0);
+                    None => block.fill(0.0),
                 }
-                then(part, start, block);
+                let mut pairs = rest.chunks_exact(2);
+                for pair in &mut pairs {
+                    let ((k1, q1), (k2, q2)) = (pair[0], pair[1]);
+                    for ((s, &x1), &x2) in block.iter_mut().zip(col(k1)).zip(col(k2)) {
+                        *s = (*s + q1 * widen(x1)) + q2 * widen(x2);
+                    }
+                }
+                for &(k, q) in pairs.remainder() {
+                    for (s, &x) in block.iter_mut().zip(col(k)) {
+                        *s += q * widen(x);
+                    }
+                }
+                then(part, start, block, active, slack);
             }
             part.dots = dots;
         }
@@ -533,12 +608,15 @@ impl GutFeel for SerialScan {
         let db = view.db();
         let cut = threshold * db.sensory_weight().max(1e-12);
         let autonomic = db.autonomic_raw();
-        // Where few rows match (0.6 % in `examples/scaling.rs` at 10⁵), each chunk of 16 is
-        // first tested at once (a vectorised comparison) and only a chunk holding a match is
-        // walked. The matches are summed in id order, in f64 (an f32 running sum over 10⁷
-        // matches drifts by ~10⁻², measured against two f64 planes, spec-notes §29); the
-        // partitions interleave in id order, so each match is marked in a bitmap over the
-        // ids with its terms beside it, and the set bits are then read in order.
+        let (w, anchors) = (db.width(), db.anchors());
+        // Where few rows can match (0.6 % in `examples/scaling.rs` at 10⁵), each chunk of 16
+        // is first tested at once (a vectorised comparison) and only a chunk holding a
+        // possible match is walked. A row whose bounded product is beyond the slack on
+        // either side of the cut is decided by it; one within the slack is computed exactly.
+        // The matches are summed in id order, in f64 (an f32 running sum over 10⁷ matches
+        // drifts by ~10⁻², measured against two f64 planes, spec-notes §29); the partitions
+        // interleave in id order, so each match is marked in a bitmap over the ids with its
+        // terms beside it, and the set bits are then read in order.
         const CHUNK: usize = 16;
         let (mut bits, mut terms) = (
             std::mem::take(&mut self.match_bits),
@@ -547,27 +625,34 @@ impl GutFeel for SerialScan {
         bits.clear();
         bits.resize(db.len().div_ceil(64), 0);
         terms.resize(db.len(), (0.0, 0.0));
-        self.fill_then(view, sensory_query, |part, start, dots| {
+        let ws = db.sensory_width();
+        self.fill_then(view, sensory_query, |part, start, dots, active, slack| {
+            let maybe = cut - slack;
             for (c, chunk) in dots.chunks(CHUNK).enumerate() {
-                if !chunk.iter().fold(false, |any, &s| any | (s >= cut)) {
+                if !chunk.iter().fold(false, |any, &s| any | (s >= maybe)) {
                     continue;
                 }
                 let at = start + c * CHUNK;
                 for (m, &s) in (at..).zip(chunk) {
-                    // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
-                    if s >= cut {
-                        let (j, f) = (part.ids[m] as usize, part.impact[m]);
-                        bits[j / 64] |= 1 << (j % 64);
-                        terms[j] = (f, f * f * autonomic[j]);
+                    if s < maybe {
+                        continue;
                     }
+                    let j = part.ids[m] as usize;
+                    // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
+                    if s < cut + slack && exact_sensory(active, &anchors[j * w..j * w + ws]) < cut {
+                        continue;
+                    }
+                    let f = part.impact[m];
+                    bits[j / 64] |= 1 << (j % 64);
+                    terms[j] = (f, f * f * autonomic[j]);
                 }
             }
         });
         let (mut acc, mut weight) = (0.0f64, 0.0f64);
-        for (w, &word) in bits.iter().enumerate() {
+        for (word_at, &word) in bits.iter().enumerate() {
             let mut rest = word;
             while rest != 0 {
-                let (f, term) = terms[w * 64 + rest.trailing_zeros() as usize];
+                let (f, term) = terms[word_at * 64 + rest.trailing_zeros() as usize];
                 acc += f64::from(term);
                 weight += f64::from(f);
                 rest &= rest - 1;
@@ -598,25 +683,29 @@ impl CandidateRetrieval for SerialScan {
     ///
     /// Rows are visited partition by partition (one prime drive at a time), in blocks. The
     /// kept set does not depend on the visiting order (see [`TopK`]), so this is the same
-    /// answer as a scan in id order. A block's drive parts are summed column by column and
-    /// its scores IF · sim computed together (vectorised streams); each chunk of 16 is then
-    /// tested at once against the worst kept score as it stood at the block's start (it only
-    /// rises, so a row below it is never kept), and only a chunk with a row through is
-    /// walked, reading CS and offering rows one by one against the current floor.
+    /// answer as a scan in id order. A block's bounded drive parts are summed column by
+    /// column and its score bounds IF · min(1, bounded sim + slack) computed together
+    /// (vectorised streams); each chunk of 16 is then tested at once against the worst kept
+    /// score as it stood at the block's start (it only rises, so a row below it is never
+    /// kept), and only a chunk with a row through is walked: a row whose bound reaches the
+    /// current floor has its similarity computed exactly from its anchor, its CS read, and is
+    /// offered. About k·ln(n/k) rows of a random order ever enter the top k, so few are read.
     fn candidates(
         &mut self,
         view: &AssociationView<'_>,
         query: &ContextQuery<'_>,
         out: &mut Vec<AssociationId>,
     ) -> Recall {
-        const BLOCK: usize = 256;
+        const ROWS: usize = 256;
         const CHUNK: usize = 16;
         self.ensure(view, query.anchor);
         let db = view.db();
-        let ws = db.sensory_width();
-        let cs = db.cs_raw();
+        let (w, ws) = (db.width(), db.sensory_width());
+        let (anchors, cs) = (db.anchors(), db.cs_raw());
         let k = query.k.max(1);
         let q = &query.anchor[ws..];
+        let slack = self.sensory_slack + Slack::of(q.iter().copied(), self.norms[1]);
+        let active = &self.active;
         let (top, scores, drive_dots) = (&mut self.top, &mut self.scores, &mut self.drive_dots);
         top.reset(k);
         let n = self.parts.len();
@@ -626,8 +715,8 @@ impl CandidateRetrieval for SerialScan {
         };
         let min_impact = query.min_impact;
         for part in &self.parts[partitions] {
-            for start in (0..part.ids.len()).step_by(BLOCK) {
-                let range = start..(start + BLOCK).min(part.ids.len());
+            for start in (0..part.ids.len()).step_by(ROWS) {
+                let range = start..(start + ROWS).min(part.ids.len());
                 let (impact, dots) = (&part.impact[range.clone()], &part.dots[range.clone()]);
                 part.drive_dots(q, range.clone(), drive_dots);
                 scores.clear();
@@ -635,7 +724,7 @@ impl CandidateRetrieval for SerialScan {
                     impact
                         .iter()
                         .zip(dots.iter().zip(drive_dots.iter()))
-                        .map(|(&f, (&sd, &dd))| f * (sd + dd).clamp(0.0, 1.0)),
+                        .map(|(&f, (&sd, &dd))| f * (sd + dd + slack).clamp(0.0, 1.0)),
                 );
                 let floor = top.floor();
                 for (c, chunk) in scores.chunks(CHUNK).enumerate() {
@@ -652,9 +741,10 @@ impl CandidateRetrieval for SerialScan {
                             continue;
                         }
                         let j = part.ids[start + i];
-                        let s = (dots[i] + drive_dots[i]).clamp(0.0, 1.0);
+                        let row = &anchors[j as usize * w..(j as usize + 1) * w];
+                        let s = (exact_sensory(active, &row[..ws]) + exact_drive(q, &row[ws..])).clamp(0.0, 1.0);
                         if s >= cs[j as usize] * query.cs_scale {
-                            top.offer(j, v);
+                            top.offer(j, impact[i] * s);
                         }
                     }
                 }
@@ -676,18 +766,20 @@ impl CandidateRetrieval for SerialScan {
             return exact_nearest(view, anchor, prime_drive, action, min_similarity);
         }
         let db = view.db();
-        let ws = db.sensory_width();
-        let acts = db.actions_raw();
+        let (w, ws) = (db.width(), db.sensory_width());
+        let (anchors, acts) = (db.anchors(), db.actions_raw());
         let (_, _, modifiable) = db.impact_raw();
         // The drive part contributes at most 1 − λ_S: skip rows that cannot reach the bar.
-        let reach = 1.0 - db.sensory_weight();
+        let reach = 1.0 - db.sensory_weight() + self.sensory_slack;
         let mut best: Option<(f32, u32)> = None;
         let part = self.parts.get(prime_drive as usize)?;
-        for (m, (&j, &sd)) in part.ids.iter().zip(&part.dots).enumerate() {
-            if sd + reach < min_similarity || acts[j as usize] != action || !modifiable[j as usize] {
+        for (&j, &sd) in part.ids.iter().zip(&part.dots) {
+            let i = j as usize;
+            if sd + reach < min_similarity || acts[i] != action || !modifiable[i] {
                 continue;
             }
-            let s = sd + part.drive_dot(&anchor[ws..], m);
+            let row = &anchors[i * w..(i + 1) * w];
+            let s = exact_sensory(&self.active, &row[..ws]) + exact_drive(&anchor[ws..], &row[ws..]);
             if s >= min_similarity && best.is_none_or(|(b, _)| s > b) {
                 best = Some((s, j));
             }
@@ -856,6 +948,40 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The bf16 columns' products lie within the slack of the exact ones, for every row of
+    /// random databases (dense and sparse, with unnormalised queries), and the slack is not
+    /// loose by orders of magnitude (it is what keeps the exact reads few).
+    #[test]
+    fn bounded_products_lie_within_the_slack() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let decay = DecayTable::new(&Params::default());
+        let mut worst = 0.0f32;
+        for round in 0..12 {
+            let db = random_db(500, &mut rng);
+            let view = AssociationView::new(&db, &decay, 0, 0);
+            let density = [0.1f32, 0.5, 1.0][round % 3];
+            let (s, _) = random_parts(&mut rng, density);
+            let scale = [1.0f32, 0.2, 3.0][round / 4];
+            let q: Vec<f32> = s.iter().map(|v| v * scale).collect();
+            let mut scan = SerialScan::new();
+            scan.fill(&view, &q);
+            let slack = scan.sensory_slack;
+            let (w, ws) = (db.width(), db.sensory_width());
+            for part in &scan.parts {
+                for (&j, &bounded) in part.ids.iter().zip(&part.dots) {
+                    let row = &db.anchors()[j as usize * w..j as usize * w + ws];
+                    let exact = exact_sensory(&scan.active, row);
+                    assert!(
+                        (bounded - exact).abs() <= slack,
+                        "round {round}, row {j}: {bounded} against {exact}, slack {slack}"
+                    );
+                    worst = worst.max((bounded - exact).abs() / slack);
+                }
+            }
+        }
+        assert!(worst > 0.01, "the largest error is {worst} of the slack");
     }
 
     /// One scanner over one database that grows, has IF written and decays between queries
