@@ -223,10 +223,11 @@ pub struct SerialScan {
     impact_for: Option<(u32, u32, WriteCursor)>,
     /// (len, period) the sensory products were computed for.
     cached_for: Option<(usize, u32)>,
-    /// Gut-feel matches: one bit per id, and (IF, IF²·AS) per id where the bit is set
-    /// (scratch).
+    /// Every row's gut-feel terms now, (IF, IF²·AS) (S3.3), by id: kept with the
+    /// partitions' IF.
+    terms: Vec<(f32, f32)>,
+    /// Gut-feel matches: one bit per id (scratch).
     match_bits: Vec<u64>,
-    match_terms: Vec<(f32, f32)>,
     /// One block's score bounds and drive-part products, scratch of `candidates`.
     scores: Vec<f32>,
     drive_dots: Vec<f32>,
@@ -296,6 +297,13 @@ impl Partition {
             }
         }
     }
+}
+
+/// A row's gut-feel terms from its IF and autonomic emotion: (IF, IF²·AS) (S3.3 normalised,
+/// see [`gut_feel_from_sums`]).
+#[inline]
+fn gut_terms(impact: f32, autonomic: f32) -> (f32, f32) {
+    (impact, impact * impact * autonomic)
 }
 
 /// The exact sensory product of an anchor row with the query's non-zero channels, summed in
@@ -462,6 +470,7 @@ impl SerialScan {
             self.parts.clear();
             self.synced = 0;
             self.norms = [0.0; 2];
+            self.terms.clear();
             self.impact_for = None;
             self.cached_for = None;
         }
@@ -489,17 +498,20 @@ impl SerialScan {
                 }
                 *norm = norm.max(norm2.sqrt());
             }
-            part.impact.push(view.impact(AssociationId(j as u32)));
+            let f = view.impact(AssociationId(j as u32));
+            part.impact.push(f);
+            self.terms.push(gut_terms(f, db.autonomic_raw()[j]));
         }
         self.synced = db.len();
         self.sync_impact(view);
     }
 
-    /// Make the partitions' IF those of `view`: all of them again when the decay period (or
-    /// the decay table) changed or the write log cannot say what was written, otherwise only
-    /// the rows written since.
+    /// Make the partitions' IF (and the gut-feel terms) those of `view`: all of them again
+    /// when the decay period (or the decay table) changed or the write log cannot say what
+    /// was written, otherwise only the rows written since (the log has IF and AS writes).
     fn sync_impact(&mut self, view: &AssociationView<'_>) {
         let db = view.db();
+        let autonomic = db.autonomic_raw();
         let now = (view.period(), view.decay().factor(1).to_bits(), db.write_cursor());
         let written = match self.impact_for {
             Some((period, beta, cursor)) if (period, beta) == (now.0, now.1) => db.writes_since(cursor),
@@ -509,7 +521,9 @@ impl SerialScan {
             Some(ids) => {
                 for &j in ids {
                     if let Some((p, m)) = self.locate(db, j) {
-                        self.parts[p].impact[m] = view.impact(AssociationId(j));
+                        let f = view.impact(AssociationId(j));
+                        self.parts[p].impact[m] = f;
+                        self.terms[j as usize] = gut_terms(f, autonomic[j as usize]);
                     }
                 }
             }
@@ -517,6 +531,7 @@ impl SerialScan {
                 for part in &mut self.parts {
                     for (f, &j) in part.impact.iter_mut().zip(&part.ids) {
                         *f = view.impact(AssociationId(j));
+                        self.terms[j as usize] = gut_terms(*f, autonomic[j as usize]);
                     }
                 }
             }
@@ -607,7 +622,6 @@ impl GutFeel for SerialScan {
     fn gut_feel(&mut self, view: &AssociationView<'_>, sensory_query: &[f32], threshold: f32) -> f32 {
         let db = view.db();
         let cut = threshold * db.sensory_weight().max(1e-12);
-        let autonomic = db.autonomic_raw();
         let (w, anchors) = (db.width(), db.anchors());
         // Where few rows can match (0.6 % in `examples/scaling.rs` at 10⁵), each chunk of 16
         // is first tested at once (a vectorised comparison) and only a chunk holding a
@@ -618,13 +632,9 @@ impl GutFeel for SerialScan {
         // interleave in id order, so each match is marked in a bitmap over the ids with its
         // terms beside it, and the set bits are then read in order.
         const CHUNK: usize = 16;
-        let (mut bits, mut terms) = (
-            std::mem::take(&mut self.match_bits),
-            std::mem::take(&mut self.match_terms),
-        );
+        let mut bits = std::mem::take(&mut self.match_bits);
         bits.clear();
         bits.resize(db.len().div_ceil(64), 0);
-        terms.resize(db.len(), (0.0, 0.0));
         let ws = db.sensory_width();
         self.fill_then(view, sensory_query, |part, start, dots, active, slack| {
             let maybe = cut - slack;
@@ -642,9 +652,7 @@ impl GutFeel for SerialScan {
                     if s < cut + slack && exact_sensory(active, &anchors[j * w..j * w + ws]) < cut {
                         continue;
                     }
-                    let f = part.impact[m];
                     bits[j / 64] |= 1 << (j % 64);
-                    terms[j] = (f, f * f * autonomic[j]);
                 }
             }
         });
@@ -652,13 +660,13 @@ impl GutFeel for SerialScan {
         for (word_at, &word) in bits.iter().enumerate() {
             let mut rest = word;
             while rest != 0 {
-                let (f, term) = terms[word_at * 64 + rest.trailing_zeros() as usize];
+                let (f, term) = self.terms[word_at * 64 + rest.trailing_zeros() as usize];
                 acc += f64::from(term);
                 weight += f64::from(f);
                 rest &= rest - 1;
             }
         }
-        (self.match_bits, self.match_terms) = (bits, terms);
+        self.match_bits = bits;
         gut_feel_from_sums(acc as f32, weight as f32)
     }
 
