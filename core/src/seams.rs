@@ -636,8 +636,13 @@ impl GutFeel for SerialScan {
         bits.clear();
         bits.resize(db.len().div_ceil(64), 0);
         let ws = db.sensory_width();
+        // The rows within the slack of a block are read after it, together: their anchor rows
+        // are far apart in memory, and reads that do not wait on one another's branches
+        // overlap.
+        let mut band: Vec<u32> = Vec::new();
         self.fill_then(view, sensory_query, |part, start, dots, active, slack| {
-            let maybe = cut - slack;
+            let (maybe, sure) = (cut - slack, cut + slack);
+            band.clear();
             for (c, chunk) in dots.chunks(CHUNK).enumerate() {
                 if !chunk.iter().fold(false, |any, &s| any | (s >= maybe)) {
                     continue;
@@ -647,13 +652,19 @@ impl GutFeel for SerialScan {
                     if s < maybe {
                         continue;
                     }
-                    let j = part.ids[m] as usize;
-                    // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
-                    if s < cut + slack && exact_sensory(active, &anchors[j * w..j * w + ws]) < cut {
-                        continue;
+                    let j = part.ids[m];
+                    if s < sure {
+                        band.push(j);
+                    } else {
+                        bits[j as usize / 64] |= 1 << (j % 64);
                     }
-                    bits[j / 64] |= 1 << (j % 64);
                 }
+            }
+            for &j in &band {
+                let j = j as usize;
+                // Sensory similarity alone: cos(S, S′) = (√λ·Ŝ)·(√λ·Ŝ′) / λ.
+                let matched = exact_sensory(active, &anchors[j * w..j * w + ws]) >= cut;
+                bits[j / 64] |= u64::from(matched) << (j % 64);
             }
         });
         let (mut acc, mut weight) = (0.0f64, 0.0f64);
