@@ -204,7 +204,7 @@ pub fn exact_nearest(
 /// cut as each block is finished); [`CandidateRetrieval::candidates`] and `nearest` reuse
 /// them when their query's sensory part is the same. The pass streams half the bytes of f32
 /// columns, and at |𝒜| = 10⁵ in `xmmm run`'s scenario (`examples/scaling.rs`) it is still
-/// most of the cycle (docs/benchmarks.md, "Serial scaling").
+/// most of the cycle (docs/benchmarks.md, tenth run).
 #[derive(Debug, Default, Clone)]
 pub struct SerialScan {
     sensory_query: Vec<f32>,

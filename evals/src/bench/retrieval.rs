@@ -815,9 +815,10 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
             retrieval: Box::new(SerialScan::new()),
             counters: None,
             sync: None,
-            // The column-major copy of the sensory part, the per-prime-drive copy of the drive
-            // part (together the whole anchor width) and the prime-drive id lists.
-            embedding_bytes: |db| (db.width() * 4 + 4) as f64,
+            // The bf16 copy of the whole anchor width, column by column per prime drive, its
+            // id lists, the IF now and this cycle's sensory products per row (4 bytes each),
+            // and the gut-feel terms by id (8 bytes; spec-notes §31).
+            embedding_bytes: |db| (db.width() * 2 + 20) as f64,
             held_bytes: None,
         }),
         "nai-flat" => Some(nai_arm(name, Nai::flat(nai_cfg), |db| (db.width() * 4 + 4 + 1) as f64)),
