@@ -228,6 +228,8 @@ pub struct SerialScan {
     terms: Vec<(f32, f32)>,
     /// Gut-feel matches: one bit per id (scratch).
     match_bits: Vec<u64>,
+    /// One block's rows within the slack of the S-match cut, by id (scratch).
+    band: Vec<u32>,
     /// One block's score bounds and drive-part products, scratch of `candidates`.
     scores: Vec<f32>,
     drive_dots: Vec<f32>,
@@ -639,7 +641,7 @@ impl GutFeel for SerialScan {
         // The rows within the slack of a block are read after it, together: their anchor rows
         // are far apart in memory, and reads that do not wait on one another's branches
         // overlap.
-        let mut band: Vec<u32> = Vec::new();
+        let mut band = std::mem::take(&mut self.band);
         self.fill_then(view, sensory_query, |part, start, dots, active, slack| {
             let (maybe, sure) = (cut - slack, cut + slack);
             band.clear();
@@ -677,7 +679,7 @@ impl GutFeel for SerialScan {
                 rest &= rest - 1;
             }
         }
-        self.match_bits = bits;
+        (self.match_bits, self.band) = (bits, band);
         gut_feel_from_sums(acc as f32, weight as f32)
     }
 
@@ -903,6 +905,25 @@ mod tests {
         db
     }
 
+    /// The exact top `query.k` ids by IF · sim under the query's filters, by brute force: best
+    /// first, ties to the lower id.
+    fn brute_top_k(view: &AssociationView<'_>, query: &ContextQuery<'_>) -> Vec<u32> {
+        let db = view.db();
+        let mut exact: Vec<(f32, u32)> = (0..db.len() as u32)
+            .filter_map(|j| {
+                let id = AssociationId(j);
+                let sim = similarity(query.anchor, db.anchor(id));
+                let f = view.impact(id);
+                let ok = query.prime_drive.is_none_or(|p| db.prime_drive(id) == p)
+                    && f >= query.min_impact
+                    && sim >= db.correlation_sensitivity(id) * query.cs_scale;
+                ok.then_some((f * sim, j))
+            })
+            .collect();
+        exact.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        exact.iter().take(query.k).map(|e| e.1).collect()
+    }
+
     /// The serial scan agrees with a brute-force reference on random data: candidates are the
     /// exact top-k of Eq. 16 under the filters, gut feel matches S3.3's normalised sum, and
     /// `nearest` matches the exact nearest scan.
@@ -940,21 +961,9 @@ mod tests {
                 };
                 let mut out = Vec::new();
                 scan.candidates(&view, &query, &mut out);
-                let mut exact: Vec<(f32, u32)> = (0..db.len() as u32)
-                    .filter_map(|j| {
-                        let id = AssociationId(j);
-                        let sim = similarity(&q, db.anchor(id));
-                        let f = view.impact(id);
-                        let ok = pd.is_none_or(|p| db.prime_drive(id) == p)
-                            && f >= 0.05
-                            && sim >= db.correlation_sensitivity(id) * 0.7;
-                        ok.then_some((f * sim, j))
-                    })
-                    .collect();
-                exact.sort_by(|a, b| b.0.total_cmp(&a.0));
                 let mut got: Vec<u32> = out.iter().map(|i| i.0).collect();
                 got.sort_unstable();
-                let mut want: Vec<u32> = exact.iter().take(10).map(|e| e.1).collect();
+                let mut want = brute_top_k(&view, &query);
                 want.sort_unstable();
                 assert_eq!(got, want, "round {round}, filter {pd:?}: exact top-10");
             }
@@ -1063,19 +1072,7 @@ mod tests {
                     };
                     let mut out = Vec::new();
                     scan.candidates(&view, &query, &mut out);
-                    let mut exact: Vec<(f32, u32)> = (0..db.len() as u32)
-                        .filter_map(|j| {
-                            let id = AssociationId(j);
-                            let sim = similarity(&q, db.anchor(id));
-                            let f = view.impact(id);
-                            let ok = pd.is_none_or(|p| db.prime_drive(id) == p)
-                                && f >= 0.05
-                                && sim >= db.correlation_sensitivity(id) * 0.5;
-                            ok.then_some((f * sim, j))
-                        })
-                        .collect();
-                    exact.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-                    let want: Vec<u32> = exact.iter().take(10).map(|e| e.1).collect();
+                    let want = brute_top_k(&view, &query);
                     let got: Vec<u32> = out.iter().map(|i| i.0).collect();
                     assert_eq!(got, want, "round {round}, pass {pass}, filter {pd:?}: exact top-10");
                 }
