@@ -215,8 +215,6 @@ pub struct SerialScan {
     /// The rows of each prime drive (a copy, extended as the database grows: anchors never
     /// change once stored, and IF changes are read from the database's write log).
     parts: Vec<Partition>,
-    /// How many rows of the database `parts` holds.
-    synced: usize,
     /// The largest Euclidean norm of a stored sensory part and drive part.
     norms: [f64; 2],
     /// What the partitions' IF are for: (decay period, β, where the write log stood).
@@ -224,7 +222,7 @@ pub struct SerialScan {
     /// (len, period) the sensory products were computed for.
     cached_for: Option<(usize, u32)>,
     /// Every row's gut-feel terms now, (IF, IF²·AS) (S3.3), by id: kept with the
-    /// partitions' IF.
+    /// partitions' IF (one per row of the database the copy holds).
     terms: Vec<(f32, f32)>,
     /// Gut-feel matches: one bit per id (scratch).
     match_bits: Vec<u64>,
@@ -454,6 +452,8 @@ impl SerialScan {
         let (w, ws) = (db.width(), db.sensory_width());
         // The copy must be of this database: same width, not longer, and the same first and
         // last synced rows (to bf16; anchors never change once stored, so this detects a swap).
+        // One gut-feel term is kept per synced row, so their count is the rows synced.
+        let synced = self.terms.len();
         let same_row = |j: usize| {
             self.locate(db, j as u32).is_some_and(|(p, m)| {
                 let part = &self.parts[p];
@@ -466,18 +466,16 @@ impl SerialScan {
             .parts
             .iter()
             .all(|p| p.sensory.len() == ws && p.drives.len() == w - ws);
-        let stale =
-            !shape_ok || self.synced > db.len() || (self.synced > 0 && !(same_row(0) && same_row(self.synced - 1)));
+        let stale = !shape_ok || synced > db.len() || (synced > 0 && !(same_row(0) && same_row(synced - 1)));
         if stale {
             self.parts.clear();
-            self.synced = 0;
             self.norms = [0.0; 2];
             self.terms.clear();
             self.impact_for = None;
             self.cached_for = None;
         }
         let pds = db.prime_drives_raw();
-        for (j, &p) in pds.iter().enumerate().skip(self.synced) {
+        for (j, &p) in pds.iter().enumerate().skip(self.terms.len()) {
             let p = p as usize;
             if self.parts.len() <= p {
                 self.parts.resize_with(p + 1, || Partition {
@@ -504,7 +502,6 @@ impl SerialScan {
             part.impact.push(f);
             self.terms.push(gut_terms(f, db.autonomic_raw()[j]));
         }
-        self.synced = db.len();
         self.sync_impact(view);
     }
 
