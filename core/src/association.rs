@@ -1077,7 +1077,11 @@ impl CodedRows {
             let (r0, rest) = buf.split_at(w);
             let (r1, rest) = rest.split_at(w);
             let (r2, r3) = rest.split_at(w);
-            let sums = dot4(q, [r0, r1, r2, r3]);
+            // Four `dot`s, not `dot4`: inlined here, `dot4`'s four accumulators indexed by row
+            // were kept in memory and compiled to scalar code (a query of the NAI at 10⁶ spent
+            // half its time in this pass); the rows come from `buf`, in L1, so nothing is
+            // gained by interleaving them.
+            let sums = [dot(q, r0), dot(q, r1), dot(q, r2), dot(q, r3)];
             for (r, &sum) in sums.iter().enumerate() {
                 out.push(bound(m + r, sum));
             }
