@@ -52,8 +52,9 @@
 //! ([`Nai::stats_handle`]) after the NAI has been boxed into the agent's `Planes`.
 //!
 //! `nearest` (store-or-update) uses the same index and widening: certified when the last
-//! index similarity is below both the best match found and the merge threshold; otherwise the
-//! exact scan.
+//! index similarity is below both the best match found and the merge threshold. At the
+//! widening limit without that certificate it returns the best match found, uncertified, and
+//! scans exactly only when it found none ([`NaiConfig::nearest_exact_fallback`]: always).
 
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::{DefaultHasher, Hash, Hasher};
@@ -81,6 +82,10 @@ pub struct NaiConfig {
     /// At the limit without a certificate, fall back to the exact scan (else return what was
     /// found, counted as uncertified).
     pub exact_fallback: bool,
+    /// `nearest` at the limit without a certificate: `false` (the default) returns the best
+    /// match found when there is one and scans exactly only when there is none; `true` always
+    /// scans (spec-notes §32).
+    pub nearest_exact_fallback: bool,
     /// An index part of at most `scan_ratio · k′` entries is scanned exactly instead of
     /// searched (0: never). An HNSW search with beam ef ≥ k′ evaluates on the order of
     /// ef · M distances, so below this size a scan costs no more, and it exhausts the part
@@ -107,6 +112,7 @@ impl Default for NaiConfig {
             over_fetch: 4,
             max_fetch: 1024,
             exact_fallback: true,
+            nearest_exact_fallback: false,
             scan_ratio: 16,
             epsilon: 1e-5,
             tier_scan: 0.25,
@@ -140,6 +146,9 @@ pub struct NaiStats {
     pub nearest_certified: u64,
     /// … that fell back to the exact scan.
     pub nearest_fallbacks: u64,
+    /// … that returned the best match found at the widening limit, uncertified (with
+    /// [`NaiConfig::nearest_exact_fallback`] off).
+    pub nearest_uncertified: u64,
     /// Index searches made by `nearest` calls (part of [`Self::searches`]).
     pub nearest_searches: u64,
 }
@@ -158,7 +167,7 @@ impl NaiStats {
 /// Shared counters behind [`NaiStats`].
 #[derive(Debug, Default)]
 pub struct NaiCounters {
-    c: [AtomicU64; 11],
+    c: [AtomicU64; 12],
 }
 
 impl NaiCounters {
@@ -181,6 +190,7 @@ impl NaiCounters {
             tier_certified: g(8),
             tier_proofs: g(9),
             nearest_searches: g(10),
+            nearest_uncertified: g(11),
         }
     }
 }
@@ -196,6 +206,7 @@ const N_FALLBACKS: usize = 7;
 const TIER_CERTIFIED: usize = 8;
 const TIER_PROOFS: usize = 9;
 const N_SEARCHES: usize = 10;
+const N_UNCERTIFIED: usize = 11;
 
 /// The Neural Association Index over index backend `I`.
 pub struct Nai<I: VectorIndex = HnswIndex> {
@@ -909,6 +920,16 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                 return best.map(|(_, j)| AssociationId(j));
             }
             if fetch >= self.config.max_fetch || fetch >= found.largest || found.unseen == f32::INFINITY {
+                // At the limit the graph still returns matches above the bar: a cluster of
+                // near-identical anchors. By the graph, no association it did not return is
+                // more than `unseen` similar, so the best found is within `unseen − best` of
+                // the exact match, where the exact scan would cost a pass over every row
+                // (spec-notes §32).
+                let settle = !self.config.nearest_exact_fallback && found.unseen.is_finite();
+                if let Some((_, j)) = best.filter(|_| settle) {
+                    self.counters.bump(N_UNCERTIFIED);
+                    return Some(AssociationId(j));
+                }
                 self.counters.bump(N_FALLBACKS);
                 return exact_nearest(view, anchor, prime_drive, action, min_similarity);
             }

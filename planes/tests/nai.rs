@@ -4,7 +4,7 @@
 //! while the database grows through both segments; `nearest` matches the exact scan.
 
 use xmmm_core::Params;
-use xmmm_core::association::DecayTable;
+use xmmm_core::association::{DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
 use xmmm_planes::synth::{Synth, SynthSpec};
 use xmmm_planes::{Nai, NaiConfig, VectorIndex};
@@ -381,4 +381,66 @@ fn nearest_in_a_cluster_denser_than_the_f16_tolerance() {
         ..NaiConfig::default()
     });
     check_cluster_nearest(&mut nai, &db, &centre, &centre_drives);
+}
+
+/// At the widening limit `nearest` settles for the best match it found (spec-notes §32). In a
+/// crowd of 3,000 anchors around one centre, each coordinate within 10⁻⁷ of it, the 1,024th
+/// most similar lies within the certificate's margin (10⁻⁵) of the best match, so no lookup
+/// certifies; the exact (flat) index makes that so whatever a graph would return. Each
+/// lookup then returns by default a match found: the lookup's prime drive and action,
+/// modifiable, above the merge bar, within the margin of the exact match's similarity (never
+/// a store where the exact scan would update). With `nearest_exact_fallback` the same lookups
+/// go to the exact scan and return its answer.
+#[test]
+fn nearest_settles_for_a_match_found_past_the_widening_limit() {
+    let (db, centre, centre_drives) = cluster_db(1e-7, 3000, 2);
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(&db, &decay, 0, 0);
+    let config = NaiConfig {
+        segment_cap: 64,
+        scan_ratio: 0,
+        ..NaiConfig::default()
+    };
+    let mut settling = Nai::flat(config);
+    let mut scanning = Nai::flat(NaiConfig {
+        nearest_exact_fallback: true,
+        ..config
+    });
+    let locomotion = xmmm_core::world::MotorAction::LOCOMOTION;
+    let bar = 0.9;
+    for t in 0..4 {
+        let s: Vec<f32> = centre.iter().map(|&x| x + 1e-7 * t as f32).collect();
+        let mut q = Vec::new();
+        db.build_anchor(&s, &centre_drives, &mut q);
+        for action in [locomotion[0].index() as u8, locomotion[1].index() as u8] {
+            let label = format!("query {t}, action {action}");
+            let want = exact_nearest(&view, &q, 0, action, bar).expect("the crowd holds mergeable matches");
+            let got = settling
+                .nearest(&view, &q, 0, action, bar)
+                .expect("a match where the exact scan finds one");
+            assert!(
+                db.prime_drive(got) == 0 && db.action(got) as u8 == action && db.is_modifiable(got),
+                "{label}: a mergeable match"
+            );
+            let (sg, sw) = (dot(&q, db.anchor(got)), dot(&q, db.anchor(want)));
+            assert!(sg >= bar && sw - sg <= config.epsilon, "{label}: {sg} against {sw}");
+            assert_eq!(
+                scanning.nearest(&view, &q, 0, action, bar),
+                Some(want),
+                "{label}: the exact fallback"
+            );
+        }
+    }
+    let (a, b) = (settling.stats(), scanning.stats());
+    eprintln!("settling {a:?}\nscanning {b:?}");
+    assert_eq!(
+        (a.nearest_uncertified, a.nearest_fallbacks),
+        (8, 0),
+        "every lookup reached the limit and settled"
+    );
+    assert_eq!(
+        (b.nearest_uncertified, b.nearest_fallbacks),
+        (0, 8),
+        "with the option, every one scanned"
+    );
 }

@@ -687,19 +687,20 @@ pub fn loop_markdown(rows: &[LoopRow], world_s: f64) -> String {
     }
     let _ = writeln!(
         s,
-        "\nThe tail by stage: p99 ms of drives / gut feel / emotion+Linking / retrieval / learning, and the NAI's store-or-update lookups per cycle (`nearest` calls / their index searches / exact-scan answers).\n\n| \\|A\\| | agent | stage p99 ms | nearest per cycle: calls / searches / exact scans |\n|---|---|---|---|"
+        "\nThe tail by stage: p99 ms of drives / gut feel / emotion+Linking / retrieval / learning, and the NAI's store-or-update lookups per cycle (`nearest` calls / their index searches / best match found at the widening limit, uncertified / exact-scan answers).\n\n| \\|A\\| | agent | stage p99 ms | nearest per cycle: calls / searches / settled at the limit / exact scans |\n|---|---|---|---|"
     );
     for r in rows {
         let st: Vec<String> = r.stages_p99_ms.iter().map(|v| format!("{v:.3}")).collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.2} / {:.2} / {:.3} |",
+            "| {} | {} | {} | {:.2} / {:.2} / {:.3} / {:.3} |",
             r.size,
             r.agent,
             st.join(" / "),
             r.nearest_per_cycle[0],
             r.nearest_per_cycle[1],
-            r.nearest_per_cycle[2]
+            r.nearest_per_cycle[2],
+            r.nearest_per_cycle[3]
         );
     }
     let checked: Vec<&LoopRow> = rows.iter().filter(|r| r.nearest_checked[0] > 0).collect();

@@ -108,8 +108,9 @@ pub struct LoopRow {
     /// searches (each widening is one more), and queries answered by the exact fallback.
     pub nai_per_cycle: [f64; 3],
     /// The NAI's store-or-update lookups per cycle (warm-up included; serial: zeros):
-    /// `nearest` calls, their index searches, and the calls answered by the exact scan.
-    pub nearest_per_cycle: [f64; 3],
+    /// `nearest` calls, their index searches, the calls that returned the best match found
+    /// at the widening limit (uncertified), and those answered by the exact scan.
+    pub nearest_per_cycle: [f64; 4],
     /// With [`LoopConfig::check_nearest`]: the NAI's `nearest` answers checked against the
     /// exact scan, and how many were the same association (zeros otherwise).
     pub nearest_checked: [u64; 2],
@@ -409,9 +410,15 @@ fn row(
             let n = c.nai.get();
             [n.queries, n.searches, n.fallbacks].map(|v| v as f64 / cycles)
         }),
-        nearest_per_cycle: planes_seen.map_or([0.0; 3], |c| {
+        nearest_per_cycle: planes_seen.map_or([0.0; 4], |c| {
             let n = c.nai.get();
-            [n.nearest_queries, n.nearest_searches, n.nearest_fallbacks].map(|v| v as f64 / cycles)
+            [
+                n.nearest_queries,
+                n.nearest_searches,
+                n.nearest_uncertified,
+                n.nearest_fallbacks,
+            ]
+            .map(|v| v as f64 / cycles)
         }),
         nearest_checked: planes_seen.map_or([0, 0], |c| c.nearest_check.get()),
     }
