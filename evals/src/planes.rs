@@ -14,6 +14,7 @@
 //! segment_cap = 1024
 //! ef_search = 64
 //! tier_scan = 0.25         # IF-tier certificate budget (fraction of the searched part; 0: off)
+//! nearest_exact_fallback = false  # store-or-update at the widening limit: true = exact scan
 //!
 //! [planes.nga]             # NgaConfig
 //! gate = "sigmoid"         # "threshold" | "sigmoid" | "softmax"
@@ -224,6 +225,9 @@ pub struct NaiSection {
     pub max_fetch: usize,
     /// Fall back to the exact scan when not certified at the limit.
     pub exact_fallback: bool,
+    /// Store-or-update (`nearest`) at the limit: always the exact scan (`true`), or the best
+    /// match found when there is one (`false`, the default; spec-notes §32).
+    pub nearest_exact_fallback: bool,
     /// Scan an index part exactly when it holds at most `scan_ratio · k′` entries (0: never).
     pub scan_ratio: usize,
     /// The IF-tier certificate reads at most this fraction of the searched part (0: never).
@@ -247,6 +251,7 @@ impl Default for NaiSection {
             over_fetch: c.over_fetch,
             max_fetch: c.max_fetch,
             exact_fallback: c.exact_fallback,
+            nearest_exact_fallback: c.nearest_exact_fallback,
             scan_ratio: c.scan_ratio,
             tier_scan: c.tier_scan,
             max_connections: h.max_connections,
@@ -275,6 +280,7 @@ impl NaiSection {
             over_fetch: self.over_fetch,
             max_fetch: self.max_fetch,
             exact_fallback: self.exact_fallback,
+            nearest_exact_fallback: self.nearest_exact_fallback,
             scan_ratio: self.scan_ratio,
             tier_scan: self.tier_scan,
             hnsw: self.hnsw(),
