@@ -1079,8 +1079,8 @@ impl CodedRows {
             let (r2, r3) = rest.split_at(w);
             // Four `dot`s, not `dot4`: inlined here, `dot4`'s four accumulators indexed by row
             // were kept in memory and compiled to scalar code (a query of the NAI at 10⁶ spent
-            // half its time in this pass). The rows come from `buf`, in L1; a `dot4` rewritten
-            // to vectorise here measured no faster (476 against 429 µs per NAI query, one run each).
+            // half its time in this pass). The rows come from `buf`, in L1, so the four
+            // independent sums overlap without interleaving.
             let sums = [dot(q, r0), dot(q, r1), dot(q, r2), dot(q, r3)];
             for (r, &sum) in sums.iter().enumerate() {
                 out.push(bound(m + r, sum));
