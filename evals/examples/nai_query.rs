@@ -6,28 +6,28 @@
 //! The database and queries are `xmmm bench retrieval`'s on anchors of d = 64 (the scenario
 //! `evals/scenarios/troopy-d64.toml` recorded for 3,000 cycles, then generated from it; seed
 //! 1), and the NAI is that benchmark's `nai-usearch-i8-m8` arm: USearch with i8 storage and
-//! M = 8. Each query is directed (its prime-drive filter), CS scale 0.5, IF floor 0, k = 10,
-//! as in the benchmark; the 300 queries are asked in turn until the time is up. Prints the
-//! build time (the first query's sync), the latency p50 and p99 over every query and the
-//! NAI's counters (how each answer was certified).
+//! M = 8, built by the benchmark's own `make_arm`. Each query is directed (its prime-drive
+//! filter) with the benchmark's CS scale, IF floor and k; the 300 queries are asked in turn
+//! until the time is up. Prints the build time (the first query's sync), the latency p50 and
+//! p99 over every query and the arm's counters (how each answer was certified).
 
 use std::path::Path;
 use std::time::Instant;
 
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationId, DecayTable};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery};
+use xmmm_core::seams::{AssociationView, ContextQuery};
 use xmmm_evals::Scenario;
 use xmmm_evals::bench::data::{BenchQuery, ExperienceModel, record_scenario};
-use xmmm_planes::{HnswParams, Nai, NaiConfig, Storage, UsearchParams};
+use xmmm_evals::bench::retrieval::{RetrievalConfig, make_arm};
 
-fn context(q: &BenchQuery) -> ContextQuery<'_> {
+fn context<'a>(q: &'a BenchQuery, cfg: &RetrievalConfig) -> ContextQuery<'a> {
     ContextQuery {
         anchor: &q.anchor,
         prime_drive: q.prime_drive,
-        cs_scale: 0.5,
-        min_impact: 0.0,
-        k: 10,
+        cs_scale: cfg.cs_scale,
+        min_impact: cfg.min_impact,
+        k: cfg.k,
     }
 }
 
@@ -45,22 +45,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let queries = model.queries(300, 1 ^ (n as u64).rotate_left(17));
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
-    let base = NaiConfig::default();
-    let mut nai = Nai::usearch(NaiConfig {
-        hnsw: HnswParams {
-            capacity: n,
-            ..base.hnsw
-        },
-        usearch: UsearchParams {
-            storage: Storage::I8,
-            connectivity: 8,
-            ..base.usearch
-        },
-        ..base
-    });
+    let cfg = RetrievalConfig::default();
+    let mut arm = make_arm("nai-usearch-i8-m8", &cfg, n).ok_or("the benchmark has no nai-usearch-i8-m8 arm")?;
     let mut out: Vec<AssociationId> = Vec::new();
     let t = Instant::now();
-    nai.candidates(&view, &context(&queries[0]), &mut out);
+    arm.retrieval.candidates(&view, &context(&queries[0], &cfg), &mut out);
     println!(
         "|A| = {n}, d = {}: built in {:.1} s; querying for {secs} s (pid {})",
         db.width(),
@@ -73,13 +62,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for q in &queries {
             out.clear();
             let s = Instant::now();
-            nai.candidates(&view, &context(q), &mut out);
+            arm.retrieval.candidates(&view, &context(q, &cfg), &mut out);
             lat.push(s.elapsed().as_secs_f64() * 1e6);
         }
     }
     lat.sort_by(f64::total_cmp);
     let at = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
     println!("{} queries: p50 {:.0} µs, p99 {:.0} µs", lat.len(), at(0.5), at(0.99));
-    println!("{:?}", nai.stats());
+    if let Some(counts) = &arm.counters {
+        println!("{:?}", counts());
+    }
     Ok(())
 }
