@@ -900,8 +900,8 @@ impl ImpactTiers {
     }
 
     /// Append `id` (with its anchor and written IF, for a copied tier) to tier `t` of prime
-    /// drive `pd`; returns its position.
-    fn add(&mut self, pd: u8, t: u8, id: u32, anchor: &[f32], written: Written) -> u32 {
+    /// drive `pd`, and record its position.
+    fn add(&mut self, pd: u8, t: u8, id: u32, anchor: &[f32], written: Written) {
         let p = pd as usize;
         if self.lists.len() <= p {
             self.lists.resize_with(p + 1, Default::default);
@@ -909,10 +909,30 @@ impl ImpactTiers {
         }
         let list = &mut self.lists[p][t as usize];
         list.push(id);
+        self.pos[id as usize] = (list.len() - 1) as u32;
         if (t as usize) < Self::COPIED {
             self.rows[p][t as usize].push(anchor, written);
+            self.organize_if_due(p, t as usize);
         }
-        (list.len() - 1) as u32
+    }
+
+    /// Reorder a copied tier's rows (and its list with them) once they have changed enough
+    /// ([`CodedRows::wants_organizing`]).
+    fn organize_if_due(&mut self, p: usize, t: usize) {
+        if self.rows[p][t].wants_organizing() {
+            self.organize(p, t);
+        }
+    }
+
+    /// Reorder the rows of a copied tier, and its list with them ([`CodedRows::organize`]).
+    fn organize(&mut self, p: usize, t: usize) {
+        let perm = self.rows[p][t].organize();
+        let list = &mut self.lists[p][t];
+        let old = std::mem::take(list);
+        list.extend(perm.iter().map(|&o| old[o as usize]));
+        for (k, &id) in list.iter().enumerate() {
+            self.pos[id as usize] = k as u32;
+        }
     }
 
     /// Remove the entry at `at` of tier `t` of prime drive `pd` (swap-remove).
@@ -925,6 +945,7 @@ impl ImpactTiers {
         }
         if (t as usize) < Self::COPIED {
             self.rows[p][t as usize].swap_remove(at);
+            self.organize_if_due(p, t as usize);
         }
     }
 
@@ -933,12 +954,10 @@ impl ImpactTiers {
         let id = self.tier.len() as u32;
         let t = Self::tier_of(written.impact);
         self.tier.push(t);
-        let at = if t == Self::NONE {
-            0
-        } else {
-            self.add(pd, t, id, anchor, written)
-        };
-        self.pos.push(at);
+        self.pos.push(0);
+        if t != Self::NONE {
+            self.add(pd, t, id, anchor, written);
+        }
     }
 
     /// Association `id` of prime drive `pd` (anchor `anchor`) now has this written IF.
@@ -956,7 +975,7 @@ impl ImpactTiers {
         }
         self.tier[i] = new;
         if new != Self::NONE {
-            self.pos[i] = self.add(pd, new, id, anchor, written);
+            self.add(pd, new, id, anchor, written);
         }
     }
 }
@@ -1001,6 +1020,14 @@ fn decayed_impact(impact: f32, period: u32, decays: bool, decay: &DecayTable, no
 /// its decayed IF is computed from the row exactly). For any query `q`,
 /// `|q·a − q·h| ≤ |q|·|a − h|`, and [`Self::upper_bound`] adds the f32 rounding of both sums
 /// on top. A row costs `2w + 20` bytes (an f32 anchor `4w`).
+///
+/// Rows are grouped in blocks of [`Self::BLOCK`] consecutive rows, each with a centre `c`
+/// and what bounds every member's score from it ([`Self::block_bounds`]:
+/// `q·a ≤ q·c + |q|·max|a − c|`), so that a plane can pass over whole blocks without
+/// reading their rows. Blocks stay valid bounds under every change (a row that moves into a
+/// block widens its radius, a new IF raises its IF bound); [`Self::organize`] reorders the
+/// rows so that each block holds near anchors, and the tiers call it once the rows have
+/// changed an eighth as many times as they are long (amortised O(log n) work per change).
 #[derive(Clone, Debug, Default)]
 pub struct CodedRows {
     /// The f16 copies, row-major.
@@ -1010,14 +1037,67 @@ pub struct CodedRows {
     error: Vec<[f32; 2]>,
     /// Per row: the written IF.
     written: Vec<Written>,
+    /// Per block: its centre, row-major (w per block).
+    centres: Vec<f32>,
+    /// Per block: what bounds its members.
+    blocks: Vec<Block>,
+    /// Rows pushed, removed or rewritten since they were last organized ([`Self::organize`]).
+    changes: usize,
+}
+
+/// What bounds every member of one block of [`CodedRows`] from the block's centre `c`
+/// (all rounded up).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Block {
+    /// `max |a − c|` over the rows that are or were in the block (`a` the anchor).
+    radius: f32,
+    /// `max |a|` over the same rows.
+    norm: f32,
+    /// `|c|`.
+    centre_norm: f32,
+    /// The coefficient of `|q|` in the slack on top of `q·c`:
+    /// `radius + γ_w·(|c| + norm)`, the rounding of both f32 sums on top of the geometry.
+    coef: f32,
+    /// The largest written IF over the same rows.
+    impact: f32,
+    /// The newest decay period one of them was written in.
+    newest: u32,
+    /// Whether one of them does not decay.
+    constant: bool,
+}
+
+impl Block {
+    /// An upper bound on every member's IF in decay period `now` ([`Written::at`]): β ≤ 1, so
+    /// the factor never grows with age and the f32 product is monotone in both terms.
+    fn impact_at(&self, decay: &DecayTable, now: u32) -> f32 {
+        if self.constant {
+            self.impact
+        } else {
+            decayed_impact(self.impact, self.newest, true, decay, now)
+        }
+    }
+}
+
+/// γ_n = n·u / (1 − n·u) for n = w + 1 (u = 2⁻²⁴): an f32 sum of w products `x_i·y_i` is
+/// within γ·|x|·|y| of the exact one.
+fn gamma(w: usize) -> f64 {
+    let u = f64::powi(2.0, -24);
+    let n = (w + 1) as f64;
+    n * u / (1.0 - n * u)
 }
 
 impl CodedRows {
+    /// Rows per block.
+    pub const BLOCK: usize = 32;
+
     const fn empty() -> Self {
         Self {
             half: Vec::new(),
             error: Vec::new(),
             written: Vec::new(),
+            centres: Vec::new(),
+            blocks: Vec::new(),
+            changes: 0,
         }
     }
 
@@ -1033,7 +1113,35 @@ impl CodedRows {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.half.len() * 2 + self.error.len() * 8 + self.written.len() * std::mem::size_of::<Written>()
+        self.half.len() * 2
+            + self.error.len() * 8
+            + self.written.len() * std::mem::size_of::<Written>()
+            + self.centres.len() * 4
+            + self.blocks.len() * std::mem::size_of::<Block>()
+    }
+
+    /// Blocks held: block `b` is rows `b·BLOCK .. min((b + 1)·BLOCK, len)`.
+    pub fn block_count(&self) -> usize {
+        self.blocks.len()
+    }
+
+    /// The rows of block `b`.
+    pub fn block_rows(&self, b: usize) -> std::ops::Range<usize> {
+        b * Self::BLOCK..((b + 1) * Self::BLOCK).min(self.len())
+    }
+
+    /// For every block `b`, an upper bound on the score `IF · sim` of each of its members, as
+    /// the one computed from its anchor and [`AssociationDb::impact_at`] gives it (and so on
+    /// each row's bound of [`Self::score_bounds`]): `IF_max(now) · min(1, max(0, q·c + |q|·coef))`
+    /// with the slack rounded up, into `out` (cleared first). One inner product per block.
+    pub fn block_bounds(&self, q: &[f32], q_norm: f32, decay: &DecayTable, now: u32, out: &mut Vec<f32>) {
+        out.clear();
+        let w = q.len();
+        out.extend(self.blocks.iter().enumerate().map(|(b, block)| {
+            let c = &self.centres[b * w..(b + 1) * w];
+            let ub = next_up_f32(f64::from(dot(q, c)) + f64::from(block.coef) * f64::from(q_norm));
+            block.impact_at(decay, now) * ub.clamp(0.0, 1.0)
+        }));
     }
 
     /// The `|q|` that [`Self::upper_bound`] takes, rounded up.
@@ -1064,14 +1172,28 @@ impl CodedRows {
     /// where the CPU has it) and summed with [`dot4`].
     pub fn score_bounds(&self, q: &[f32], q_norm: f32, decay: &DecayTable, now: u32, out: &mut Vec<f32>) {
         out.clear();
-        let (w, n) = (q.len(), self.len());
-        out.reserve(n);
+        self.score_bounds_of(q, q_norm, decay, now, 0..self.len(), out);
+    }
+
+    /// [`Self::score_bounds`] for rows `rows` only, appended to `out`.
+    pub fn score_bounds_of(
+        &self,
+        q: &[f32],
+        q_norm: f32,
+        decay: &DecayTable,
+        now: u32,
+        rows: std::ops::Range<usize>,
+        out: &mut Vec<f32>,
+    ) {
+        let w = q.len();
+        let (first, n) = (rows.start, rows.end);
+        out.reserve(n - first);
         let bound = |m: usize, sum: f32| {
             let ub = next_up_f32(f64::from(sum) + self.slack(m, q_norm));
             self.written[m].at(decay, now) * ub.clamp(0.0, 1.0)
         };
         let mut buf = vec![0.0f32; 4 * w];
-        let mut m = 0;
+        let mut m = first;
         while m + 4 <= n {
             self.half[m * w..(m + 4) * w].convert_to_f32_slice(&mut buf);
             let (r0, rest) = buf.split_at(w);
@@ -1117,18 +1239,27 @@ impl CodedRows {
             na += f64::from(v).powi(2);
             nh += r * r;
         }
-        let u = f64::powi(2.0, -24);
-        let n = (a.len() + 1) as f64;
-        let gamma = n * u / (1.0 - n * u);
         let err = err.sqrt();
-        let coef = err + 2.0 * gamma * na.max(nh).sqrt();
+        let coef = err + 2.0 * gamma(a.len()) * na.max(nh).sqrt();
         // 1 + 10⁻¹² over, for the rounding of `coef` itself.
         self.error.push([next_up_f32(err), next_up_f32(coef * (1.0 + 1e-12))]);
         self.written.push(written);
+        let m = self.len() - 1;
+        if m.is_multiple_of(Self::BLOCK) {
+            // A new block, centred on its first row's copy.
+            let mut c = vec![0.0f32; a.len()];
+            self.half[m * a.len()..].convert_to_f32_slice(&mut c);
+            self.centres.extend_from_slice(&c);
+            self.blocks.push(Block::default());
+        }
+        self.include(m / Self::BLOCK, m);
+        self.changes += 1;
     }
 
     fn set_written(&mut self, m: usize, written: Written) {
         self.written[m] = written;
+        self.include_written(m / Self::BLOCK, written);
+        self.changes += 1;
     }
 
     fn swap_remove(&mut self, at: usize) {
@@ -1140,7 +1271,167 @@ impl CodedRows {
         self.half.truncate(last * w);
         self.error.swap_remove(at);
         self.written.swap_remove(at);
+        if self.blocks.len() > last.div_ceil(Self::BLOCK) {
+            // The last block lost its only row.
+            self.blocks.pop();
+            self.centres.truncate(self.blocks.len() * w);
+        }
+        if at != last {
+            // Row `at` now holds what was the last row: its block must bound it too.
+            self.include(at / Self::BLOCK, at);
+        }
+        self.changes += 1;
     }
+
+    /// Whether the rows have been pushed, removed or rewritten an eighth as many times as
+    /// they are long since they were last organized (and are more than four blocks): each
+    /// change costs O(log n) amortized, and at most a ninth of the rows were placed since.
+    fn wants_organizing(&self) -> bool {
+        let n = self.len();
+        n > 4 * Self::BLOCK && self.changes * 8 >= n
+    }
+
+    /// Widen block `b` to bound row `m`: its distance from the centre, its norm and its
+    /// written IF.
+    fn include(&mut self, b: usize, m: usize) {
+        let w = self.half.len() / self.len();
+        let centre = &self.centres[b * w..(b + 1) * w];
+        let (mut d2, mut h2, mut c2) = (0.0f64, 0.0f64, 0.0f64);
+        for (h, &c) in self.half[m * w..(m + 1) * w].iter().zip(centre) {
+            let h = f64::from(h.to_f32());
+            d2 += (h - f64::from(c)).powi(2);
+            h2 += h * h;
+            c2 += f64::from(c).powi(2);
+        }
+        // |a − c| ≤ |h − c| + |a − h| and |a| ≤ |h| + |a − h|; 1 + 10⁻¹² over for the f64
+        // sums and roots.
+        let err = f64::from(self.error[m][0]);
+        let up = |x: f64| next_up_f32(x * (1.0 + 1e-12));
+        let block = &mut self.blocks[b];
+        block.radius = block.radius.max(up(d2.sqrt() + err));
+        block.norm = block.norm.max(up(h2.sqrt() + err));
+        block.centre_norm = up(c2.sqrt());
+        let g = gamma(w);
+        block.coef = up(f64::from(block.radius) + g * (f64::from(block.centre_norm) + f64::from(block.norm)));
+        let written = self.written[m];
+        self.include_written(b, written);
+    }
+
+    fn include_written(&mut self, b: usize, written: Written) {
+        let block = &mut self.blocks[b];
+        block.impact = block.impact.max(written.impact);
+        block.newest = block.newest.max(written.period);
+        block.constant |= !written.decays;
+    }
+
+    /// Reorder the rows so that each block holds near anchors, and bound every block afresh
+    /// from its members alone. The order: the rows (their f16
+    /// copies) are split at a block boundary near the median of their projections on their
+    /// principal direction, and each half again, down to one block ([`split_into_blocks`];
+    /// deterministic). Returns the permutation: new row `k` is old row `perm[k]`.
+    fn organize(&mut self) -> Vec<u32> {
+        let n = self.len();
+        let mut perm: Vec<u32> = (0..n as u32).collect();
+        if n == 0 {
+            return perm;
+        }
+        let w = self.half.len() / n;
+        let mut rows = vec![0.0f32; n * w];
+        self.half.convert_to_f32_slice(&mut rows);
+        split_into_blocks(&rows, w, &mut perm);
+        let old = std::mem::take(self);
+        for &o in &perm {
+            let o = o as usize;
+            self.half.extend_from_slice(&old.half[o * w..(o + 1) * w]);
+            self.error.push(old.error[o]);
+            self.written.push(old.written[o]);
+        }
+        for b in 0..n.div_ceil(Self::BLOCK) {
+            let members = self.block_rows(b);
+            let mut centre = vec![0.0f64; w];
+            for &o in &perm[members.clone()] {
+                for (c, &v) in centre.iter_mut().zip(&rows[o as usize * w..(o as usize + 1) * w]) {
+                    *c += f64::from(v);
+                }
+            }
+            let k = members.len() as f64;
+            self.centres.extend(centre.iter().map(|&c| (c / k) as f32));
+            self.blocks.push(Block::default());
+            for m in members {
+                self.include(b, m);
+            }
+        }
+        perm
+    }
+}
+
+/// Order `perm` (row indices into `rows`, `w` wide) so that consecutive runs of
+/// [`CodedRows::BLOCK`] are near: split at a block boundary near the median of the rows'
+/// projections on their principal direction, ties by index, recursively (a PCA tree's
+/// leaves, in order). The direction is found by [`principal_direction`]; on the NAI
+/// benchmark's anchors at 10⁶ the blocks it gives left 40 % of the top tier's rows to bound
+/// one by one where splitting at the widest coordinate left 70 % (spec-notes §33).
+fn split_into_blocks(rows: &[f32], w: usize, perm: &mut [u32]) {
+    let b = CodedRows::BLOCK;
+    if perm.len() <= b || w == 0 {
+        return;
+    }
+    let dir = principal_direction(rows, w, perm);
+    let project = |r: u32| -> f64 {
+        rows[r as usize * w..(r as usize + 1) * w]
+            .iter()
+            .zip(&dir)
+            .map(|(&x, &d)| f64::from(x) * d)
+            .sum()
+    };
+    let mut keyed: Vec<(f64, u32)> = perm.iter().map(|&r| (project(r), r)).collect();
+    let mid = (perm.len() / 2).div_ceil(b) * b;
+    keyed.select_nth_unstable_by(mid, |x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    for (p, &(_, r)) in perm.iter_mut().zip(&keyed) {
+        *p = r;
+    }
+    let (left, right) = perm.split_at_mut(mid);
+    split_into_blocks(rows, w, left);
+    split_into_blocks(rows, w, right);
+}
+
+/// The direction along which rows `perm` of `rows` spread most, approximately: a few power
+/// iterations of their covariance (in f64, deterministic), from the offset of the row
+/// farthest from their mean.
+fn principal_direction(rows: &[f32], w: usize, perm: &[u32]) -> Vec<f64> {
+    const ITERATIONS: usize = 4;
+    let row = |r: u32| &rows[r as usize * w..(r as usize + 1) * w];
+    let mut mean = vec![0.0f64; w];
+    for &r in perm {
+        for (m, &x) in mean.iter_mut().zip(row(r)) {
+            *m += f64::from(x);
+        }
+    }
+    let k = perm.len() as f64;
+    mean.iter_mut().for_each(|m| *m /= k);
+    let offset = |r: u32, i: usize| f64::from(row(r)[i]) - mean[i];
+    let far = perm
+        .iter()
+        .map(|&r| ((0..w).map(|i| offset(r, i).powi(2)).sum::<f64>(), r))
+        .max_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)))
+        .map_or(0, |(_, r)| r);
+    let mut dir: Vec<f64> = (0..w).map(|i| offset(far, i)).collect();
+    for _ in 0..ITERATIONS {
+        let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            break;
+        }
+        dir.iter_mut().for_each(|d| *d /= norm);
+        let mut next = vec![0.0f64; w];
+        for &r in perm {
+            let p: f64 = (0..w).map(|i| offset(r, i) * dir[i]).sum();
+            for (i, n) in next.iter_mut().enumerate() {
+                *n += p * offset(r, i);
+            }
+        }
+        dir = next;
+    }
+    dir
 }
 
 /// The smallest f32 at or above `x` (rounded up, not to nearest).
@@ -1518,13 +1809,7 @@ mod tests {
         for step in 0..4000 {
             if db.is_empty() || rng.random_bool(0.3) {
                 db.build_anchor(&[1.0, rng.random()], &[-0.5, 0.1, 0.0], &mut a);
-                let s = Snapshot {
-                    anchor: &a,
-                    action: MotorAction::Forward,
-                    prime_drive: rng.random_range(0..3u8),
-                    autonomic: 0.0,
-                    emotions: &[0.0; 6],
-                };
+                let s = forward(&a, rng.random_range(0..3u8), &[0.0; 6]);
                 // Mostly low IFs, a few high ones, some exactly on a threshold.
                 let v = match rng.random_range(0..4) {
                     0 => ImpactTiers::threshold(rng.random_range(0..ImpactTiers::COUNT)),
@@ -1575,15 +1860,8 @@ mod tests {
                                 "prime drive {pd}, tier {t}: decayed IF"
                             );
                         }
-                        let off: f64 = a
-                            .iter()
-                            .zip(half)
-                            .map(|(&v, &h)| (f64::from(v) - f64::from(h.to_f32())).powi(2))
-                            .sum();
-                        assert!(
-                            off.sqrt() <= f64::from(error),
-                            "prime drive {pd}, tier {t}: row off by {off}"
-                        );
+                        let off = copy_error(a, half);
+                        assert!(off <= f64::from(error), "prime drive {pd}, tier {t}: row off by {off}");
                     }
                 }
                 listed += want.len();
@@ -1600,6 +1878,140 @@ mod tests {
         assert_eq!(ImpactTiers::tier_of(0.5), 2, "on a threshold is not above it");
         assert_eq!(ImpactTiers::tier_of(1.0), 0);
         assert_eq!(ImpactTiers::tier_of(0.003), ImpactTiers::NONE);
+    }
+
+    /// The copied tiers' block bounds hold through inserts, IF writes in both directions and
+    /// the reorderings they trigger: every block bounds every member's score as the NAI
+    /// computes it (IF now from the database times `dot` with the anchor), in every decay
+    /// period tried; the rows still match their lists; and once organized, the blocks of
+    /// clustered anchors inserted in random order are tight enough that most of them fall
+    /// below the best score for a query at one of 8 clusters (they would not, with blocks of
+    /// insertion order).
+    #[test]
+    fn copied_tier_blocks_bound_their_members_through_every_change() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let decay = DecayTable::new(&Params::default());
+        let mut db = AssociationDb::new(6, 2, 0.5);
+        let centres: Vec<Vec<f32>> = (0..8)
+            .map(|_| (0..6).map(|_| rng.random_range(-1.0f32..1.0)).collect())
+            .collect();
+        let mut a = Vec::new();
+        let mut organized = 0usize;
+        let mut last_changes = 0usize;
+        for step in 0..6000u32 {
+            if db.len() < 200 || rng.random_bool(0.6) {
+                let c = &centres[rng.random_range(0..centres.len())];
+                let s: Vec<f32> = c.iter().map(|&x| x + rng.random_range(-0.01f32..0.01)).collect();
+                db.build_anchor(&s, &[0.2, -0.1], &mut a);
+                let snap = forward(&a, rng.random_range(0..2u8), &[0.0; 4]);
+                db.insert(
+                    &snap,
+                    0.26 + 0.74 * rng.random::<f32>(),
+                    0.1,
+                    u64::from(step),
+                    step / 50,
+                    Origin::Experience,
+                );
+            } else {
+                let id = AssociationId(rng.random_range(0..db.len() as u32));
+                if rng.random_bool(0.5) {
+                    db.backpropagate(id, rng.random::<f32>() * 0.5, &decay, step / 50);
+                } else {
+                    db.reinforce(id, rng.random::<f32>() * 0.2, 0.5, &decay, step / 50);
+                }
+            }
+            let rows = db.impact_tiers().member_codes(0, 0).unwrap();
+            if rows.changes < last_changes {
+                organized += 1;
+            }
+            last_changes = rows.changes;
+        }
+        assert!(organized >= 2, "the tier was reorganized ({organized} times)");
+        let (blocks, below) = check_blocks(&db, &decay);
+        // Rows moved into blocks by removals since the last organize widen them: fewer fall
+        // below, and all still bound.
+        for p in 0..2 {
+            for t in 0..ImpactTiers::COPIED {
+                db.tiers.organize(p, t);
+            }
+        }
+        let (organized_blocks, organized_below) = check_blocks(&db, &decay);
+        assert!(
+            organized_below * 2 > organized_blocks,
+            "organized blocks of 8 clusters pass over most blocks ({organized_below} of {organized_blocks} \
+             below the best score; {below} of {blocks} before)"
+        );
+    }
+
+    /// A snapshot of moving forward, with no autonomic drive.
+    fn forward<'a>(anchor: &'a [f32], prime_drive: u8, emotions: &'a [f32]) -> Snapshot<'a> {
+        Snapshot {
+            anchor,
+            action: MotorAction::Forward,
+            prime_drive,
+            autonomic: 0.0,
+            emotions,
+        }
+    }
+
+    /// `|a − h|` in f64: how far an f16 copy is from its anchor.
+    fn copy_error(a: &[f32], half: &[f16]) -> f64 {
+        a.iter()
+            .zip(half)
+            .map(|(&v, &h)| (f64::from(v) - f64::from(h.to_f32())).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Check every copied tier's rows and blocks against the database; count the blocks,
+    /// and those whose bound is below the best score, for queries at members in period 0.
+    fn check_blocks(db: &AssociationDb, decay: &DecayTable) -> (usize, usize) {
+        let tiers = db.impact_tiers();
+        let w = db.width();
+        let (mut blocks, mut below) = (0usize, 0usize);
+        for pd in 0..2u8 {
+            for t in 0..ImpactTiers::COPIED {
+                let ids = tiers.members(pd, t);
+                let rows = tiers.member_codes(pd, t).unwrap();
+                assert_eq!(rows.len(), ids.len());
+                assert_eq!(rows.block_count(), ids.len().div_ceil(CodedRows::BLOCK));
+                for (m, &j) in ids.iter().enumerate() {
+                    assert_eq!(tiers.tier(AssociationId(j)) as usize, t);
+                    assert_eq!(rows.written(m).impact, db.impact_written(AssociationId(j)));
+                    let (half, [error, _]) = rows.row(m, w);
+                    assert!(
+                        copy_error(db.anchor(AssociationId(j)), half) <= f64::from(error),
+                        "pd {pd}, tier {t}, row {m} is not its member's"
+                    );
+                }
+                for qi in 0..20 {
+                    let q = db.anchor(AssociationId(ids[(qi * 7919) % ids.len().max(1)])).to_vec();
+                    let qn = CodedRows::query_norm(&q);
+                    for now in [0, 40, 200] {
+                        let mut bounds = Vec::new();
+                        rows.block_bounds(&q, qn, decay, now, &mut bounds);
+                        assert_eq!(bounds.len(), rows.block_count());
+                        let mut best = 0.0f32;
+                        for (m, &j) in ids.iter().enumerate() {
+                            let id = AssociationId(j);
+                            let score = db.impact_at(id, decay, now) * dot(&q, db.anchor(id)).clamp(0.0, 1.0);
+                            let b = bounds[m / CodedRows::BLOCK];
+                            assert!(
+                                b >= score,
+                                "pd {pd}, tier {t}, row {m}, period {now}: block bound {b} < {score}"
+                            );
+                            best = best.max(score);
+                        }
+                        if now == 0 {
+                            blocks += bounds.len();
+                            below += bounds.iter().filter(|&&b| b < best).count();
+                        }
+                    }
+                }
+            }
+        }
+        (blocks, below)
     }
 
     #[test]

@@ -9,7 +9,8 @@
 //! M = 8, built by the benchmark's own `make_arm`. Each query is directed (its prime-drive
 //! filter) with the benchmark's CS scale, IF floor and k; the 300 queries are asked in turn
 //! until the time is up. Prints the build time (the first query's sync), the latency p50 and
-//! p99 over every query and the arm's counters (how each answer was certified).
+//! p99 over every query and the arm's counters (how each answer was certified, and how many
+//! copied IF-tier rows the reads covered and bounded one by one).
 
 use std::path::Path;
 use std::time::Instant;

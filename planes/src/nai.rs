@@ -151,6 +151,12 @@ pub struct NaiStats {
     pub nearest_uncertified: u64,
     /// Index searches made by `nearest` calls (part of [`Self::searches`]).
     pub nearest_searches: u64,
+    /// Rows of the copied IF tiers that the tier reads passed over or read, in all (each
+    /// read counts its tiers' rows once).
+    pub tier_rows: u64,
+    /// … of which were bounded one by one: the rows of the blocks whose bound reached the
+    /// k-th score (the others were passed over with their block).
+    pub tier_rows_bounded: u64,
 }
 
 impl NaiStats {
@@ -167,12 +173,16 @@ impl NaiStats {
 /// Shared counters behind [`NaiStats`].
 #[derive(Debug, Default)]
 pub struct NaiCounters {
-    c: [AtomicU64; 12],
+    c: [AtomicU64; 14],
 }
 
 impl NaiCounters {
     fn bump(&self, i: usize) {
-        self.c[i].fetch_add(1, Ordering::Relaxed);
+        self.add(i, 1);
+    }
+
+    fn add(&self, i: usize, v: u64) {
+        self.c[i].fetch_add(v, Ordering::Relaxed);
     }
 
     /// A snapshot.
@@ -191,6 +201,8 @@ impl NaiCounters {
             tier_proofs: g(9),
             nearest_searches: g(10),
             nearest_uncertified: g(11),
+            tier_rows: g(12),
+            tier_rows_bounded: g(13),
         }
     }
 }
@@ -207,6 +219,8 @@ const TIER_CERTIFIED: usize = 8;
 const TIER_PROOFS: usize = 9;
 const N_SEARCHES: usize = 10;
 const N_UNCERTIFIED: usize = 11;
+const TIER_ROWS: usize = 12;
+const TIER_ROWS_BOUNDED: usize = 13;
 
 /// The Neural Association Index over index backend `I`.
 pub struct Nai<I: VectorIndex = HnswIndex> {
@@ -292,11 +306,12 @@ pub(crate) fn score_found(view: &AssociationView<'_>, query: &ContextQuery<'_>, 
 ///
 /// Tiers are read best first. A member of tier t has IF ≤ θ_{t−1}, so one whose similarity
 /// cannot lift that to the k-th score kept so far is passed over without reading its IF or
-/// CS, and the others are offered to `top`. In the copied tiers (IF > 0.25) every member's
-/// score is first bounded from its row ([`CodedRows`]: its IF now, exactly, times an upper
-/// bound of its similarity from the f16 copy of its anchor, about half the anchor's bytes,
-/// read in one stream), and members are then read best bound first, their similarity
-/// computed exactly from their anchor and their CS read, until a bound falls below the k-th
+/// CS, and the others are offered to `top`. In the copied tiers (IF > 0.25) members are
+/// bounded in two steps ([`CodedRows`]): per block of 32 from the block's centre and
+/// radius, and in the blocks whose bound reaches the k-th score per member from its row (its
+/// IF now, exactly, times an upper bound of its similarity from the f16 copy of its anchor,
+/// about half the anchor's bytes); members are read best bound first, their similarity
+/// computed exactly from their anchor and their CS read, until no bound reaches the k-th
 /// score. Once
 /// tiers 0..=t are read, every other association has IF ≤ θ_t and so scores at most
 /// θ_t · min(1, unseen⁺): when that is below the k-th best score, `top` holds the exact top
@@ -336,7 +351,13 @@ pub(crate) fn tier_certificate(
     let (mut read, mut conditional) = (0, false);
     let mut at = 0usize;
     let q_norm = CodedRows::query_norm(query.anchor);
-    let TierScratch { sims, bounds, order } = scratch;
+    let TierScratch {
+        sims,
+        bounds,
+        order,
+        pending,
+        counts,
+    } = scratch;
     for t in 0..ImpactTiers::COUNT {
         let n: usize = drives.iter().map(|&pd| tiers.members(pd, t).len()).sum();
         if read + n > budget {
@@ -382,12 +403,17 @@ pub(crate) fn tier_certificate(
                 }
                 continue;
             };
-            // A copied tier: bound every member's score from the stream of f16 rows and
-            // written IFs (the decayed IF exactly), then read members best bound first. The k-th score reaches its
-            // final value within the first few, and reading stops at the first bound below
-            // it. The bound is never below the score from the anchor (rounding is
-            // monotone), so a member passed over would not have entered `top`.
-            rows.score_bounds(query.anchor, q_norm, view.decay(), view.period(), bounds);
+            // A copied tier: bound each block's members from its centre, then, best bound
+            // first, open blocks (bound each member from its f16 row and written IF, the
+            // decayed IF exactly) and read members (exactly, from the anchor). The k-th score
+            // reaches its final value within the first few, and reading stops when neither a
+            // block nor a member bound reaches it. No bound is below the score from the
+            // anchor (rounding is monotone), so a member passed over, alone or with its
+            // block, would not have entered `top`, and the answer does not depend on the
+            // order of reading.
+            let (decay, now) = (view.decay(), view.period());
+            counts[0] += rows.len() as u64;
+            rows.block_bounds(query.anchor, q_norm, decay, now, bounds);
             let floor = top.floor();
             order.clear();
             order.extend(
@@ -395,21 +421,42 @@ pub(crate) fn tier_certificate(
                     .iter()
                     .enumerate()
                     .filter(|&(_, &b)| b >= floor)
-                    .map(|(m, &b)| ByBound(b, m as u32)),
+                    .map(|(b, &v)| ByBound(v, b as u32)),
             );
-            let mut heap = BinaryHeap::from(std::mem::take(order));
-            while let Some(ByBound(b, m)) = heap.pop() {
-                if b < top.floor() {
-                    break;
+            let mut blocks = BinaryHeap::from(std::mem::take(order));
+            let mut members = BinaryHeap::from(std::mem::take(pending));
+            members.clear();
+            loop {
+                let floor = top.floor();
+                let block = blocks.peek().map(|b| b.0).filter(|&v| v >= floor);
+                let member = members.peek().map(|m| m.0).filter(|&v| v >= floor);
+                match (block, member) {
+                    (None, None) => break,
+                    (Some(b), m) if m.is_none_or(|m| b > m) => {
+                        let Some(ByBound(_, b)) = blocks.pop() else { break };
+                        let span = rows.block_rows(b as usize);
+                        counts[1] += span.len() as u64;
+                        bounds.clear();
+                        rows.score_bounds_of(query.anchor, q_norm, decay, now, span.clone(), bounds);
+                        members.extend(
+                            span.zip(bounds.iter())
+                                .filter(|&(_, &v)| v >= floor)
+                                .map(|(m, &v)| ByBound(v, m as u32)),
+                        );
+                    }
+                    _ => {
+                        let Some(ByBound(_, m)) = members.pop() else { break };
+                        let j = ids[m as usize];
+                        if seen.binary_search(&j).is_ok() {
+                            continue;
+                        }
+                        let s = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
+                        offer(m as usize, s, top);
+                    }
                 }
-                let j = ids[m as usize];
-                if seen.binary_search(&j).is_ok() {
-                    continue;
-                }
-                let s = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
-                offer(m as usize, s, top);
             }
-            *order = heap.into_vec();
+            *order = blocks.into_vec();
+            *pending = members.into_vec();
         }
         let kth = top.floor();
         if ImpactTiers::threshold(t) < kth {
@@ -425,16 +472,27 @@ pub(crate) fn tier_certificate(
 pub(crate) struct TierScratch {
     /// Per member read in order: its exact similarity (NaN: not computed), uncopied tiers only.
     sims: Vec<f32>,
-    /// Score bounds of one copied tier's members.
+    /// Score bounds of one copied tier's blocks, or of one block's members.
     bounds: Vec<f32>,
-    /// The members whose bound reaches the k-th score (a heap's storage).
+    /// The blocks whose bound reaches the k-th score (a heap's storage).
     order: Vec<ByBound>,
+    /// The members of the blocks opened whose bound reaches it (a heap's storage).
+    pending: Vec<ByBound>,
+    /// Copied-tier rows read, and of those bounded one by one, since [`Self::take_counts`].
+    counts: [u64; 2],
 }
 
 impl TierScratch {
     /// Forget the last query's similarities.
     pub(crate) fn new_query(&mut self) {
         self.sims.clear();
+    }
+
+    /// The copied-tier rows read and bounded one by one since the last call
+    /// ([`NaiStats::tier_rows`], [`NaiStats::tier_rows_bounded`]).
+    pub(crate) fn take_counts(&mut self) -> (u64, u64) {
+        let [rows, bounded] = std::mem::take(&mut self.counts);
+        (rows, bounded)
     }
 }
 
@@ -848,7 +906,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
             if !tier_tried || last {
                 tier_tried = true;
                 let budget = (found.largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) = tier_certificate(
+                let proof = tier_certificate(
                     view,
                     query,
                     &self.found,
@@ -856,7 +914,11 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                     found.unseen,
                     budget,
                     &mut tier_scratch,
-                ) {
+                );
+                let (rows, bounded) = tier_scratch.take_counts();
+                self.counters.add(TIER_ROWS, rows);
+                self.counters.add(TIER_ROWS_BOUNDED, bounded);
+                if let Some(proof) = proof {
                     self.counters.bump(CERTIFIED);
                     self.counters.bump(TIER_CERTIFIED);
                     if proof {

@@ -135,6 +135,11 @@ pub struct TrainedStats {
     pub tier_certified: u64,
     /// … of which proofs, independent of the learned codes.
     pub tier_proofs: u64,
+    /// Rows in the copied IF tiers the tier reads covered ([`crate::NaiStats::tier_rows`]).
+    pub tier_rows: u64,
+    /// … of which the reads opened past their block bounds
+    /// ([`crate::NaiStats::tier_rows_bounded`]).
+    pub tier_rows_bounded: u64,
     /// … returned uncertified.
     pub uncertified: u64,
     /// … answered by the exact scan (mixed codes, widening exhausted).
@@ -734,9 +739,13 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
             if !tier_tried || !can_widen {
                 tier_tried = true;
                 let budget = (largest as f32 * self.config.tier_scan) as usize;
-                if let Some(proof) =
-                    tier_certificate(view, query, &self.found, &mut top, unseen, budget, &mut tier_scratch)
-                {
+                let proof = tier_certificate(view, query, &self.found, &mut top, unseen, budget, &mut tier_scratch);
+                let (rows, bounded) = tier_scratch.take_counts();
+                self.bump(|s| {
+                    s.tier_rows += rows;
+                    s.tier_rows_bounded += bounded;
+                });
+                if let Some(proof) = proof {
                     self.bump(|s| {
                         s.certified += 1;
                         s.tier_certified += 1;

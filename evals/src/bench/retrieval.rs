@@ -711,6 +711,10 @@ pub struct ArmCounts {
     pub tier_proofs: u64,
     /// `nearest` calls answered by the exact scan.
     pub nearest_fallbacks: u64,
+    /// Rows of the copied IF tiers the tier reads covered (`NaiStats::tier_rows`).
+    pub tier_rows: u64,
+    /// … of which in blocks the reads opened (`NaiStats::tier_rows_bounded`).
+    pub tier_rows_bounded: u64,
 }
 
 /// Reads an arm's counters.
@@ -726,6 +730,8 @@ macro_rules! arm_counts {
             fallbacks: s.fallbacks,
             tier_proofs: s.tier_proofs,
             nearest_fallbacks: s.nearest_fallbacks,
+            tier_rows: s.tier_rows,
+            tier_rows_bounded: s.tier_rows_bounded,
         }
     }};
 }
