@@ -1325,10 +1325,9 @@ impl CodedRows {
     }
 
     /// Reorder the rows so that each block holds near anchors, and bound every block afresh
-    /// from its members alone. The order: the rows (their f16
-    /// copies) are split at a block boundary near the median of their projections on their
-    /// principal direction, and each half again, down to one block ([`split_into_blocks`];
-    /// deterministic). Returns the permutation: new row `k` is old row `perm[k]`.
+    /// from its members alone. The order: the rows (their f16 copies) are split at a block
+    /// boundary near the median of their projections on their principal direction, and each
+    /// half again, down to one block ([`split_into_blocks`]; deterministic). Returns the permutation: new row `k` is old row `perm[k]`.
     fn organize(&mut self) -> Vec<u32> {
         let n = self.len();
         let mut perm: Vec<u32> = (0..n as u32).collect();
@@ -1368,9 +1367,10 @@ impl CodedRows {
 /// Order `perm` (row indices into `rows`, `w` wide) so that consecutive runs of
 /// [`CodedRows::BLOCK`] are near: split at a block boundary near the median of the rows'
 /// projections on their principal direction, ties by index, recursively (a PCA tree's
-/// leaves, in order). The direction is found by [`principal_direction`]; on the NAI
-/// benchmark's anchors at 10⁶ the blocks it gives left 40 % of the top tier's rows to bound
-/// one by one where splitting at the widest coordinate left 70 % (spec-notes §33).
+/// leaves, in order). The direction is found by [`principal_direction`]. On the NAI
+/// benchmark's anchors at 10⁶, organized from scratch, a probe (not committed; spec-notes
+/// §33) found 40 % of the top tier's rows in blocks whose bound reached the k-th score, and
+/// 70 % when split at the widest coordinate.
 fn split_into_blocks(rows: &[f32], w: usize, perm: &mut [u32]) {
     let b = CodedRows::BLOCK;
     if perm.len() <= b || w == 0 {
