@@ -10,7 +10,9 @@
 //! filter) with the benchmark's CS scale, IF floor and k; the 300 queries are asked in turn
 //! until the time is up. Prints the build time (the first query's sync), the latency p50 and
 //! p99 over every query and the arm's counters (how each answer was certified, and how many
-//! copied IF-tier rows the reads covered and bounded one by one).
+//! copied IF-tier rows the reads covered and bounded one by one), then where the tail is: the
+//! eight slowest queries by their median latency, and the median one, each with its prime
+//! drive and what one more read of it did (index searches, tier rows covered and bounded).
 
 use std::path::Path;
 use std::time::Instant;
@@ -20,7 +22,7 @@ use xmmm_core::association::{AssociationId, DecayTable};
 use xmmm_core::seams::{AssociationView, ContextQuery};
 use xmmm_evals::Scenario;
 use xmmm_evals::bench::data::{BenchQuery, ExperienceModel, record_scenario};
-use xmmm_evals::bench::retrieval::{RetrievalConfig, make_arm};
+use xmmm_evals::bench::retrieval::{ArmCounts, RetrievalConfig, make_arm};
 
 fn context<'a>(q: &'a BenchQuery, cfg: &RetrievalConfig) -> ContextQuery<'a> {
     ContextQuery {
@@ -57,21 +59,58 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t.elapsed().as_secs_f64(),
         std::process::id()
     );
-    let mut lat = Vec::new();
+    let mut per_query: Vec<Vec<f64>> = vec![Vec::new(); queries.len()];
     let t = Instant::now();
     while t.elapsed().as_secs_f64() < secs {
-        for q in &queries {
+        for (q, lat) in queries.iter().zip(&mut per_query) {
             out.clear();
             let s = Instant::now();
             arm.retrieval.candidates(&view, &context(q, &cfg), &mut out);
             lat.push(s.elapsed().as_secs_f64() * 1e6);
         }
     }
+    let mut lat: Vec<f64> = per_query.iter().flatten().copied().collect();
     lat.sort_by(f64::total_cmp);
     let at = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
     println!("{} queries: p50 {:.0} µs, p99 {:.0} µs", lat.len(), at(0.5), at(0.99));
-    if let Some(counts) = &arm.counters {
-        println!("{:?}", counts());
+    let Some(counts) = &arm.counters else {
+        return Ok(());
+    };
+    println!("{:?}", counts());
+    // Where the tail is: each query's median latency beside what its read did (one more
+    // pass, counters taken around each query).
+    let mut rows: Vec<(f64, usize, ArmCounts)> = Vec::with_capacity(queries.len());
+    for (i, (q, l)) in queries.iter().zip(&mut per_query).enumerate() {
+        l.sort_by(f64::total_cmp);
+        let before = counts();
+        out.clear();
+        arm.retrieval.candidates(&view, &context(q, &cfg), &mut out);
+        let after = counts();
+        let d = ArmCounts {
+            queries: after.queries - before.queries,
+            certified: after.certified - before.certified,
+            fallbacks: after.fallbacks - before.fallbacks,
+            tier_proofs: after.tier_proofs - before.tier_proofs,
+            nearest_fallbacks: after.nearest_fallbacks - before.nearest_fallbacks,
+            tier_rows: after.tier_rows - before.tier_rows,
+            tier_rows_bounded: after.tier_rows_bounded - before.tier_rows_bounded,
+            searches: after.searches - before.searches,
+        };
+        rows.push((l[l.len() / 2], i, d));
     }
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!("query  median µs  prime drive  searches  tier rows  bounded");
+    let show = |(m, i, d): &(f64, usize, ArmCounts)| {
+        println!(
+            "{i:5}  {m:9.0}  {:>11}  {:8}  {:9}  {:7}",
+            queries[*i].prime_drive.map_or("-".to_string(), |p| p.to_string()),
+            d.searches,
+            d.tier_rows,
+            d.tier_rows_bounded
+        );
+    };
+    rows.iter().take(8).for_each(show);
+    println!("  (median query)");
+    show(&rows[rows.len() / 2]);
     Ok(())
 }

@@ -715,6 +715,8 @@ pub struct ArmCounts {
     pub tier_rows: u64,
     /// … of which in blocks the reads opened (`NaiStats::tier_rows_bounded`).
     pub tier_rows_bounded: u64,
+    /// Index searches (each widening is one more; `nearest` calls' included).
+    pub searches: u64,
 }
 
 /// Reads an arm's counters.
@@ -732,6 +734,7 @@ macro_rules! arm_counts {
             nearest_fallbacks: s.nearest_fallbacks,
             tier_rows: s.tier_rows,
             tier_rows_bounded: s.tier_rows_bounded,
+            searches: s.searches,
         }
     }};
 }
