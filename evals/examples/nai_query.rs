@@ -12,7 +12,8 @@
 //! p99 over every query and the arm's counters (how each answer was certified, and how many
 //! copied IF-tier rows the reads covered and bounded one by one), then where the tail is: the
 //! eight slowest queries by their median latency, and the median one, each with its prime
-//! drive and what one more read of it did (index searches, tier rows covered and bounded).
+//! drive and what one more read of it did (index searches, copied tier rows covered and
+//! bounded, members read from their anchors).
 
 use std::path::Path;
 use std::time::Instant;
@@ -95,18 +96,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             tier_rows: after.tier_rows - before.tier_rows,
             tier_rows_bounded: after.tier_rows_bounded - before.tier_rows_bounded,
             searches: after.searches - before.searches,
+            tier_members_read: after.tier_members_read - before.tier_members_read,
         };
         rows.push((l[l.len() / 2], i, d));
     }
     rows.sort_by(|a, b| b.0.total_cmp(&a.0));
-    println!("query  median µs  prime drive  searches  tier rows  bounded");
+    println!("query  median µs  prime drive  searches  tier rows  bounded  members read");
     let show = |(m, i, d): &(f64, usize, ArmCounts)| {
         println!(
-            "{i:5}  {m:9.0}  {:>11}  {:8}  {:9}  {:7}",
+            "{i:5}  {m:9.0}  {:>11}  {:8}  {:9}  {:7}  {:13}",
             queries[*i].prime_drive.map_or("-".to_string(), |p| p.to_string()),
             d.searches,
             d.tier_rows,
-            d.tier_rows_bounded
+            d.tier_rows_bounded,
+            d.tier_members_read
         );
     };
     rows.iter().take(8).for_each(show);

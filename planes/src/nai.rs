@@ -157,6 +157,10 @@ pub struct NaiStats {
     /// … of which were bounded one by one: the rows of the blocks whose bound reached the
     /// k-th score (the others were passed over with their block).
     pub tier_rows_bounded: u64,
+    /// Tier members whose similarity the tier reads computed from their full anchors, in
+    /// all: the copied tiers' members whose row bound reached the k-th score, and the
+    /// uncopied tiers' (IF ≤ 0.25) members.
+    pub tier_members_read: u64,
 }
 
 impl NaiStats {
@@ -173,7 +177,7 @@ impl NaiStats {
 /// Shared counters behind [`NaiStats`].
 #[derive(Debug, Default)]
 pub struct NaiCounters {
-    c: [AtomicU64; 14],
+    c: [AtomicU64; 15],
 }
 
 impl NaiCounters {
@@ -203,6 +207,7 @@ impl NaiCounters {
             nearest_uncertified: g(11),
             tier_rows: g(12),
             tier_rows_bounded: g(13),
+            tier_members_read: g(14),
         }
     }
 }
@@ -221,6 +226,7 @@ const N_SEARCHES: usize = 10;
 const N_UNCERTIFIED: usize = 11;
 const TIER_ROWS: usize = 12;
 const TIER_ROWS_BOUNDED: usize = 13;
+const TIER_MEMBERS_READ: usize = 14;
 
 /// The Neural Association Index over index backend `I`.
 pub struct Nai<I: VectorIndex = HnswIndex> {
@@ -391,6 +397,7 @@ pub(crate) fn tier_certificate(
                     let s = match sims.get(ordinal) {
                         Some(&v) if !v.is_nan() => v,
                         _ => {
+                            counts[2] += 1;
                             let v = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
                             if sims.len() <= ordinal {
                                 sims.resize(ordinal + 1, f32::NAN);
@@ -450,6 +457,7 @@ pub(crate) fn tier_certificate(
                         if seen.binary_search(&j).is_ok() {
                             continue;
                         }
+                        counts[2] += 1;
                         let s = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
                         offer(m as usize, s, top);
                     }
@@ -478,8 +486,9 @@ pub(crate) struct TierScratch {
     order: Vec<ByBound>,
     /// The members of the blocks opened whose bound reaches it (a heap's storage).
     pending: Vec<ByBound>,
-    /// Copied-tier rows read, and of those bounded one by one, since [`Self::take_counts`].
-    counts: [u64; 2],
+    /// Copied-tier rows read, of those bounded one by one, and members read from their
+    /// anchors, since [`Self::take_counts`].
+    counts: [u64; 3],
 }
 
 impl TierScratch {
@@ -488,11 +497,11 @@ impl TierScratch {
         self.sims.clear();
     }
 
-    /// The copied-tier rows read and bounded one by one since the last call
-    /// ([`NaiStats::tier_rows`], [`NaiStats::tier_rows_bounded`]).
-    pub(crate) fn take_counts(&mut self) -> (u64, u64) {
-        let [rows, bounded] = std::mem::take(&mut self.counts);
-        (rows, bounded)
+    /// The copied-tier rows read and bounded one by one, and the members read from their
+    /// anchors, since the last call ([`NaiStats::tier_rows`], [`NaiStats::tier_rows_bounded`],
+    /// [`NaiStats::tier_members_read`]).
+    pub(crate) fn take_counts(&mut self) -> [u64; 3] {
+        std::mem::take(&mut self.counts)
     }
 }
 
@@ -915,9 +924,10 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                     budget,
                     &mut tier_scratch,
                 );
-                let (rows, bounded) = tier_scratch.take_counts();
+                let [rows, bounded, members] = tier_scratch.take_counts();
                 self.counters.add(TIER_ROWS, rows);
                 self.counters.add(TIER_ROWS_BOUNDED, bounded);
+                self.counters.add(TIER_MEMBERS_READ, members);
                 if let Some(proof) = proof {
                     self.counters.bump(CERTIFIED);
                     self.counters.bump(TIER_CERTIFIED);

@@ -140,6 +140,8 @@ pub struct TrainedStats {
     /// … of which the reads opened past their block bounds
     /// ([`crate::NaiStats::tier_rows_bounded`]).
     pub tier_rows_bounded: u64,
+    /// Tier members read from their anchors ([`crate::NaiStats::tier_members_read`]).
+    pub tier_members_read: u64,
     /// … returned uncertified.
     pub uncertified: u64,
     /// … answered by the exact scan (mixed codes, widening exhausted).
@@ -740,10 +742,11 @@ impl<I: VectorIndex + Send + 'static> CandidateRetrieval for TrainedNai<I> {
                 tier_tried = true;
                 let budget = (largest as f32 * self.config.tier_scan) as usize;
                 let proof = tier_certificate(view, query, &self.found, &mut top, unseen, budget, &mut tier_scratch);
-                let (rows, bounded) = tier_scratch.take_counts();
+                let [rows, bounded, members] = tier_scratch.take_counts();
                 self.bump(|s| {
                     s.tier_rows += rows;
                     s.tier_rows_bounded += bounded;
+                    s.tier_members_read += members;
                 });
                 if let Some(proof) = proof {
                     self.bump(|s| {

@@ -260,6 +260,11 @@ fn tier_proofs_hold_whatever_the_index_returns() {
     assert_eq!(exact[1..], [200, 200], "flat arms: {exact:?}");
     assert!(u.tier_proofs >= 180, "tier proofs on most queries: {u:?}");
     assert!(u.searches <= 2 * u.queries, "the proofs need no widening: {u:?}");
+    // The unhelpful index finds nothing, so every proven top k was read from the tiers: at
+    // least one member read exactly per proof. Rows opened are rows covered; no tiers, no reads.
+    assert!(u.tier_members_read >= u.tier_proofs, "members read: {u:?}");
+    assert!(u.tier_rows_bounded <= u.tier_rows, "{u:?}");
+    assert_eq!((n.tier_rows, n.tier_members_read), (0, 0), "{n:?}");
     assert_eq!(n.tier_certified, 0);
     assert!(n.fallbacks >= 100, "without tiers most queries fall back: {n:?}");
     assert!(

@@ -717,6 +717,8 @@ pub struct ArmCounts {
     pub tier_rows_bounded: u64,
     /// Index searches (each widening is one more; `nearest` calls' included).
     pub searches: u64,
+    /// Tier members the tier reads computed from their anchors (`NaiStats::tier_members_read`).
+    pub tier_members_read: u64,
 }
 
 /// Reads an arm's counters.
@@ -735,6 +737,7 @@ macro_rules! arm_counts {
             tier_rows: s.tier_rows,
             tier_rows_bounded: s.tier_rows_bounded,
             searches: s.searches,
+            tier_members_read: s.tier_members_read,
         }
     }};
 }
