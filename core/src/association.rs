@@ -796,9 +796,11 @@ impl From<AssociationDb> for AssociationColumns {
 ///
 /// Storage: one byte and one position per association, and per (prime drive, tier) a list of
 /// ids (9 bytes per association in all). The members of the first [`ImpactTiers::COPIED`]
-/// tiers (IF > 0.25) also have their anchors copied in half precision with their written IFs
-/// ([`CodedRows`], 2w + 20 bytes a row), in list order, so that a plane bounds their scores
-/// from one stream instead of several cache misses each; in experience-shaped data they are 1–2 % of the database. An IF
+/// tiers (IF > 0.25) also have their anchors copied, in half precision and exactly, with their
+/// written IFs ([`CodedRows`], 6w + 20 bytes a row), in list order, so that a plane bounds
+/// their scores from one stream and reads the few it must score exactly from the same rows,
+/// instead of several cache misses each; in the NAI benchmark's experience-shaped database at
+/// 10⁶ they are 4.3 % of it (43,169 rows, 15.8 MB before the exact copies). An IF
 /// write that changes an association's tier moves it between lists in O(1) (swap-remove,
 /// rows with it), so membership is always a function of the written IFs alone; equality
 /// compares that membership, not the lists' order.
@@ -1019,7 +1021,9 @@ fn decayed_impact(impact: f32, period: u32, decays: bool, decay: &DecayTable, no
 /// `max(|a|, |h|)` (both rounded up), and the association's written IF ([`Written`], so that
 /// its decayed IF is computed from the row exactly). For any query `q`,
 /// `|q·a − q·h| ≤ |q|·|a − h|`, and [`Self::upper_bound`] adds the f32 rounding of both sums
-/// on top. A row costs `2w + 20` bytes (an f32 anchor `4w`).
+/// on top. Each row also keeps the anchor itself ([`Self::anchor`]), so that a plane reads a
+/// member's exact similarity from the rows, in block order, rather than from the database's
+/// anchors one cache miss at a time: `6w + 20` bytes a row (the database's anchor is `4w`).
 ///
 /// Rows are grouped in blocks of [`Self::BLOCK`] consecutive rows, each with a centre `c`
 /// and what bounds every member's score from it ([`Self::block_bounds`]:
@@ -1032,6 +1036,8 @@ fn decayed_impact(impact: f32, period: u32, decays: bool, decay: &DecayTable, no
 pub struct CodedRows {
     /// The f16 copies, row-major.
     half: Vec<f16>,
+    /// The anchors, row-major (the f32 values, exactly as the database holds them).
+    exact: Vec<f32>,
     /// Per row: `|a − h|`, and the coefficient of `|q|` in the bound's slack,
     /// `|a − h| + 2·γ_w·max(|a|, |h|)` (both rounded up; see [`Self::push`]).
     error: Vec<[f32; 2]>,
@@ -1093,6 +1099,7 @@ impl CodedRows {
     const fn empty() -> Self {
         Self {
             half: Vec::new(),
+            exact: Vec::new(),
             error: Vec::new(),
             written: Vec::new(),
             centres: Vec::new(),
@@ -1114,6 +1121,7 @@ impl CodedRows {
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         self.half.len() * 2
+            + self.exact.len() * 4
             + self.error.len() * 8
             + self.written.len() * std::mem::size_of::<Written>()
             + self.centres.len() * 4
@@ -1220,6 +1228,12 @@ impl CodedRows {
         self.written[m]
     }
 
+    /// Row `m`'s anchor, exactly as the database holds it (width `w`): [`dot`] of a query and
+    /// it is bit-identical to `dot` of the query and [`AssociationDb::anchor`].
+    pub fn anchor(&self, m: usize, w: usize) -> &[f32] {
+        &self.exact[m * w..(m + 1) * w]
+    }
+
     /// Row `m`'s f16 copy (width `w`) and its `[|a − h|, slack coefficient]`.
     pub fn row(&self, m: usize, w: usize) -> (&[f16], [f32; 2]) {
         (&self.half[m * w..(m + 1) * w], self.error[m])
@@ -1243,6 +1257,7 @@ impl CodedRows {
         let coef = err + 2.0 * gamma(a.len()) * na.max(nh).sqrt();
         // 1 + 10⁻¹² over, for the rounding of `coef` itself.
         self.error.push([next_up_f32(err), next_up_f32(coef * (1.0 + 1e-12))]);
+        self.exact.extend_from_slice(a);
         self.written.push(written);
         let m = self.len() - 1;
         if m.is_multiple_of(Self::BLOCK) {
@@ -1267,8 +1282,10 @@ impl CodedRows {
         let w = self.half.len() / self.error.len();
         if at != last {
             self.half.copy_within(last * w..(last + 1) * w, at * w);
+            self.exact.copy_within(last * w..(last + 1) * w, at * w);
         }
         self.half.truncate(last * w);
+        self.exact.truncate(last * w);
         self.error.swap_remove(at);
         self.written.swap_remove(at);
         if self.blocks.len() > last.div_ceil(Self::BLOCK) {
@@ -1342,6 +1359,7 @@ impl CodedRows {
         for &o in &perm {
             let o = o as usize;
             self.half.extend_from_slice(&old.half[o * w..(o + 1) * w]);
+            self.exact.extend_from_slice(&old.exact[o * w..(o + 1) * w]);
             self.error.push(old.error[o]);
             self.written.push(old.written[o]);
         }
@@ -1862,6 +1880,7 @@ mod tests {
                         }
                         let off = copy_error(a, half);
                         assert!(off <= f64::from(error), "prime drive {pd}, tier {t}: row off by {off}");
+                        assert_eq!(rows.anchor(m, db.width()), a, "prime drive {pd}, tier {t}: anchor copy");
                     }
                 }
                 listed += want.len();
@@ -1983,6 +2002,11 @@ mod tests {
                     assert!(
                         copy_error(db.anchor(AssociationId(j)), half) <= f64::from(error),
                         "pd {pd}, tier {t}, row {m} is not its member's"
+                    );
+                    assert_eq!(
+                        rows.anchor(m, w),
+                        db.anchor(AssociationId(j)),
+                        "pd {pd}, tier {t}, row {m}'s anchor"
                     );
                 }
                 for qi in 0..20 {

@@ -15,14 +15,12 @@
 //! drive and what one more read of it did (index searches, copied tier rows covered and
 //! bounded, members read from their anchors).
 
-use std::path::Path;
 use std::time::Instant;
 
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationId, DecayTable};
 use xmmm_core::seams::{AssociationView, ContextQuery};
-use xmmm_evals::Scenario;
-use xmmm_evals::bench::data::{BenchQuery, ExperienceModel, record_scenario};
+use xmmm_evals::bench::data::{BenchQuery, d64_benchmark};
 use xmmm_evals::bench::retrieval::{ArmCounts, RetrievalConfig, make_arm};
 
 fn context<'a>(q: &'a BenchQuery, cfg: &RetrievalConfig) -> ContextQuery<'a> {
@@ -42,11 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|a| a.parse::<f64>().ok())
         .map_or(1_000_000, |x| x as usize);
     let secs: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10.0);
-    let scenario = Scenario::from_file(Path::new("evals/scenarios/troopy-d64.toml"))?;
-    let rec = record_scenario(scenario, 3000, 1)?;
-    let model = ExperienceModel::fit(&rec.db)?;
-    let db = model.database(n, 1 ^ n as u64);
-    let queries = model.queries(300, 1 ^ (n as u64).rotate_left(17));
+    let (db, queries) = d64_benchmark(n, 300)?;
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
     let cfg = RetrievalConfig::default();

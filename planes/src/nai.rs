@@ -317,8 +317,9 @@ pub(crate) fn score_found(view: &AssociationView<'_>, query: &ContextQuery<'_>, 
 /// radius, and in the blocks whose bound reaches the k-th score per member from its row (its
 /// IF now, exactly, times an upper bound of its similarity from the f16 copy of its anchor,
 /// about half the anchor's bytes); members are read best bound first, their similarity
-/// computed exactly from their anchor and their CS read, until no bound reaches the k-th
-/// score. Once
+/// computed exactly from the row's own copy of their anchor (the database's f32 values, in
+/// block order: spec-notes §34) and their CS read, until no bound reaches the k-th score.
+/// Once
 /// tiers 0..=t are read, every other association has IF ≤ θ_t and so scores at most
 /// θ_t · min(1, unseen⁺): when that is below the k-th best score, `top` holds the exact top
 /// k. With the similarity bound taken as 1 this is a *proof*, independent of the index;
@@ -375,14 +376,14 @@ pub(crate) fn tier_certificate(
             let ids = tiers.members(pd, t);
             let base = at;
             at += ids.len();
-            // Offer member `m` (not yet offered) to `top`, from its exact similarity `s`.
-            let offer = |m: usize, s: f32, top: &mut TopK| {
+            // Offer member `m` (not yet offered) to `top`, from its exact similarity `s` and
+            // IF now `f`. A score below the k-th cannot enter `top`, so its CS is not read.
+            let offer = |m: usize, s: f32, f: f32, top: &mut TopK| {
                 let j = ids[m];
-                if ceiling * s < top.floor() {
+                if f * s < top.floor() {
                     return;
                 }
                 let a = AssociationId(j);
-                let f = view.impact(a);
                 if f < query.min_impact || s < db.correlation_sensitivity(a) * query.cs_scale {
                     return;
                 }
@@ -406,13 +407,16 @@ pub(crate) fn tier_certificate(
                             v
                         }
                     };
-                    offer(m, s, top);
+                    if ceiling * s < top.floor() {
+                        continue;
+                    }
+                    offer(m, s, view.impact(AssociationId(j)), top);
                 }
                 continue;
             };
             // A copied tier: bound each block's members from its centre, then, best bound
             // first, open blocks (bound each member from its f16 row and written IF, the
-            // decayed IF exactly) and read members (exactly, from the anchor). The k-th score
+            // decayed IF exactly) and read members (exactly, from the row's anchor). The k-th score
             // reaches its final value within the first few, and reading stops when neither a
             // block nor a member bound reaches it. No bound is below the score from the
             // anchor (rounding is monotone), so a member passed over, alone or with its
@@ -458,8 +462,12 @@ pub(crate) fn tier_certificate(
                             continue;
                         }
                         counts[2] += 1;
-                        let s = dot(query.anchor, db.anchor(AssociationId(j))).clamp(0.0, 1.0);
-                        offer(m as usize, s, top);
+                        // The row's own copy of the anchor: the same f32 values as the
+                        // database's, in block order (not one cache miss per member).
+                        let s = dot(query.anchor, rows.anchor(m as usize, db.width())).clamp(0.0, 1.0);
+                        // The IF now from the row: bit-identical to `view.impact`, without
+                        // reading the database's IF, period and decay flag.
+                        offer(m as usize, s, rows.written(m as usize).at(decay, now), top);
                     }
                 }
             }

@@ -167,6 +167,12 @@ impl VectorIndex for Unhelpful {
 /// A database shaped like recorded experience: 2 % of associations with IF in [0.8, 1], the
 /// rest in [0.005, 0.025] (the benchmark's data: 1–2 % near 1, 90 % about 0.01).
 fn skewed_db(n: usize, seed: u64) -> (Synth, xmmm_core::AssociationDb) {
+    skewed_db_written(n, seed, 1)
+}
+
+/// [`skewed_db`] with each IF written in a decay period drawn from `0..periods`, and one in
+/// twenty of the high-IF associations a phobia (non-decaying), when `periods` > 1.
+fn skewed_db_written(n: usize, seed: u64, periods: u32) -> (Synth, xmmm_core::AssociationDb) {
     use rand::{Rng, SeedableRng};
     use xmmm_core::MotorAction;
     use xmmm_core::association::{Origin, Snapshot};
@@ -183,39 +189,47 @@ fn skewed_db(n: usize, seed: u64) -> (Synth, xmmm_core::AssociationDb) {
             autonomic: 0.0,
             emotions: &emotions,
         };
-        let f = if rng.random_bool(0.02) {
+        let high = rng.random_bool(0.02);
+        let f = if high {
             0.8 + 0.2 * rng.random::<f32>()
         } else {
             0.005 + 0.02 * rng.random::<f32>()
         };
-        db.insert(&snap, f, 0.1 * rng.random::<f32>(), 0, 0, Origin::Experience);
+        let cs = 0.1 * rng.random::<f32>();
+        let (period, origin) = if periods > 1 {
+            let phobia = high && rng.random_bool(0.05);
+            let origin = if phobia { Origin::Phobia } else { Origin::Experience };
+            (rng.random_range(0..periods), origin)
+        } else {
+            (0, Origin::Experience)
+        };
+        db.insert(&snap, f, cs, 0, period, origin);
     }
     (synth, db)
 }
 
-/// On skewed IFs the database-wide bound (max IF · s_last) cannot certify; the IF-tier
-/// certificate reads the 2 % high-IF associations instead. With an index that returns
-/// nothing useful, every certified answer is a tier proof, and every answer still holds the
-/// exact top k; with the exact flat index, tiers turn fallbacks into certificates.
-#[test]
-fn tier_proofs_hold_whatever_the_index_returns() {
-    let (mut synth, db) = skewed_db(6000, 5);
-    let decay = DecayTable::new(&Params::default());
-    let view = AssociationView::new(&db, &decay, 0, 0);
-    // A widening limit well under the partitions' size (≈ 1,500), as at large |A|.
-    let base = NaiConfig {
+/// A widening limit well under the partitions' size (≈ 1,500), as at large |A|.
+fn widening_limited() -> NaiConfig {
+    NaiConfig {
         segment_cap: 64,
         scan_ratio: 0,
         max_fetch: 128,
         ..NaiConfig::default()
-    };
-    let mut unhelpful = Nai::with_index(base, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
-    let mut flat = Nai::flat(base);
-    let mut flat_no_tiers = Nai::flat(NaiConfig { tier_scan: 0.0, ..base });
+    }
+}
+
+/// Ask 200 directed queries (drawn from `synth`) of each arm and of the serial scan; check
+/// that every answer holds the exact top k and that an answer called exact is the serial
+/// scan's, ids and order. Returns how many answers each arm called exact.
+fn exact_answers(
+    view: &AssociationView<'_>,
+    synth: &mut Synth,
+    arms: &mut [(&str, &mut dyn CandidateRetrieval)],
+) -> Vec<usize> {
     let mut serial = SerialScan::new();
-    let mut exact = [0usize; 3];
+    let mut exact = vec![0usize; arms.len()];
     for qn in 0..200 {
-        let q = synth.anchor(&db);
+        let q = synth.anchor(view.db());
         let query = ContextQuery {
             anchor: &q,
             prime_drive: Some((qn % SynthSpec::default().prime_drives as usize) as u8),
@@ -224,18 +238,11 @@ fn tier_proofs_hold_whatever_the_index_returns() {
             k: 10,
         };
         let mut want = Vec::new();
-        serial.candidates(&view, &query, &mut want);
-        for (i, (label, nai)) in [
-            ("unhelpful", &mut unhelpful as &mut dyn CandidateRetrieval),
-            ("flat", &mut flat),
-            ("flat, no tiers", &mut flat_no_tiers),
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        serial.candidates(view, &query, &mut want);
+        for ((label, nai), exact) in arms.iter_mut().zip(&mut exact) {
             let mut got = Vec::new();
-            let recall = nai.candidates(&view, &query, &mut got);
-            exact[i] += usize::from(recall == Recall::Exact);
+            let recall = nai.candidates(view, &query, &mut got);
+            *exact += usize::from(recall == Recall::Exact);
             if recall == Recall::Exact {
                 assert_eq!(
                     got, want,
@@ -248,6 +255,56 @@ fn tier_proofs_hold_whatever_the_index_returns() {
             );
         }
     }
+    exact
+}
+
+/// The tier proofs read each copied member's IF now from its row (written IF and period)
+/// and its anchor from the row's copy: with IFs written in different decay periods, some of
+/// them phobias that do not decay, and the queries asked periods later, every answer called
+/// exact is still the serial scan's.
+#[test]
+fn tier_proofs_hold_through_decay() {
+    let (mut synth, db) = skewed_db_written(6000, 7, 5);
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(&db, &decay, 9, 9 * 600);
+    let base = widening_limited();
+    let mut unhelpful = Nai::with_index(base, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
+    let mut flat = Nai::flat(base);
+    let exact = exact_answers(
+        &view,
+        &mut synth,
+        &mut [("unhelpful", &mut unhelpful), ("flat", &mut flat)],
+    );
+    let u = unhelpful.stats();
+    eprintln!("unhelpful {u:?}, exact {exact:?}");
+    assert_eq!(exact[0] as u64, u.tier_proofs + u.fallbacks, "unhelpful: {exact:?}");
+    assert!(u.tier_proofs >= 150, "tier proofs on most queries: {u:?}");
+    assert!(u.tier_members_read >= u.tier_proofs, "members read: {u:?}");
+    assert_eq!(exact[1], 200, "flat: {exact:?}");
+}
+
+/// On skewed IFs the database-wide bound (max IF · s_last) cannot certify; the IF-tier
+/// certificate reads the 2 % high-IF associations instead. With an index that returns
+/// nothing useful, every certified answer is a tier proof, and every answer still holds the
+/// exact top k; with the exact flat index, tiers turn fallbacks into certificates.
+#[test]
+fn tier_proofs_hold_whatever_the_index_returns() {
+    let (mut synth, db) = skewed_db(6000, 5);
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(&db, &decay, 0, 0);
+    let base = widening_limited();
+    let mut unhelpful = Nai::with_index(base, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
+    let mut flat = Nai::flat(base);
+    let mut flat_no_tiers = Nai::flat(NaiConfig { tier_scan: 0.0, ..base });
+    let exact = exact_answers(
+        &view,
+        &mut synth,
+        &mut [
+            ("unhelpful", &mut unhelpful),
+            ("flat", &mut flat),
+            ("flat, no tiers", &mut flat_no_tiers),
+        ],
+    );
     let (u, f, n) = (unhelpful.stats(), flat.stats(), flat_no_tiers.stats());
     eprintln!("unhelpful {u:?}\nflat {f:?}\nflat, no tiers {n:?}");
     assert_eq!(

@@ -61,6 +61,20 @@ pub fn record_experience(cycles: u64, seed: u64) -> Result<Recording, EvalError>
     record_scenario(Scenario::default_scenario()?, cycles, seed)
 }
 
+/// The retrieval benchmark's data on anchors of d = 64, as the examples that time or probe
+/// one arm use it (`examples/nai_query`, `examples/tier_probe`): `evals/scenarios/troopy-d64.toml`
+/// recorded for 3,000 cycles with seed 1, a database of `n` associations generated from it
+/// and `queries` directed queries, with the benchmark's seeds for size `n`.
+pub fn d64_benchmark(n: usize, queries: usize) -> Result<(AssociationDb, Vec<BenchQuery>), EvalError> {
+    let scenario = Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/troopy-d64.toml"))?;
+    let rec = record_scenario(scenario, 3000, 1)?;
+    let model = ExperienceModel::fit(&rec.db)?;
+    Ok((
+        model.database(n, 1 ^ n as u64),
+        model.queries(queries, 1 ^ (n as u64).rotate_left(17)),
+    ))
+}
+
 /// [`record_experience`] on any scenario (its `cycles` and `seed` replaced by these).
 pub fn record_scenario(mut s: Scenario, cycles: u64, seed: u64) -> Result<Recording, EvalError> {
     s.cycles = cycles;
