@@ -1053,7 +1053,7 @@ pub struct CodedRows {
 
 /// What bounds every member of one block of [`CodedRows`] from the block's centre `c`
 /// (all rounded up).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Block {
     /// `max |a − c|` over the rows that are or were in the block (`a` the anchor).
     radius: f32,
@@ -1070,6 +1070,31 @@ struct Block {
     newest: u32,
     /// Whether one of them does not decay.
     constant: bool,
+    /// A lower bound on `cos ∠(a, c)` over the same rows (of nonzero `a`; −1 if `c` is 0):
+    /// the cosine of the block's angular radius R.
+    cos_radius: f64,
+    /// An upper bound on `sin R`.
+    sin_radius: f64,
+    /// `|c|` in f64 (from the f32 centre; relative error under 10⁻¹⁵).
+    centre_len: f64,
+}
+
+impl Default for Block {
+    /// A block of no rows: radius 0 either way.
+    fn default() -> Self {
+        Self {
+            radius: 0.0,
+            norm: 0.0,
+            centre_norm: 0.0,
+            coef: 0.0,
+            impact: 0.0,
+            newest: 0,
+            constant: false,
+            cos_radius: 1.0,
+            sin_radius: 0.0,
+            centre_len: 0.0,
+        }
+    }
 }
 
 impl Block {
@@ -1140,16 +1165,53 @@ impl CodedRows {
 
     /// For every block `b`, an upper bound on the score `IF · sim` of each of its members, as
     /// the one computed from its anchor and [`AssociationDb::impact_at`] gives it (and so on
-    /// each row's bound of [`Self::score_bounds`]): `IF_max(now) · min(1, max(0, q·c + |q|·coef))`
-    /// with the slack rounded up, into `out` (cleared first). One inner product per block.
+    /// each row's bound of [`Self::score_bounds`]): `IF_max(now) · min(1, max(0, ub))`, into
+    /// `out` (cleared first), where `ub` is the smaller of two bounds on `q·a` plus `dot`'s
+    /// rounding (spec-notes §33, §35):
+    ///
+    /// - linear: `q·c + |q|·coef` (Cauchy–Schwarz on `a − c`);
+    /// - angular: `|q|·N·(max(0, cos(max(0, ∠(q, c) − R))) + γ_w)`, N the block's largest `|a|` and R
+    ///   its angular radius. The angle between `q` and `a` is at least `∠(q, c) − R`
+    ///   (the triangle inequality on the sphere), so near the query this is far tighter
+    ///   than the linear bound: a block at angle θ with radius R is passed over once
+    ///   `cos(θ − R)` is below the k-th score, against `1 − θ²/2 + R` for the linear one.
+    ///
+    /// Two inner products per block, one in f32 and one in f64.
     pub fn block_bounds(&self, q: &[f32], q_norm: f32, decay: &DecayTable, now: u32, out: &mut Vec<f32>) {
         out.clear();
         let w = q.len();
+        let g = gamma(w);
+        let q_len = q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
         out.extend(self.blocks.iter().enumerate().map(|(b, block)| {
             let c = &self.centres[b * w..(b + 1) * w];
-            let ub = next_up_f32(f64::from(dot(q, c)) + f64::from(block.coef) * f64::from(q_norm));
+            let linear = f64::from(dot(q, c)) + f64::from(block.coef) * f64::from(q_norm);
+            let angular = Self::angular_bound(q, q_len, c, block, g);
+            let ub = next_up_f32(linear.min(angular));
             block.impact_at(decay, now) * ub.clamp(0.0, 1.0)
         }));
+    }
+
+    /// The angular bound of [`Self::block_bounds`] on `dot(q, a)` for every member `a` of
+    /// `block` (centre `c`), in f64, never below it. Products of f32 values are exact in f64
+    /// and the sums, norms and quotients are within 10⁻¹⁴ relative here, so a margin of
+    /// 10⁻¹² on the cosine and on the product covers them.
+    fn angular_bound(q: &[f32], q_len: f64, c: &[f32], block: &Block, g: f64) -> f64 {
+        const MARGIN: f64 = 1e-12;
+        let cos = if q_len > 0.0 && block.centre_len > 0.0 {
+            let qc: f64 = q.iter().zip(c).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
+            // An upper bound on cos ∠(q, c), so a lower bound on the angle.
+            let cq = (qc / (q_len * block.centre_len) + MARGIN).clamp(-1.0, 1.0);
+            if cq <= block.cos_radius {
+                // ∠(q, c) ≥ R: cos(∠(q, c) − R) = cos∠·cos R + sin∠·sin R, increasing in cos∠.
+                (cq * block.cos_radius + (1.0 - cq * cq).max(0.0).sqrt() * block.sin_radius).min(1.0)
+            } else {
+                1.0
+            }
+        } else {
+            1.0
+        };
+        // |a| ≤ N only bounds |q|·|a|·cos∠ from above while the cosine is not negative.
+        q_len * f64::from(block.norm) * (cos.max(0.0) + MARGIN + g) * (1.0 + MARGIN)
     }
 
     /// The `|q|` that [`Self::upper_bound`] takes, rounded up.
@@ -1328,6 +1390,21 @@ impl CodedRows {
         block.radius = block.radius.max(up(d2.sqrt() + err));
         block.norm = block.norm.max(up(h2.sqrt() + err));
         block.centre_norm = up(c2.sqrt());
+        block.centre_len = c2.sqrt();
+        // The angle from the centre, from the anchor itself (a lower bound on its cosine).
+        let a = &self.exact[m * w..(m + 1) * w];
+        let (ac, a2) = a.iter().zip(centre).fold((0.0f64, 0.0f64), |(ac, a2), (&x, &c)| {
+            (ac + f64::from(x) * f64::from(c), a2 + f64::from(x) * f64::from(x))
+        });
+        if a2 > 0.0 {
+            let cos = if c2 > 0.0 {
+                (ac / (a2.sqrt() * c2.sqrt()) - 1e-12).max(-1.0)
+            } else {
+                -1.0
+            };
+            block.cos_radius = block.cos_radius.min(cos);
+            block.sin_radius = ((1.0 - block.cos_radius * block.cos_radius).max(0.0).sqrt() + 1e-12).min(1.0);
+        }
         let g = gamma(w);
         block.coef = up(f64::from(block.radius) + g * (f64::from(block.centre_norm) + f64::from(block.norm)));
         let written = self.written[m];
