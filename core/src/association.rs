@@ -1027,7 +1027,8 @@ fn decayed_impact(impact: f32, period: u32, decays: bool, decay: &DecayTable, no
 ///
 /// Rows are grouped in blocks of [`Self::BLOCK`] consecutive rows, each with a centre `c`
 /// and what bounds every member's score from it ([`Self::block_bounds`]:
-/// `q·a ≤ q·c + |q|·max|a − c|`), so that a plane can pass over whole blocks without
+/// `q·a ≤ q·c + |q|·max|a − c|`, and an angular bound from the block's angular radius), so
+/// that a plane can pass over whole blocks without
 /// reading their rows. Blocks stay valid bounds under every change (a row that moves into a
 /// block widens its radius, a new IF raises its IF bound); [`Self::organize`] reorders the
 /// rows so that each block holds near anchors, and the tiers call it once the rows have

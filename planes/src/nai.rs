@@ -318,8 +318,8 @@ pub(crate) fn score_found(view: &AssociationView<'_>, query: &ContextQuery<'_>, 
 /// IF now, exactly, times an upper bound of its similarity from the f16 copy of its anchor,
 /// about half the anchor's bytes); members are read best bound first, their similarity
 /// computed exactly from the row's own copy of their anchor (the database's f32 values, in
-/// block order: spec-notes §34) and their CS read, until no bound reaches the k-th score.
-/// Once
+/// block order: spec-notes §34) and their IF now from the row, and their CS read only when
+/// the score reaches the k-th, until no bound reaches the k-th score. Once
 /// tiers 0..=t are read, every other association has IF ≤ θ_t and so scores at most
 /// θ_t · min(1, unseen⁺): when that is below the k-th best score, `top` holds the exact top
 /// k. With the similarity bound taken as 1 this is a *proof*, independent of the index;
