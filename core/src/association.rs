@@ -796,8 +796,8 @@ impl From<AssociationDb> for AssociationColumns {
 ///
 /// Storage: one byte and one position per association, and per (prime drive, tier) a list of
 /// ids (9 bytes per association in all). The members of the first [`ImpactTiers::COPIED`]
-/// tiers (IF > 0.25) also have their anchors copied, in half precision and exactly, with their
-/// written IFs ([`CodedRows`], 6w + 20 bytes a row), in list order, so that a plane bounds
+/// tiers (IF > 0.25) also have their anchors copied, exactly and as half-precision offsets
+/// from their block's centre, with their written IFs ([`CodedRows`], 6w + 20 bytes a row), in list order, so that a plane bounds
 /// their scores from one stream and reads the few it must score exactly from the same rows,
 /// instead of several cache misses each; in the NAI benchmark's experience-shaped database at
 /// 10⁶ they are 4.3 % of it (43,169 rows, 15.8 MB before the exact copies). An IF
@@ -1015,32 +1015,37 @@ fn decayed_impact(impact: f32, period: u32, decays: bool, decay: &DecayTable, no
     }
 }
 
-/// Anchor rows in half precision with what bounds them, for a plane that must pass over
-/// most of a list of associations without reading their anchors and IFs one cache miss at a
-/// time: row `m` keeps `h = f16(a)` (each coordinate rounded to nearest), `|a − h|` and
-/// `max(|a|, |h|)` (both rounded up), and the association's written IF ([`Written`], so that
-/// its decayed IF is computed from the row exactly). For any query `q`,
-/// `|q·a − q·h| ≤ |q|·|a − h|`, and [`Self::upper_bound`] adds the f32 rounding of both sums
-/// on top. Each row also keeps the anchor itself ([`Self::anchor`]), so that a plane reads a
-/// member's exact similarity from the rows, in block order, rather than from the database's
-/// anchors one cache miss at a time: `6w + 20` bytes a row (the database's anchor is `4w`).
+/// Anchor rows coded in half precision with what bounds them, for a plane that must pass
+/// over most of a list of associations without reading their anchors and IFs one cache miss
+/// at a time. Rows are grouped in blocks of [`Self::BLOCK`] consecutive rows, each with an
+/// f32 centre `c`; row `m` keeps its offset from its block's centre in f16,
+/// `h = f16(a − c)` (each coordinate rounded to nearest: a residual code, spec-notes §36),
+/// the error `e = |a − c − h|` and the coefficient of `|q|` in its slack (both rounded up),
+/// and the association's written IF ([`Written`], so that its decayed IF is computed from
+/// the row exactly). For any query `q`, `q·a = q·c + q·h + q·(a − c − h)`, so
+/// [`Self::upper_bound`] is `q·c + q·h + |q|·e` plus the f32 rounding of the sums. The f16
+/// rounding is relative to the offset, not to the anchor: in a block of near anchors (the
+/// near-duplicate memories a recorded experience repeats) `e` is a small fraction of what
+/// coding `a` itself would leave. Each row also keeps the anchor itself
+/// ([`Self::anchor`]), so that a plane reads a member's exact similarity from the rows, in
+/// block order, rather than from the database's anchors one cache miss at a time:
+/// `6w + 20` bytes a row (the database's anchor is `4w`).
 ///
-/// Rows are grouped in blocks of [`Self::BLOCK`] consecutive rows, each with a centre `c`
-/// and what bounds every member's score from it ([`Self::block_bounds`]:
-/// `q·a ≤ q·c + |q|·max|a − c|`, and an angular bound from the block's angular radius), so
-/// that a plane can pass over whole blocks without
-/// reading their rows. Blocks stay valid bounds under every change (a row that moves into a
+/// Each block also keeps what bounds every member's score from its centre
+/// ([`Self::block_bounds`]: `q·a ≤ q·c + |q|·max|a − c|`, and an angular bound from the
+/// block's angular radius), so that a plane can pass over whole blocks without reading
+/// their rows. Blocks stay valid bounds under every change (a row that moves into a
 /// block widens its radius, a new IF raises its IF bound); [`Self::organize`] reorders the
 /// rows so that each block holds near anchors, and the tiers call it once the rows have
 /// changed an eighth as many times as they are long (amortised O(log n) work per change).
 #[derive(Clone, Debug, Default)]
 pub struct CodedRows {
-    /// The f16 copies, row-major.
+    /// The f16 codes of each row's offset from its block's centre, row-major.
     half: Vec<f16>,
     /// The anchors, row-major (the f32 values, exactly as the database holds them).
     exact: Vec<f32>,
-    /// Per row: `|a − h|`, and the coefficient of `|q|` in the bound's slack,
-    /// `|a − h| + 2·γ_w·max(|a|, |h|)` (both rounded up; see [`Self::push`]).
+    /// Per row: `e = |a − c − h|`, and the coefficient of `|q|` in the bound's slack,
+    /// `e + γ_w·(|a| + |c| + |h|)` (both rounded up; see [`Self::code`]).
     error: Vec<[f32; 2]>,
     /// Per row: the written IF.
     written: Vec<Written>,
@@ -1220,20 +1225,30 @@ impl CodedRows {
         next_up_f32(q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt())
     }
 
-    /// Row `m`'s slack on top of `q·h` for a query of norm `q_norm`: its coefficient
-    /// ([`Self::push`]) times `q_norm`.
-    fn slack(&self, m: usize, q_norm: f32) -> f64 {
-        f64::from(self.error[m][1]) * f64::from(q_norm)
+    /// Row `m`'s upper bound on `q·a` from `qc = dot(q, c)` (its block's centre) and
+    /// `qh = dot(q, h)` (its code), for a query of norm `q_norm`: `qc + qh` plus the row's
+    /// slack coefficient ([`Self::code`]) times `q_norm`, summed in f64 with a relative
+    /// margin of 10⁻¹⁵ for that sum, rounded up to f32.
+    fn row_bound(&self, m: usize, qc: f32, qh: f32, q_norm: f32) -> f32 {
+        let (qc, qh) = (f64::from(qc), f64::from(qh));
+        let slack = f64::from(self.error[m][1]) * f64::from(q_norm);
+        next_up_f32(qc + qh + slack + 1e-15 * (qc.abs() + qh.abs() + slack))
+    }
+
+    /// Block `b`'s centre (width `w`).
+    fn centre(&self, b: usize, w: usize) -> &[f32] {
+        &self.centres[b * w..(b + 1) * w]
     }
 
     /// An upper bound on `q · a` for row `m`'s anchor `a`, never below it nor below
-    /// [`dot`]`(q, a)` (`q_norm` from [`Self::query_norm`]); within `2·|q|·|a − h|` of it,
-    /// plus rounding.
+    /// [`dot`]`(q, a)` (`q_norm` from [`Self::query_norm`]); within `|q|·(e + coefficient)`
+    /// of it ([`Self::row`]).
     pub fn upper_bound(&self, m: usize, q: &[f32], q_norm: f32) -> f32 {
         let w = q.len();
         let mut h = vec![0.0f32; w];
         self.half[m * w..(m + 1) * w].convert_to_f32_slice(&mut h);
-        next_up_f32(f64::from(dot(q, &h)) + self.slack(m, q_norm))
+        let qc = dot(q, self.centre(m / Self::BLOCK, w));
+        self.row_bound(m, qc, dot(q, &h), q_norm)
     }
 
     /// For every row `m`, `IF_m(now) · min(1, max(0, upper_bound(m, q, q_norm)))` (f32
@@ -1256,17 +1271,41 @@ impl CodedRows {
         rows: std::ops::Range<usize>,
         out: &mut Vec<f32>,
     ) {
+        out.reserve(rows.len());
+        let mut buf = vec![0.0f32; 4 * q.len()];
+        let mut m = rows.start;
+        while m < rows.end {
+            // One block at a time: its rows share `dot(q, c)`.
+            let b = m / Self::BLOCK;
+            let end = rows.end.min((b + 1) * Self::BLOCK);
+            self.block_score_bounds(q, q_norm, decay, now, b, m..end, &mut buf, out);
+            m = end;
+        }
+    }
+
+    /// [`Self::score_bounds_of`] for rows `rows` of block `b`; `buf` holds four rows.
+    #[allow(clippy::too_many_arguments)]
+    fn block_score_bounds(
+        &self,
+        q: &[f32],
+        q_norm: f32,
+        decay: &DecayTable,
+        now: u32,
+        b: usize,
+        rows: std::ops::Range<usize>,
+        buf: &mut [f32],
+        out: &mut Vec<f32>,
+    ) {
         let w = q.len();
         let (first, n) = (rows.start, rows.end);
-        out.reserve(n - first);
-        let bound = |m: usize, sum: f32| {
-            let ub = next_up_f32(f64::from(sum) + self.slack(m, q_norm));
+        let qc = dot(q, self.centre(b, w));
+        let bound = |m: usize, qh: f32| {
+            let ub = self.row_bound(m, qc, qh, q_norm);
             self.written[m].at(decay, now) * ub.clamp(0.0, 1.0)
         };
-        let mut buf = vec![0.0f32; 4 * w];
         let mut m = first;
         while m + 4 <= n {
-            self.half[m * w..(m + 4) * w].convert_to_f32_slice(&mut buf);
+            self.half[m * w..(m + 4) * w].convert_to_f32_slice(buf);
             let (r0, rest) = buf.split_at(w);
             let (r1, rest) = rest.split_at(w);
             let (r2, r3) = rest.split_at(w);
@@ -1297,41 +1336,53 @@ impl CodedRows {
         &self.exact[m * w..(m + 1) * w]
     }
 
-    /// Row `m`'s f16 copy (width `w`) and its `[|a − h|, slack coefficient]`.
+    /// Row `m`'s f16 code `h` of its offset from its block's centre (width `w`), and its
+    /// `[e = |a − c − h|, slack coefficient]`.
     pub fn row(&self, m: usize, w: usize) -> (&[f16], [f32; 2]) {
         (&self.half[m * w..(m + 1) * w], self.error[m])
     }
 
-    /// Append the row of anchor `a`. The slack coefficient: an f32 sum of w products
-    /// x_i·y_i is within γ_w · |x|·|y| of the exact one (γ_w = w·u / (1 − w·u), u = 2⁻²⁴;
-    /// one more for the products), once for the sum over `h` and once for `dot`'s over `a`,
-    /// on top of `|q·(a − h)| ≤ |q|·|a − h|`.
+    /// Append the row of anchor `a`; a new block is centred on it exactly.
     fn push(&mut self, a: &[f32], written: Written) {
-        let (mut err, mut na, mut nh) = (0.0f64, 0.0f64, 0.0f64);
-        for &v in a {
-            let h = f16::from_f32(v);
-            self.half.push(h);
-            let r = f64::from(h.to_f32());
-            err += (f64::from(v) - r).powi(2);
-            na += f64::from(v).powi(2);
-            nh += r * r;
-        }
-        let err = err.sqrt();
-        let coef = err + 2.0 * gamma(a.len()) * na.max(nh).sqrt();
-        // 1 + 10⁻¹² over, for the rounding of `coef` itself.
-        self.error.push([next_up_f32(err), next_up_f32(coef * (1.0 + 1e-12))]);
+        let m = self.len();
         self.exact.extend_from_slice(a);
+        self.half.extend(std::iter::repeat_n(f16::ZERO, a.len()));
+        self.error.push([0.0; 2]);
         self.written.push(written);
-        let m = self.len() - 1;
         if m.is_multiple_of(Self::BLOCK) {
-            // A new block, centred on its first row's copy.
-            let mut c = vec![0.0f32; a.len()];
-            self.half[m * a.len()..].convert_to_f32_slice(&mut c);
-            self.centres.extend_from_slice(&c);
+            self.centres.extend_from_slice(a);
             self.blocks.push(Block::default());
         }
+        self.code(m);
         self.include(m / Self::BLOCK, m);
         self.changes += 1;
+    }
+
+    /// Code row `m` from its anchor against its block's centre: `h = f16(a − c)` (the
+    /// offset in f64, then rounded to nearest), `e = |a − c − h|` and the slack coefficient
+    /// `e + γ_w·(|a| + |c| + |h|)`. An f32 sum of w products x_i·y_i is within
+    /// γ_w·|x|·|y| of the exact one (γ_w = n·u / (1 − n·u), u = 2⁻²⁴, n = w + 1 for the
+    /// products), once for each of `dot(q, c)`, `dot(q, h)` and `dot(q, a)`, on top of
+    /// `|q·(a − c − h)| ≤ |q|·e`; all rounded up, with 1 + 10⁻¹² over for the f64 sums
+    /// and roots.
+    fn code(&mut self, m: usize) {
+        let w = self.half.len() / self.len();
+        let b = m / Self::BLOCK;
+        let (mut e2, mut a2, mut c2, mut h2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in 0..w {
+            let (a, c) = (f64::from(self.exact[m * w + i]), f64::from(self.centres[b * w + i]));
+            let h = f16::from_f64(a - c);
+            self.half[m * w + i] = h;
+            let h = f64::from(h.to_f32());
+            e2 += (a - c - h).powi(2);
+            a2 += a * a;
+            c2 += c * c;
+            h2 += h * h;
+        }
+        let e = e2.sqrt();
+        let coef = e + gamma(w) * (a2.sqrt() + c2.sqrt() + h2.sqrt());
+        let up = |x: f64| next_up_f32(x * (1.0 + 1e-12));
+        self.error[m] = [up(e), up(coef)];
     }
 
     fn set_written(&mut self, m: usize, written: Written) {
@@ -1357,7 +1408,9 @@ impl CodedRows {
             self.centres.truncate(self.blocks.len() * w);
         }
         if at != last {
-            // Row `at` now holds what was the last row: its block must bound it too.
+            // Row `at` now holds what was the last row: coded against its new block's
+            // centre, which must bound it too.
+            self.code(at);
             self.include(at / Self::BLOCK, at);
         }
         self.changes += 1;
@@ -1371,32 +1424,28 @@ impl CodedRows {
         n > 4 * Self::BLOCK && self.changes * 8 >= n
     }
 
-    /// Widen block `b` to bound row `m`: its distance from the centre, its norm and its
-    /// written IF.
+    /// Widen block `b` to bound row `m`: its distance from the centre, its norm, its angle
+    /// from the centre (all from the anchor, in f64) and its written IF.
     fn include(&mut self, b: usize, m: usize) {
         let w = self.half.len() / self.len();
         let centre = &self.centres[b * w..(b + 1) * w];
-        let (mut d2, mut h2, mut c2) = (0.0f64, 0.0f64, 0.0f64);
-        for (h, &c) in self.half[m * w..(m + 1) * w].iter().zip(centre) {
-            let h = f64::from(h.to_f32());
-            d2 += (h - f64::from(c)).powi(2);
-            h2 += h * h;
-            c2 += f64::from(c).powi(2);
+        let a = &self.exact[m * w..(m + 1) * w];
+        let (mut d2, mut a2, mut c2, mut ac) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for (&x, &c) in a.iter().zip(centre) {
+            let (x, c) = (f64::from(x), f64::from(c));
+            d2 += (x - c).powi(2);
+            a2 += x * x;
+            c2 += c * c;
+            ac += x * c;
         }
-        // |a − c| ≤ |h − c| + |a − h| and |a| ≤ |h| + |a − h|; 1 + 10⁻¹² over for the f64
-        // sums and roots.
-        let err = f64::from(self.error[m][0]);
+        // 1 + 10⁻¹² over for the f64 sums and roots.
         let up = |x: f64| next_up_f32(x * (1.0 + 1e-12));
         let block = &mut self.blocks[b];
-        block.radius = block.radius.max(up(d2.sqrt() + err));
-        block.norm = block.norm.max(up(h2.sqrt() + err));
+        block.radius = block.radius.max(up(d2.sqrt()));
+        block.norm = block.norm.max(up(a2.sqrt()));
         block.centre_norm = up(c2.sqrt());
         block.centre_len = c2.sqrt();
-        // The angle from the centre, from the anchor itself (a lower bound on its cosine).
-        let a = &self.exact[m * w..(m + 1) * w];
-        let (ac, a2) = a.iter().zip(centre).fold((0.0f64, 0.0f64), |(ac, a2), (&x, &c)| {
-            (ac + f64::from(x) * f64::from(c), a2 + f64::from(x) * f64::from(x))
-        });
+        // A lower bound on the cosine of the angle from the centre.
         if a2 > 0.0 {
             let cos = if c2 > 0.0 {
                 (ac / (a2.sqrt() * c2.sqrt()) - 1e-12).max(-1.0)
@@ -1419,8 +1468,9 @@ impl CodedRows {
         block.constant |= !written.decays;
     }
 
-    /// Reorder the rows so that each block holds near anchors, and bound every block afresh
-    /// from its members alone. The order: the rows (their f16 copies) are split at a block
+    /// Reorder the rows so that each block holds near anchors, centre each block on its
+    /// members' mean and code them against it, and bound every block afresh from its
+    /// members alone. The order: the anchors are split at a block
     /// boundary near the median of their projections on their principal direction, and each
     /// half again, down to one block ([`split_into_blocks`]; deterministic). Returns the permutation: new row `k` is old row `perm[k]`.
     fn organize(&mut self) -> Vec<u32> {
@@ -1430,22 +1480,20 @@ impl CodedRows {
             return perm;
         }
         let w = self.half.len() / n;
-        let mut rows = vec![0.0f32; n * w];
-        self.half.convert_to_f32_slice(&mut rows);
-        split_into_blocks(&rows, w, &mut perm);
+        split_into_blocks(&self.exact, w, &mut perm);
         let old = std::mem::take(self);
         for &o in &perm {
             let o = o as usize;
-            self.half.extend_from_slice(&old.half[o * w..(o + 1) * w]);
             self.exact.extend_from_slice(&old.exact[o * w..(o + 1) * w]);
-            self.error.push(old.error[o]);
             self.written.push(old.written[o]);
         }
+        self.half = vec![f16::ZERO; n * w];
+        self.error = vec![[0.0; 2]; n];
         for b in 0..n.div_ceil(Self::BLOCK) {
             let members = self.block_rows(b);
             let mut centre = vec![0.0f64; w];
-            for &o in &perm[members.clone()] {
-                for (c, &v) in centre.iter_mut().zip(&rows[o as usize * w..(o as usize + 1) * w]) {
+            for m in members.clone() {
+                for (c, &v) in centre.iter_mut().zip(&self.exact[m * w..(m + 1) * w]) {
                     *c += f64::from(v);
                 }
             }
@@ -1453,6 +1501,7 @@ impl CodedRows {
             self.centres.extend(centre.iter().map(|&c| (c / k) as f32));
             self.blocks.push(Block::default());
             for m in members {
+                self.code(m);
                 self.include(b, m);
             }
         }
@@ -1831,8 +1880,9 @@ mod tests {
     }
 
     /// The coded rows' bound is never below `dot` (nor the exact product), and is tight:
-    /// within 2·|q|·|a − h| plus rounding. Rows removed by swap keep their neighbours'. The
-    /// batched score bounds equal the one-row bound times the IF.
+    /// within `|q|·(e + slack coefficient)` of the exact product, `e = |a − c − h|` the
+    /// code's error. Rows moved by swap removals are coded against their new block's
+    /// centre. The batched score bounds equal the one-row bound times the IF.
     #[test]
     fn coded_rows_bound_the_inner_product() {
         use rand::{Rng, SeedableRng};
@@ -1864,13 +1914,15 @@ mod tests {
                         f64::from(ub) >= exact && ub >= d,
                         "w {w}, row {m}: bound {ub} under {d} ({exact})"
                     );
-                    let [error, _] = rows.row(m, w).1;
+                    let [error, coef] = rows.row(m, w).1;
+                    assert!(code_error(&rows, m, a) <= f64::from(error), "w {w}, row {m}: code off");
                     let gap = f64::from(ub) - exact;
+                    let slack = f64::from(coef) * f64::from(qn);
                     assert!(
-                        gap <= 2.0 * f64::from(error) * f64::from(qn) + 1e-5,
+                        gap <= f64::from(error) * f64::from(qn) + slack + 1e-6,
                         "w {w}, row {m}: loose by {gap}"
                     );
-                    widest = widest.max(gap / (f64::from(error) * f64::from(qn)).max(1e-12));
+                    widest = widest.max(gap / slack.max(1e-12));
                 }
             }
             assert!(
@@ -1942,7 +1994,7 @@ mod tests {
                     for (m, &j) in ids.iter().enumerate() {
                         let id = AssociationId(j);
                         let a = db.anchor(id);
-                        let (half, [error, _]) = rows.row(m, db.width());
+                        let [error, _] = rows.row(m, db.width()).1;
                         let written = rows.written(m);
                         assert_eq!(
                             written.impact,
@@ -1956,7 +2008,7 @@ mod tests {
                                 "prime drive {pd}, tier {t}: decayed IF"
                             );
                         }
-                        let off = copy_error(a, half);
+                        let off = code_error(rows, m, a);
                         assert!(off <= f64::from(error), "prime drive {pd}, tier {t}: row off by {off}");
                         assert_eq!(rows.anchor(m, db.width()), a, "prime drive {pd}, tier {t}: anchor copy");
                     }
@@ -2052,11 +2104,16 @@ mod tests {
         }
     }
 
-    /// `|a − h|` in f64: how far an f16 copy is from its anchor.
-    fn copy_error(a: &[f32], half: &[f16]) -> f64 {
+    /// `|a − c − h|` in f64: how far row `m`'s code is from its anchor's offset from its
+    /// block's centre.
+    fn code_error(rows: &CodedRows, m: usize, a: &[f32]) -> f64 {
+        let w = a.len();
+        let (half, _) = rows.row(m, w);
+        let c = rows.centre(m / CodedRows::BLOCK, w);
         a.iter()
+            .zip(c)
             .zip(half)
-            .map(|(&v, &h)| (f64::from(v) - f64::from(h.to_f32())).powi(2))
+            .map(|((&v, &c), &h)| (f64::from(v) - f64::from(c) - f64::from(h.to_f32())).powi(2))
             .sum::<f64>()
             .sqrt()
     }
@@ -2076,9 +2133,9 @@ mod tests {
                 for (m, &j) in ids.iter().enumerate() {
                     assert_eq!(tiers.tier(AssociationId(j)) as usize, t);
                     assert_eq!(rows.written(m).impact, db.impact_written(AssociationId(j)));
-                    let (half, [error, _]) = rows.row(m, w);
+                    let [error, _] = rows.row(m, w).1;
                     assert!(
-                        copy_error(db.anchor(AssociationId(j)), half) <= f64::from(error),
+                        code_error(rows, m, db.anchor(AssociationId(j))) <= f64::from(error),
                         "pd {pd}, tier {t}, row {m} is not its member's"
                     );
                     assert_eq!(

@@ -1,7 +1,7 @@
 //! Directed NAI queries against one index, repeated for a fixed time, for timing and for
 //! attaching a profiler (`perf record -p PID`, the PID is printed when the queries start):
-//! `cargo run --release -p xmmm-evals --example nai_query [-- N [SECONDS]]` (default 10⁶ and
-//! 10 s).
+//! `cargo run --release -p xmmm-evals --example nai_query [-- N [SECONDS [PROFILE]]]` (default
+//! 10⁶, 10 s and no profiling window).
 //!
 //! The database and queries are `xmmm bench retrieval`'s on anchors of d = 64 (the scenario
 //! `evals/scenarios/troopy-d64.toml` recorded for 3,000 cycles, then generated from it; seed
@@ -13,7 +13,9 @@
 //! copied IF-tier rows the reads covered and bounded one by one), then where the tail is: the
 //! eight slowest queries by their median latency, and the median one, each with its prime
 //! drive and what one more read of it did (index searches, copied tier rows covered and
-//! bounded, members read from their anchors).
+//! bounded, members read from their anchors). With PROFILE seconds, it then asks only those
+//! eight queries, in turn, for that long, after printing `profiling window` and its PID: a
+//! profiler attached then sees the tail alone, and the timings above are not disturbed.
 
 use std::time::Instant;
 
@@ -40,6 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|a| a.parse::<f64>().ok())
         .map_or(1_000_000, |x| x as usize);
     let secs: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10.0);
+    let profile: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(0.0);
     let (db, queries) = d64_benchmark(n, 300)?;
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
@@ -109,5 +112,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     rows.iter().take(8).for_each(show);
     println!("  (median query)");
     show(&rows[rows.len() / 2]);
+    if profile > 0.0 {
+        let slowest: Vec<&BenchQuery> = rows.iter().take(8).map(|r| &queries[r.1]).collect();
+        println!(
+            "profiling window: the eight slowest, {profile} s (pid {})",
+            std::process::id()
+        );
+        let t = Instant::now();
+        while t.elapsed().as_secs_f64() < profile {
+            for q in &slowest {
+                out.clear();
+                arm.retrieval.candidates(&view, &context(q, &cfg), &mut out);
+            }
+        }
+    }
     Ok(())
 }

@@ -98,6 +98,11 @@ pub struct NaiConfig {
     /// The IF-tier certificate may read at most this fraction of the searched index part's
     /// size in high-IF associations (0: never; see the module doc).
     pub tier_scan: f32,
+    /// Read the IF tiers before searching the index: when they prove the top k alone
+    /// (every association outside the tiers read scores below the k-th, whatever its
+    /// similarity), the query needs no search (spec-notes §37). Otherwise the search runs
+    /// as without it and the tiers are read again with what it found.
+    pub tiers_first: bool,
     /// HNSW parameters (for [`Nai::hnsw`]).
     pub hnsw: HnswParams,
     /// USearch parameters (for [`Nai::usearch`]).
@@ -116,6 +121,7 @@ impl Default for NaiConfig {
             scan_ratio: 16,
             epsilon: 1e-5,
             tier_scan: 0.25,
+            tiers_first: true,
             hnsw: HnswParams::default(),
             usearch: UsearchParams::default(),
         }
@@ -315,11 +321,13 @@ pub(crate) fn score_found(view: &AssociationView<'_>, query: &ContextQuery<'_>, 
 /// CS, and the others are offered to `top`. In the copied tiers (IF > 0.25) members are
 /// bounded in two steps ([`CodedRows`]): per block of 32 from the block's centre and
 /// radius, and in the blocks whose bound reaches the k-th score per member from its row (its
-/// IF now, exactly, times an upper bound of its similarity from the f16 copy of its anchor,
-/// about half the anchor's bytes); members are read best bound first, their similarity
-/// computed exactly from the row's own copy of their anchor (the database's f32 values, in
-/// block order: spec-notes §34) and their IF now from the row, and their CS read only when
-/// the score reaches the k-th, until no bound reaches the k-th score. Once
+/// IF now, exactly, times an upper bound of its similarity from the f16 code of its
+/// anchor's offset from the block's centre, half the anchor's bytes: spec-notes §36). Blocks
+/// are opened best bound first, and in each the members whose bound reaches the k-th score
+/// are read at once (spec-notes §37): their similarity computed exactly from the row's own
+/// copy of their anchor (the database's f32 values, in block order: spec-notes §34), their
+/// IF now from the row, and their CS read only when the score reaches the k-th, until no
+/// block's bound reaches the k-th score. Once
 /// tiers 0..=t are read, every other association has IF ≤ θ_t and so scores at most
 /// θ_t · min(1, unseen⁺): when that is below the k-th best score, `top` holds the exact top
 /// k. With the similarity bound taken as 1 this is a *proof*, independent of the index;
@@ -362,7 +370,6 @@ pub(crate) fn tier_certificate(
         sims,
         bounds,
         order,
-        pending,
         counts,
     } = scratch;
     for t in 0..ImpactTiers::COUNT {
@@ -415,13 +422,13 @@ pub(crate) fn tier_certificate(
                 continue;
             };
             // A copied tier: bound each block's members from its centre, then, best bound
-            // first, open blocks (bound each member from its f16 row and written IF, the
-            // decayed IF exactly) and read members (exactly, from the row's anchor). The k-th score
-            // reaches its final value within the first few, and reading stops when neither a
-            // block nor a member bound reaches it. No bound is below the score from the
-            // anchor (rounding is monotone), so a member passed over, alone or with its
-            // block, would not have entered `top`, and the answer does not depend on the
-            // order of reading.
+            // first, open blocks: bound each member from its f16 code and written IF (the
+            // decayed IF exactly) and read at once, exactly from the row's anchor, each whose
+            // bound reaches the k-th score. The k-th score reaches its final value within the
+            // first few blocks, and reading stops when no block's bound reaches it. No bound
+            // is below the score from the anchor (rounding is monotone), so a member passed
+            // over, alone or with its block, would not have entered `top`, and the answer
+            // does not depend on the order of reading (spec-notes §37).
             let (decay, now) = (view.decay(), view.period());
             counts[0] += rows.len() as u64;
             rows.block_bounds(query.anchor, q_norm, decay, now, bounds);
@@ -435,44 +442,33 @@ pub(crate) fn tier_certificate(
                     .map(|(b, &v)| ByBound(v, b as u32)),
             );
             let mut blocks = BinaryHeap::from(std::mem::take(order));
-            let mut members = BinaryHeap::from(std::mem::take(pending));
-            members.clear();
-            loop {
-                let floor = top.floor();
-                let block = blocks.peek().map(|b| b.0).filter(|&v| v >= floor);
-                let member = members.peek().map(|m| m.0).filter(|&v| v >= floor);
-                match (block, member) {
-                    (None, None) => break,
-                    (Some(b), m) if m.is_none_or(|m| b > m) => {
-                        let Some(ByBound(_, b)) = blocks.pop() else { break };
-                        let span = rows.block_rows(b as usize);
-                        counts[1] += span.len() as u64;
-                        bounds.clear();
-                        rows.score_bounds_of(query.anchor, q_norm, decay, now, span.clone(), bounds);
-                        members.extend(
-                            span.zip(bounds.iter())
-                                .filter(|&(_, &v)| v >= floor)
-                                .map(|(m, &v)| ByBound(v, m as u32)),
-                        );
+            while let Some(&ByBound(bound, b)) = blocks.peek() {
+                if bound < top.floor() {
+                    break;
+                }
+                blocks.pop();
+                let span = rows.block_rows(b as usize);
+                counts[1] += span.len() as u64;
+                bounds.clear();
+                rows.score_bounds_of(query.anchor, q_norm, decay, now, span.clone(), bounds);
+                for (m, &v) in span.zip(bounds.iter()) {
+                    if v < top.floor() {
+                        continue;
                     }
-                    _ => {
-                        let Some(ByBound(_, m)) = members.pop() else { break };
-                        let j = ids[m as usize];
-                        if seen.binary_search(&j).is_ok() {
-                            continue;
-                        }
-                        counts[2] += 1;
-                        // The row's own copy of the anchor: the same f32 values as the
-                        // database's, in block order (not one cache miss per member).
-                        let s = dot(query.anchor, rows.anchor(m as usize, db.width())).clamp(0.0, 1.0);
-                        // The IF now from the row: bit-identical to `view.impact`, without
-                        // reading the database's IF, period and decay flag.
-                        offer(m as usize, s, rows.written(m as usize).at(decay, now), top);
+                    let j = ids[m];
+                    if seen.binary_search(&j).is_ok() {
+                        continue;
                     }
+                    counts[2] += 1;
+                    // The row's own copy of the anchor: the same f32 values as the
+                    // database's, in block order (not one cache miss per member).
+                    let s = dot(query.anchor, rows.anchor(m, db.width())).clamp(0.0, 1.0);
+                    // The IF now from the row: bit-identical to `view.impact`, without
+                    // reading the database's IF, period and decay flag.
+                    offer(m, s, rows.written(m).at(decay, now), top);
                 }
             }
             *order = blocks.into_vec();
-            *pending = members.into_vec();
         }
         let kth = top.floor();
         if ImpactTiers::threshold(t) < kth {
@@ -492,8 +488,6 @@ pub(crate) struct TierScratch {
     bounds: Vec<f32>,
     /// The blocks whose bound reaches the k-th score (a heap's storage).
     order: Vec<ByBound>,
-    /// The members of the blocks opened whose bound reaches it (a heap's storage).
-    pending: Vec<ByBound>,
     /// Copied-tier rows read, of those bounded one by one, and members read from their
     /// anchors, since [`Self::take_counts`].
     counts: [u64; 3],
@@ -878,6 +872,26 @@ impl<I: VectorIndex> Nai<I> {
         self.parts.iter().flatten().find_map(Layered::top)
     }
 
+    /// The size of the largest index part a query with prime-drive filter `prime` searches
+    /// (what [`Self::search`] reports as `largest`).
+    fn largest_part(&self, prime: Option<u8>) -> usize {
+        self.parts
+            .iter()
+            .enumerate()
+            .filter(|&(pd, _)| prime.is_none_or(|p| p as usize == pd))
+            .filter_map(|(_, part)| part.as_ref().map(|index| index.len()))
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Add a tier read's counts to the counters.
+    fn count_tier_read(&self, scratch: &mut TierScratch) {
+        let [rows, bounded, members] = scratch.take_counts();
+        self.counters.add(TIER_ROWS, rows);
+        self.counters.add(TIER_ROWS_BOUNDED, bounded);
+        self.counters.add(TIER_MEMBERS_READ, members);
+    }
+
     fn first_fetch(&self, k: usize) -> usize {
         (self.config.over_fetch * k).max(self.config.initial_fetch).max(1)
     }
@@ -902,6 +916,22 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
         let mut tier_tried = false;
         let mut tier_scratch = std::mem::take(&mut self.tier_scratch);
         tier_scratch.new_query();
+        if self.config.tiers_first {
+            // Nothing found yet: the tiers' proof alone (`unseen` unknown), or nothing.
+            top.reset(k);
+            let budget = (self.largest_part(query.prime_drive) as f32 * self.config.tier_scan) as usize;
+            let proof = tier_certificate(view, query, &[], &mut top, f32::INFINITY, budget, &mut tier_scratch);
+            self.count_tier_read(&mut tier_scratch);
+            if proof == Some(true) {
+                self.counters.bump(CERTIFIED);
+                self.counters.bump(TIER_CERTIFIED);
+                self.counters.bump(TIER_PROOFS);
+                top.drain_into(out);
+                self.top = top;
+                self.tier_scratch = tier_scratch;
+                return Recall::Exact;
+            }
+        }
         let recall = loop {
             let found = self.search(view, query.anchor, fetch, query.prime_drive);
             top.reset(k);
@@ -932,10 +962,7 @@ impl<I: VectorIndex + Send + Sync> CandidateRetrieval for Nai<I> {
                     budget,
                     &mut tier_scratch,
                 );
-                let [rows, bounded, members] = tier_scratch.take_counts();
-                self.counters.add(TIER_ROWS, rows);
-                self.counters.add(TIER_ROWS_BOUNDED, bounded);
-                self.counters.add(TIER_MEMBERS_READ, members);
+                self.count_tier_read(&mut tier_scratch);
                 if let Some(proof) = proof {
                     self.counters.bump(CERTIFIED);
                     self.counters.bump(TIER_CERTIFIED);

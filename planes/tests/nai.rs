@@ -268,7 +268,12 @@ fn tier_proofs_hold_through_decay() {
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 9, 9 * 600);
     let base = widening_limited();
-    let mut unhelpful = Nai::with_index(base, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
+    // Searched first, so that the tiers are read after a search that found nothing useful.
+    let search_first = NaiConfig {
+        tiers_first: false,
+        ..base
+    };
+    let mut unhelpful = Nai::with_index(search_first, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
     let mut flat = Nai::flat(base);
     let exact = exact_answers(
         &view,
@@ -286,16 +291,24 @@ fn tier_proofs_hold_through_decay() {
 /// On skewed IFs the database-wide bound (max IF · s_last) cannot certify; the IF-tier
 /// certificate reads the 2 % high-IF associations instead. With an index that returns
 /// nothing useful, every certified answer is a tier proof, and every answer still holds the
-/// exact top k; with the exact flat index, tiers turn fallbacks into certificates.
+/// exact top k; with the exact flat index, tiers turn fallbacks into certificates. Read
+/// before the search (the default), the tiers prove most answers without one; read after
+/// it, every query searches, and the answers are the same.
 #[test]
 fn tier_proofs_hold_whatever_the_index_returns() {
     let (mut synth, db) = skewed_db(6000, 5);
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
     let base = widening_limited();
-    let mut unhelpful = Nai::with_index(base, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
+    // Searched first, so that the tiers are read after a search that found nothing useful.
+    let search_first = NaiConfig {
+        tiers_first: false,
+        ..base
+    };
+    let mut unhelpful = Nai::with_index(search_first, std::sync::Arc::new(|_| Unhelpful { ids: Vec::new() }));
     let mut flat = Nai::flat(base);
     let mut flat_no_tiers = Nai::flat(NaiConfig { tier_scan: 0.0, ..base });
+    let mut flat_search_first = Nai::flat(search_first);
     let exact = exact_answers(
         &view,
         &mut synth,
@@ -303,10 +316,21 @@ fn tier_proofs_hold_whatever_the_index_returns() {
             ("unhelpful", &mut unhelpful),
             ("flat", &mut flat),
             ("flat, no tiers", &mut flat_no_tiers),
+            ("flat, search first", &mut flat_search_first),
         ],
     );
-    let (u, f, n) = (unhelpful.stats(), flat.stats(), flat_no_tiers.stats());
-    eprintln!("unhelpful {u:?}\nflat {f:?}\nflat, no tiers {n:?}");
+    let (u, f, n, s) = (
+        unhelpful.stats(),
+        flat.stats(),
+        flat_no_tiers.stats(),
+        flat_search_first.stats(),
+    );
+    eprintln!("unhelpful {u:?}\nflat {f:?}\nflat, no tiers {n:?}\nflat, search first {s:?}");
+    assert!(
+        f.searches * 2 < f.queries,
+        "read first, the tiers prove most answers without a search: {f:?}"
+    );
+    assert!(s.searches >= s.queries, "search first: {s:?}");
     assert_eq!(
         u.tier_certified, u.tier_proofs,
         "the unhelpful index certifies only by proof"
@@ -314,7 +338,7 @@ fn tier_proofs_hold_whatever_the_index_returns() {
     assert_eq!(u.certified, u.tier_proofs);
     // A tier proof and the exact fallback are both proofs; so is every flat certificate.
     assert_eq!(exact[0] as u64, u.tier_proofs + u.fallbacks, "unhelpful: {exact:?}");
-    assert_eq!(exact[1..], [200, 200], "flat arms: {exact:?}");
+    assert_eq!(exact[1..], [200, 200, 200], "flat arms: {exact:?}");
     assert!(u.tier_proofs >= 180, "tier proofs on most queries: {u:?}");
     assert!(u.searches <= 2 * u.queries, "the proofs need no widening: {u:?}");
     // The unhelpful index finds nothing, so every proven top k was read from the tiers: at
