@@ -45,7 +45,9 @@
 //! Taking the similarity bound as 1 gives a *proof* that does not depend on the index's
 //! recall ([`NaiStats::tier_proofs`]); it is tried first, then the form with s_last. A
 //! member set larger than [`NaiConfig::tier_scan`] × the searched part is not read (the
-//! query widens or falls back instead). IF updates still never touch the index: the tiers
+//! query widens or falls back instead). Since the proof needs nothing the search found, the
+//! tiers are read once before any search ([`NaiConfig::tiers_first`]): a query they prove
+//! is answered without searching the index (spec-notes §37). IF updates still never touch the index: the tiers
 //! are the core's, kept exact on every IF write.
 //!
 //! Per-query outcomes are counted in [`NaiStats`], readable through a shared handle
