@@ -1182,31 +1182,36 @@ impl CodedRows {
     ///   than the linear bound: a block at angle θ with radius R is passed over once
     ///   `cos(θ − R)` is below the k-th score, against `1 − θ²/2 + R` for the linear one.
     ///
-    /// Two inner products per block, one in f32 and one in f64.
+    /// One f32 inner product per block, `dot(q, c)`, serves both bounds (the angular one
+    /// takes its rounding, `γ_w·|q|·|c|`, on the cosine).
     pub fn block_bounds(&self, q: &[f32], q_norm: f32, decay: &DecayTable, now: u32, out: &mut Vec<f32>) {
         out.clear();
         let w = q.len();
+        if w == 0 {
+            // Every score is IF · max(0, 0) = 0.
+            out.resize(self.blocks.len(), 0.0);
+            return;
+        }
         let g = gamma(w);
         let q_len = q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
-        out.extend(self.blocks.iter().enumerate().map(|(b, block)| {
-            let c = &self.centres[b * w..(b + 1) * w];
-            let linear = f64::from(dot(q, c)) + f64::from(block.coef) * f64::from(q_norm);
-            let angular = Self::angular_bound(q, q_len, c, block, g);
-            let ub = next_up_f32(linear.min(angular));
-            block.impact_at(decay, now) * ub.clamp(0.0, 1.0)
+        out.extend(self.blocks.iter().zip(self.centres.chunks_exact(w)).map(|(block, c)| {
+            let qc = dot(q, c);
+            let linear = f64::from(qc) + f64::from(block.coef) * f64::from(q_norm);
+            let angular = Self::angular_bound(qc, q_len, block, g);
+            block.impact_at(decay, now) * up_unit(linear.min(angular))
         }));
     }
 
     /// The angular bound of [`Self::block_bounds`] on `dot(q, a)` for every member `a` of
-    /// `block` (centre `c`), in f64, never below it. Products of f32 values are exact in f64
-    /// and the sums, norms and quotients are within 10⁻¹⁴ relative here, so a margin of
-    /// 10⁻¹² on the cosine and on the product covers them.
-    fn angular_bound(q: &[f32], q_len: f64, c: &[f32], block: &Block, g: f64) -> f64 {
+    /// `block` (centre `c`), in f64, never below it, from `qc = dot(q, c)` in f32: the exact
+    /// `q·c` is at most `qc + γ_w·|q|·|c|`, so `cos ∠(q, c)` is at most `qc / (|q|·|c|) + γ_w`.
+    /// The norms, quotient and products in f64 are within 10⁻¹⁴ relative here, so a margin
+    /// of 10⁻¹² on the cosine and on the product covers them.
+    fn angular_bound(qc: f32, q_len: f64, block: &Block, g: f64) -> f64 {
         const MARGIN: f64 = 1e-12;
         let cos = if q_len > 0.0 && block.centre_len > 0.0 {
-            let qc: f64 = q.iter().zip(c).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
             // An upper bound on cos ∠(q, c), so a lower bound on the angle.
-            let cq = (qc / (q_len * block.centre_len) + MARGIN).clamp(-1.0, 1.0);
+            let cq = (f64::from(qc) / (q_len * block.centre_len) + g + MARGIN).clamp(-1.0, 1.0);
             if cq <= block.cos_radius {
                 // ∠(q, c) ≥ R: cos(∠(q, c) − R) = cos∠·cos R + sin∠·sin R, increasing in cos∠.
                 (cq * block.cos_radius + (1.0 - cq * cq).max(0.0).sqrt() * block.sin_radius).min(1.0)
@@ -1226,13 +1231,13 @@ impl CodedRows {
     }
 
     /// Row `m`'s upper bound on `q·a` from `qc = dot(q, c)` (its block's centre) and
-    /// `qh = dot(q, h)` (its code), for a query of norm `q_norm`: `qc + qh` plus the row's
+    /// `qh = dot_half(q, h)` (its code), for a query of norm `q_norm`: `qc + qh` plus the row's
     /// slack coefficient ([`Self::code`]) times `q_norm`, summed in f64 with a relative
-    /// margin of 10⁻¹⁵ for that sum, rounded up to f32.
-    fn row_bound(&self, m: usize, qc: f32, qh: f32, q_norm: f32) -> f32 {
+    /// margin of 10⁻¹⁵ for that sum (not yet rounded to f32).
+    fn row_bound(&self, m: usize, qc: f32, qh: f32, q_norm: f32) -> f64 {
         let (qc, qh) = (f64::from(qc), f64::from(qh));
         let slack = f64::from(self.error[m][1]) * f64::from(q_norm);
-        next_up_f32(qc + qh + slack + 1e-15 * (qc.abs() + qh.abs() + slack))
+        qc + qh + slack + 1e-15 * (qc.abs() + qh.abs() + slack)
     }
 
     /// Block `b`'s centre (width `w`).
@@ -1245,17 +1250,16 @@ impl CodedRows {
     /// of it ([`Self::row`]).
     pub fn upper_bound(&self, m: usize, q: &[f32], q_norm: f32) -> f32 {
         let w = q.len();
-        let mut h = vec![0.0f32; w];
-        self.half[m * w..(m + 1) * w].convert_to_f32_slice(&mut h);
         let qc = dot(q, self.centre(m / Self::BLOCK, w));
-        self.row_bound(m, qc, dot(q, &h), q_norm)
+        next_up_f32(self.row_bound(m, qc, dot_half(q, &self.half[m * w..(m + 1) * w]), q_norm))
     }
 
     /// For every row `m`, `IF_m(now) · min(1, max(0, upper_bound(m, q, q_norm)))` (f32
     /// products; `IF_m(now)` is [`Written::at`]), into `out` (cleared first): an upper bound
     /// on each member's score `IF · sim` that no rounding puts below the one computed from
-    /// its anchor and [`AssociationDb::impact_at`]. Rows are decoded four at a time (F16C
-    /// where the CPU has it) and summed with [`dot4`].
+    /// its anchor and [`AssociationDb::impact_at`]. Each row's code is decoded 16 values at
+    /// a time (F16C where the CPU has it) into its inner product with the query
+    /// ([`dot_half`]).
     pub fn score_bounds(&self, q: &[f32], q_norm: f32, decay: &DecayTable, now: u32, out: &mut Vec<f32>) {
         out.clear();
         self.score_bounds_of(q, q_norm, decay, now, 0..self.len(), out);
@@ -1272,57 +1276,43 @@ impl CodedRows {
         out: &mut Vec<f32>,
     ) {
         out.reserve(rows.len());
-        let mut buf = vec![0.0f32; 4 * q.len()];
+        let w = q.len();
         let mut m = rows.start;
         while m < rows.end {
             // One block at a time: its rows share `dot(q, c)`.
             let b = m / Self::BLOCK;
             let end = rows.end.min((b + 1) * Self::BLOCK);
-            self.block_score_bounds(q, q_norm, decay, now, b, m..end, &mut buf, out);
+            let qc = dot(q, self.centre(b, w));
+            // Two passes: the rows' inner products, independent of one another (the CPU
+            // overlaps them), then the bounds, which branch on nothing but the decay
+            // (`up_unit`, not `next_up_f32` and a clamp, whose branch on the rounding
+            // direction was mispredicted about every other row).
+            let mut qh = [0.0f32; Self::BLOCK];
+            for (s, r) in qh.iter_mut().zip(m..end) {
+                *s = dot_half(q, &self.half[r * w..(r + 1) * w]);
+            }
+            out.extend(
+                qh.iter()
+                    .zip(m..end)
+                    .map(|(&qh, r)| self.written[r].at(decay, now) * up_unit(self.row_bound(r, qc, qh, q_norm))),
+            );
             m = end;
         }
     }
 
-    /// [`Self::score_bounds_of`] for rows `rows` of block `b`; `buf` holds four rows.
-    #[allow(clippy::too_many_arguments)]
-    fn block_score_bounds(
-        &self,
-        q: &[f32],
-        q_norm: f32,
-        decay: &DecayTable,
-        now: u32,
-        b: usize,
-        rows: std::ops::Range<usize>,
-        buf: &mut [f32],
-        out: &mut Vec<f32>,
-    ) {
-        let w = q.len();
-        let (first, n) = (rows.start, rows.end);
-        let qc = dot(q, self.centre(b, w));
-        let bound = |m: usize, qh: f32| {
-            let ub = self.row_bound(m, qc, qh, q_norm);
-            self.written[m].at(decay, now) * ub.clamp(0.0, 1.0)
-        };
-        let mut m = first;
-        while m + 4 <= n {
-            self.half[m * w..(m + 4) * w].convert_to_f32_slice(buf);
-            let (r0, rest) = buf.split_at(w);
-            let (r1, rest) = rest.split_at(w);
-            let (r2, r3) = rest.split_at(w);
-            // Four `dot`s, not `dot4`: inlined here, `dot4`'s four accumulators indexed by row
-            // were kept in memory and compiled to scalar code (a query of the NAI at 10⁶ spent
-            // half its time in this pass). The rows come from `buf`, in L1, so the four
-            // independent sums overlap without interleaving.
-            let sums = [dot(q, r0), dot(q, r1), dot(q, r2), dot(q, r3)];
-            for (r, &sum) in sums.iter().enumerate() {
-                out.push(bound(m + r, sum));
-            }
-            m += 4;
+    /// Ask the CPU to start loading what [`Self::score_bounds_of`] reads of block `b` (its
+    /// rows' codes, slack and written IFs) into cache. A hint, with no effect on any result:
+    /// a plane that knows which block it opens next overlaps that block's loads, from
+    /// anywhere in memory, with the arithmetic of the one it is reading.
+    pub fn prefetch_block(&self, b: usize) {
+        let rows = self.block_rows(b);
+        if rows.is_empty() {
+            return;
         }
-        for r in m..n {
-            self.half[r * w..(r + 1) * w].convert_to_f32_slice(&mut buf[..w]);
-            out.push(bound(r, dot(q, &buf[..w])));
-        }
+        let w = self.half.len() / self.len();
+        prefetch(&self.half[rows.start * w..rows.end * w]);
+        prefetch(&self.error[rows.clone()]);
+        prefetch(&self.written[rows]);
     }
 
     /// The written IF kept with row `m`.
@@ -1509,6 +1499,59 @@ impl CodedRows {
     }
 }
 
+/// `q · f32(h)` for an f16 row `h` (as long as `q`), in f32: decoded 16 values at a time
+/// (F16C where the CPU has it) into 16 lane sums, which are then added as a tree. Not
+/// bit-identical to [`dot`] of the decoded row (another order), but like any order of the
+/// same sums within `γ_w·|q|·|h|` of the exact value, which is what the bounds of
+/// [`CodedRows`] take; each row's sum is independent of every other's, so the rows of a
+/// block overlap in the CPU without being interleaved by hand.
+#[inline]
+fn dot_half(q: &[f32], h: &[f16]) -> f32 {
+    let mut acc = [0.0f32; 16];
+    let mut x = [0.0f32; 16];
+    let (qs, hs) = (q.chunks_exact(16), h.chunks_exact(16));
+    let (qr, hr) = (qs.remainder(), hs.remainder());
+    for (a, b) in qs.zip(hs) {
+        b.convert_to_f32_slice(&mut x);
+        let a: &[f32; 16] = a.try_into().expect("16-lane chunk");
+        for k in 0..16 {
+            acc[k] += a[k] * x[k];
+        }
+    }
+    let n = qr.len().min(hr.len());
+    if n > 0 {
+        let mut x = [0.0f32; 16];
+        hr[..n].convert_to_f32_slice(&mut x[..n]);
+        for k in 0..n {
+            acc[k] += qr[k] * x[k];
+        }
+    }
+    let mut width = 16;
+    while width > 1 {
+        width /= 2;
+        for k in 0..width {
+            acc[k] += acc[k + width];
+        }
+    }
+    acc[0]
+}
+
+/// Prefetch every 64-byte cache line of `s` (x86-64; elsewhere nothing).
+fn prefetch<T>(s: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let step = (64 / std::mem::size_of::<T>().max(1)).max(1);
+        for x in s.iter().step_by(step) {
+            safe_arch::prefetch_t0(x);
+        }
+        if let Some(last) = s.last() {
+            safe_arch::prefetch_t0(last);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = s;
+}
+
 /// Order `perm` (row indices into `rows`, `w` wide) so that consecutive runs of
 /// [`CodedRows::BLOCK`] are near: split at a block boundary near the median of the rows'
 /// projections on their principal direction, ties by index, recursively (a PCA tree's
@@ -1589,6 +1632,16 @@ fn next_up_f32(x: f64) -> f32 {
     } else {
         f32::from_bits(f.to_bits() - 1)
     }
+}
+
+/// `next_up_f32(x).clamp(0.0, 1.0)`, the bound on a similarity that a score bound takes
+/// (but +0 where `x` is in (−2⁻¹⁵⁰, 0), for which that gives −0), without a branch: in
+/// [0, 1] an f32 one ulp up is its bits plus one, and whether it is needed is a flag.
+#[inline]
+fn up_unit(x: f64) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    let f = x as f32;
+    f32::from_bits(f.to_bits() + u32::from(f64::from(f) < x))
 }
 
 /// Build `[√λ_S·Ŝ, √λ_D·D̂]` (see the module docs).

@@ -1,7 +1,7 @@
 //! Directed NAI queries against one index, repeated for a fixed time, for timing and for
 //! attaching a profiler (`perf record -p PID`, the PID is printed when the queries start):
-//! `cargo run --release -p xmmm-evals --example nai_query [-- N [SECONDS [PROFILE]]]` (default
-//! 10⁶, 10 s and no profiling window).
+//! `cargo run --release -p xmmm-evals --example nai_query [-- N [SECONDS [PROFILE [ARM]]]]`
+//! (default 10⁶, 10 s, no profiling window and the arm `nai-usearch-i8-m8`).
 //!
 //! The database and queries are `xmmm bench retrieval`'s on anchors of d = 64 (the scenario
 //! `evals/scenarios/troopy-d64.toml` recorded for 3,000 cycles, then generated from it; seed
@@ -16,6 +16,11 @@
 //! bounded, members read from their anchors). With PROFILE seconds, it then asks only those
 //! eight queries, in turn, for that long, after printing `profiling window` and its PID: a
 //! profiler attached then sees the tail alone, and the timings above are not disturbed.
+//!
+//! ARM is any of the benchmark's NAI arms. `nai-flat` builds in seconds where USearch takes
+//! most of an hour at 10⁷; it answers a query the tiers prove exactly as the others do (the
+//! tiers are read before any search), so it times the tier read alone — the benchmark's
+//! figures are the default arm's.
 
 use std::time::Instant;
 
@@ -43,16 +48,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map_or(1_000_000, |x| x as usize);
     let secs: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10.0);
     let profile: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(0.0);
+    let arm_name = args.next().unwrap_or_else(|| "nai-usearch-i8-m8".to_string());
     let (db, queries) = d64_benchmark(n, 300)?;
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
     let cfg = RetrievalConfig::default();
-    let mut arm = make_arm("nai-usearch-i8-m8", &cfg, n).ok_or("the benchmark has no nai-usearch-i8-m8 arm")?;
+    let mut arm = make_arm(&arm_name, &cfg, n).ok_or_else(|| format!("the benchmark has no arm {arm_name:?}"))?;
     let mut out: Vec<AssociationId> = Vec::new();
     let t = Instant::now();
     arm.retrieval.candidates(&view, &context(&queries[0], &cfg), &mut out);
     println!(
-        "|A| = {n}, d = {}: built in {:.1} s; querying for {secs} s (pid {})",
+        "|A| = {n}, d = {}, {arm_name}: built in {:.1} s; querying for {secs} s (pid {})",
         db.width(),
         t.elapsed().as_secs_f64(),
         std::process::id()
@@ -67,6 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             lat.push(s.elapsed().as_secs_f64() * 1e6);
         }
     }
+    let first: Vec<f64> = per_query.iter().map(|l| l[0]).collect();
     let mut lat: Vec<f64> = per_query.iter().flatten().copied().collect();
     lat.sort_by(f64::total_cmp);
     let at = |p: f64| lat[((lat.len() - 1) as f64 * p).round() as usize];
@@ -112,6 +119,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     rows.iter().take(8).for_each(show);
     println!("  (median query)");
     show(&rows[rows.len() / 2]);
+    // Whether the tail is those queries or noise: the instances at or above p99, by query
+    // and by round (the first round meets every row cold).
+    let (p99, slow): (f64, Vec<usize>) = (at(0.99), rows.iter().take(8).map(|r| r.1).collect());
+    let (mut tail, mut of_slowest, mut first_round) = (0usize, 0usize, 0usize);
+    for (i, l) in per_query.iter().enumerate() {
+        let over = l.iter().filter(|&&v| v >= p99).count();
+        tail += over;
+        if slow.contains(&i) {
+            of_slowest += over;
+        }
+        first_round += usize::from(first[i] >= p99);
+    }
+    println!(
+        "{tail} timings at or above p99: {of_slowest} of the eight slowest queries, {first_round} in the first round"
+    );
     if profile > 0.0 {
         let slowest: Vec<&BenchQuery> = rows.iter().take(8).map(|r| &queries[r.1]).collect();
         println!(

@@ -10,6 +10,9 @@
 //! 300 members): the copied rows, the k-th score, how many members' bounds reach it (each
 //! must be read exactly by the tier read, whatever its order), the mean slack of those bounds
 //! over the exact score, and how many eligible members score within 10⁻⁴ … 10⁻⁶ of the k-th.
+//! Then the ten queries with the most rows in blocks whose block bound
+//! ([`CodedRows::block_bounds`]) reaches the k-th score: the rows any tier read must bound one
+//! by one, however it orders the blocks of all the copied tiers.
 //! No index is built, so this runs in seconds at 10⁶ and minutes at 10⁷.
 
 use xmmm_core::Params;
@@ -56,6 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("query  pd  copied rows  k-th score  bounds reaching it  mean slack  within {WITHIN:?}");
     let mut reaching = Vec::new();
+    let mut in_blocks: Vec<(usize, usize, usize)> = Vec::new();
     let mut bounds = Vec::new();
     for (qi, q) in queries.iter().enumerate() {
         let Some(pd) = q.prime_drive else { continue };
@@ -81,6 +85,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         scores.sort_by(|a, b| b.total_cmp(a));
         let kth = scores.get(cfg.k - 1).copied().unwrap_or(0.0);
         let reach: Vec<&Member> = members.iter().filter(|m| m.bound >= kth).collect();
+        let mut rows_reached = 0usize;
+        for t in 0..ImpactTiers::COPIED {
+            let rows = tiers.member_codes(pd, t).ok_or("tier not copied")?;
+            rows.block_bounds(&q.anchor, q_norm, &decay, 0, &mut bounds);
+            rows_reached += (0..rows.block_count())
+                .filter(|&b| bounds[b] >= kth)
+                .map(|b| rows.block_rows(b).len())
+                .sum::<usize>();
+        }
+        in_blocks.push((rows_reached, qi, reach.len()));
         let slack = reach.iter().map(|m| f64::from(m.bound - m.score)).sum::<f64>() / reach.len().max(1) as f64;
         let within = WITHIN.map(|d| scores.iter().filter(|&&s| s >= kth - d).count());
         reaching.push(reach.len());
@@ -91,6 +105,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 reach.len()
             );
         }
+    }
+    in_blocks.sort_unstable_by(|a, b| b.cmp(a));
+    println!("query  rows in blocks reaching the k-th  members reaching it");
+    for (rows, qi, reach) in in_blocks.iter().take(10) {
+        println!("{qi:5}  {rows:32}  {reach:19}");
     }
     reaching.sort_unstable();
     if let (Some(mid), Some(max)) = (reaching.get(reaching.len() / 2), reaching.last()) {

@@ -58,7 +58,7 @@
 //! widening limit without that certificate it returns the best match found, uncertified, and
 //! scans exactly only when it found none ([`NaiConfig::nearest_exact_fallback`]: always).
 
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::{BinaryHeap, HashMap, VecDeque};
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -444,11 +444,27 @@ pub(crate) fn tier_certificate(
                     .map(|(b, &v)| ByBound(v, b as u32)),
             );
             let mut blocks = BinaryHeap::from(std::mem::take(order));
-            while let Some(&ByBound(bound, b)) = blocks.peek() {
+            // The next few blocks to open, taken from the heap early so that their rows load
+            // (`prefetch_block`) while the ones before them are read; the order is the heap's.
+            let mut ahead: VecDeque<ByBound> = VecDeque::with_capacity(PREFETCH_BLOCKS);
+            loop {
+                while ahead.len() < PREFETCH_BLOCKS {
+                    match blocks.pop() {
+                        Some(next) if next.0 >= top.floor() => {
+                            rows.prefetch_block(next.1 as usize);
+                            ahead.push_back(next);
+                        }
+                        // The floor only rises: no block left in the heap reaches it again.
+                        Some(_) => blocks.clear(),
+                        None => break,
+                    }
+                }
+                let Some(ByBound(bound, b)) = ahead.pop_front() else {
+                    break;
+                };
                 if bound < top.floor() {
                     break;
                 }
-                blocks.pop();
                 let span = rows.block_rows(b as usize);
                 counts[1] += span.len() as u64;
                 bounds.clear();
@@ -480,6 +496,10 @@ pub(crate) fn tier_certificate(
     }
     conditional.then_some(false)
 }
+
+/// How many blocks of a copied tier [`tier_certificate`] asks the CPU to load ahead of the
+/// one it reads.
+const PREFETCH_BLOCKS: usize = 2;
 
 /// Buffers of [`tier_certificate`], kept between queries.
 #[derive(Debug, Default)]
