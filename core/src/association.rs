@@ -1526,6 +1526,24 @@ fn dot_half(q: &[f32], h: &[f16]) -> f32 {
             acc[k] += qr[k] * x[k];
         }
     }
+    tree_sum(acc)
+}
+
+/// `a · b` in 16 lane sums added as a tree: a short dependency chain where one inner
+/// product's latency matters (a graph search scores one neighbour after another). Not
+/// bit-identical to [`dot`]; within the same rounding bound as any order of the sum.
+#[inline]
+pub fn dot_tree(a: &[f32], b: &[f32]) -> f32 {
+    let (mut acc, ra, rb) = lane_sums(a, b);
+    for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[k] += x * y;
+    }
+    tree_sum(acc)
+}
+
+/// The 16 lane sums added pairwise (8 + 8, 4 + 4, 2 + 2, 1 + 1).
+#[inline]
+fn tree_sum(mut acc: [f32; 16]) -> f32 {
     let mut width = 16;
     while width > 1 {
         width /= 2;
@@ -1669,10 +1687,10 @@ pub fn push_drive_part(sensory_weight: f32, drives: &[f32], out: &mut Vec<f32>) 
     out.extend(drives.iter().map(|x| x * k));
 }
 
-/// Inner product. Fixed-size 16-lane blocks let the compiler keep the accumulators in
-/// full-width vector registers.
+/// The 16 lane sums of `a · b` over the whole 16-wide chunks (lane `k` sums the products
+/// at `k`, `k + 16`, …), and the two remainders (of equal length).
 #[inline(always)]
-pub fn dot(a: &[f32], b: &[f32]) -> f32 {
+fn lane_sums<'a>(a: &'a [f32], b: &'a [f32]) -> ([f32; 16], &'a [f32], &'a [f32]) {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0f32; 16];
@@ -1685,6 +1703,14 @@ pub fn dot(a: &[f32], b: &[f32]) -> f32 {
             acc[k] += x[k] * y[k];
         }
     }
+    (acc, ra, rb)
+}
+
+/// Inner product. Fixed-size 16-lane blocks let the compiler keep the accumulators in
+/// full-width vector registers.
+#[inline(always)]
+pub fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let (acc, ra, rb) = lane_sums(a, b);
     let mut s = 0.0;
     if ra.is_empty() {
         // `acc[k] + 0` is `acc[k]` to the sum (see [`dot4`]).
@@ -1930,6 +1956,22 @@ mod tests {
         let recent = db.write_cursor();
         db.reinforce(AssociationId(7), 0.1, 0.5, &decay, 2);
         assert_eq!(db.writes_since(recent), Some(&[7][..]));
+    }
+
+    #[test]
+    fn dot_tree_is_the_inner_product() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        for d in [0usize, 1, 5, 16, 17, 64, 81] {
+            let a: Vec<f32> = (0..d).map(|_| rng.random::<f32>() - 0.5).collect();
+            let b: Vec<f32> = (0..d).map(|_| rng.random::<f32>() - 0.5).collect();
+            let exact: f64 = a.iter().zip(&b).map(|(x, y)| f64::from(*x) * f64::from(*y)).sum();
+            let tol = 1e-6 * (1.0 + d as f64);
+            assert!((f64::from(dot_tree(&a, &b)) - exact).abs() < tol, "d = {d}");
+            // Every lane counts, the remainder's too.
+            let ones = vec![1.0f32; d];
+            assert_eq!(dot_tree(&ones, &ones), d as f32, "d = {d}");
+        }
     }
 
     /// The coded rows' bound is never below `dot` (nor the exact product), and is tight:

@@ -5,7 +5,7 @@
 //! ```toml
 //! [planes]
 //! retrieval = "nai"        # "serial" | "nai"          (Plane 1)
-//! nai_backend = "usearch"  # "usearch" | "hnsw" | "flat" | "trained"
+//! nai_backend = "usearch"  # "usearch" | "hnsw" | "graph" | "flat" | "trained"
 //! gut_feel = "nga"         # "serial" | "nga" | "nga-device" | "smatch-index" (Plane 2; device:
 //!                          # candle, CUDA; smatch-index: the serial sum, exactly, from cones)
 //! threading = "nta"        # "serial" | "nta"          (Plane 3)
@@ -110,6 +110,8 @@ choice!(
     NaiBackend, "planes.nai_backend", default Usearch, {
         /// `hnsw_rs`.
         Hnsw = "hnsw",
+        /// The crate's own flat-array HNSW (f32).
+        Graph = "graph",
         /// The exact flat index (every certificate a proof).
         Flat = "flat",
         /// USearch, f16 storage.
@@ -165,6 +167,8 @@ choice!(
         Hnsw = "hnsw",
         /// USearch (f16 storage).
         Usearch = "usearch",
+        /// The crate's own flat-array HNSW (f32).
+        Graph = "graph",
         /// The exact flat index.
         Flat = "flat",
     }
@@ -568,6 +572,7 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
         RetrievalArm::Nai => Some(match section.nai_backend {
             NaiBackend::Hnsw => Box::new(Nai::hnsw(section.nai.config())) as Box<dyn CandidateRetrieval + Send>,
             NaiBackend::Flat => Box::new(Nai::flat(section.nai.config())),
+            NaiBackend::Graph => Box::new(Nai::graph(section.nai.config())),
             NaiBackend::Usearch => Box::new(Nai::usearch(section.nai.config())),
             NaiBackend::Trained => Box::new(TrainedNai::new(
                 section.nai.trained(),
@@ -592,6 +597,7 @@ pub fn build_planes(section: &PlanesSection) -> Planes {
             NtaBackend::Hnsw => Box::new(Nta::hnsw(section.nta_config())) as Box<dyn Threading + Send>,
             NtaBackend::Usearch => Box::new(Nta::usearch(section.nta_config())),
             NtaBackend::Flat => Box::new(Nta::flat(section.nta_config())),
+            NtaBackend::Graph => Box::new(Nta::graph(section.nta_config())),
         }),
     };
     Planes {

@@ -130,8 +130,8 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
     assert_eq!(
         report.unavailable.len() + ARMS.len() + 2,
-        10,
-        "every arm the issue names (USearch with three storages) is accounted for (the NGA and the NTA in their own tables)"
+        11,
+        "every arm the issue names (USearch with three storages, and the crate's own graph) is accounted for (the NGA and the NTA in their own tables)"
     );
     // The threading table: the serial step and the NTA on each backend per size up to
     // `ann_max`; the serial step scores every row of the query's prime drive, and each NTA runs

@@ -90,6 +90,10 @@ pub trait VectorIndex {
     /// depend on what is stored do nothing (the default).
     fn cover(&self, _v: &[f32]) {}
 
+    /// Set the search's beam width (HNSW's ef at search; a search for `k` still widens it to
+    /// `k`). Backends without one ignore it (the default).
+    fn set_beam(&mut self, _ef: usize) {}
+
     /// Bytes held by the index, where the backend can tell (`None`: measure the process).
     fn memory_bytes(&self) -> Option<usize> {
         None
@@ -434,6 +438,10 @@ impl VectorIndex for HnswIndex {
         if let Some(d) = self.dead.get_mut(id as usize) {
             *d = true;
         }
+    }
+
+    fn set_beam(&mut self, ef: usize) {
+        self.params.ef_search = ef;
     }
 
     fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {

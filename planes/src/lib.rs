@@ -13,6 +13,7 @@
 //! IF · sim of S0 Eq. 16 under CS_eff. See `docs/planes.md` for the design, figures and gaps.
 
 pub mod encoder;
+pub mod graph;
 pub mod index;
 pub mod nai;
 pub mod nga;
@@ -24,6 +25,7 @@ pub mod trained;
 pub mod usearch_index;
 
 pub use encoder::{AnchorEncoder, Encoder};
+pub use graph::GraphIndex;
 pub use index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
 pub use nai::{Nai, NaiConfig, NaiStats};
 pub use nga::{Gate, Nga, NgaConfig};

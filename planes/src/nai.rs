@@ -67,6 +67,7 @@ use xmmm_core::association::{AssociationDb, AssociationId, CodedRows, ImpactTier
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, TopK, exact_nearest};
 
 use crate::encoder::{AnchorEncoder, Encoder};
+use crate::graph::GraphIndex;
 use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
 use crate::usearch_index::{UsearchIndex, UsearchParams};
 
@@ -564,6 +565,15 @@ impl Nai<HnswIndex> {
     pub fn hnsw(config: NaiConfig) -> Self {
         let p = config.hnsw;
         Self::with_index(config, Arc::new(move |d| HnswIndex::new(d, p)))
+    }
+}
+
+impl Nai<GraphIndex> {
+    /// An NAI on the crate's own flat-array HNSW ([`GraphIndex`], with `config.hnsw`'s M and
+    /// ef; f32 storage, so its similarities are the inner products).
+    pub fn graph(config: NaiConfig) -> Self {
+        let p = config.hnsw;
+        Self::with_index(config, Arc::new(move |d| GraphIndex::new(d, p)))
     }
 }
 

@@ -50,6 +50,7 @@ use rayon::prelude::*;
 use xmmm_core::association::{AssociationDb, AssociationId, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery, Threading};
 
+use crate::graph::GraphIndex;
 use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex, top_k};
 use crate::usearch_index::{Storage, UsearchIndex, UsearchParams};
 
@@ -159,6 +160,14 @@ impl Nta<HnswIndex> {
     pub fn hnsw(config: NtaConfig) -> Self {
         let p = config.hnsw;
         Self::with_index(config, Arc::new(move |d| HnswIndex::new(d, p)))
+    }
+}
+
+impl Nta<GraphIndex> {
+    /// An NTA on the crate's own flat-array HNSW ([`GraphIndex`], with `config.hnsw`).
+    pub fn graph(config: NtaConfig) -> Self {
+        let p = config.hnsw;
+        Self::with_index(config, Arc::new(move |d| GraphIndex::new(d, p)))
     }
 }
 

@@ -368,6 +368,11 @@ impl VectorIndex for UsearchIndex {
         let _ = self.index.remove(u64::from(id));
     }
 
+    fn set_beam(&mut self, ef: usize) {
+        self.params.expansion_search = ef;
+        self.index.change_expansion_search(ef);
+    }
+
     fn search(&self, q: &[f32], k: usize) -> Vec<(u32, f32)> {
         if self.len == 0 || k == 0 {
             return Vec::new();

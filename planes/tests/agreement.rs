@@ -136,6 +136,13 @@ fn usearch_nai_agent_agrees_with_the_serial_agent() {
     assert_agrees(&o, cycles, "usearch");
 }
 
+#[test]
+fn graph_nai_agent_agrees_with_the_serial_agent() {
+    let cycles = 3000;
+    let o = nai_pair(Nai::graph(config()), "graph", cycles);
+    assert_agrees(&o, cycles, "graph");
+}
+
 /// The trained-encoder NAI (rounds every 500 associations, run synchronously so the test is
 /// reproducible): with mixed codes it is certified and must agree like the untrained NAI; with
 /// pure learned codes it is uncertified, and its agreement depends on the over-fetch k′.

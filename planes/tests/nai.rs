@@ -102,6 +102,11 @@ fn a_scanned_part_gives_the_exact_top_k() {
 }
 
 #[test]
+fn graph_nai_contains_the_exact_top_k() {
+    check(Nai::graph(config()), "graph", 5);
+}
+
+#[test]
 fn usearch_nai_contains_the_exact_top_k() {
     check(Nai::usearch(config()), "usearch", 5);
 }

@@ -13,7 +13,7 @@ use super::data::{ExperienceModel, Recording, record_scenario};
 use super::machine::{cpu_description, measure_bandwidth, total_memory_bytes};
 use super::peers::{PeerRatio, ratios, run_peers, setup};
 use super::report::{LogPlot, Series, draw, fmt, write_csv, write_json};
-use super::retrieval::{AnnRow, RetrievalConfig, RetrievalReport, run_retrieval};
+use super::retrieval::{AnnRow, OUR_LIBS, RetrievalConfig, RetrievalReport, run_retrieval, short_lib};
 use super::scale::{Fit, ScaleConfig, ScaleRow, run_scale};
 use crate::error::EvalError;
 use crate::planes::NaiStorage;
@@ -68,6 +68,10 @@ pub struct RetrievalArgs {
     /// The index-level ef sweep (and the peers) runs at sizes up to this.
     #[arg(long, default_value = "1e6")]
     pub ann_max: String,
+    /// Our indexes in the ef sweep, comma-separated (hnsw_rs, usearch-f16, usearch-f32, graph;
+    /// default all).
+    #[arg(long)]
+    pub ann_libs: Option<String>,
     /// Run hnswlib and FAISS on the same data (installs them into ~/.cache/xmmm-peers).
     #[arg(long)]
     pub peers: bool,
@@ -122,6 +126,27 @@ pub struct ScaleArgs {
     /// Shared settings.
     #[command(flatten)]
     pub common: Common,
+}
+
+/// `--ann-libs`: each name one of [`OUR_LIBS`]' short names.
+fn parse_ann_libs(s: Option<&str>) -> Result<Vec<String>, EvalError> {
+    let known: Vec<String> = OUR_LIBS.iter().map(|l| short_lib(l)).collect();
+    s.unwrap_or_default()
+        .split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            if known.iter().any(|k| k == p) {
+                Ok(p.to_string())
+            } else {
+                Err(EvalError::Scenario {
+                    file: "--ann-libs".into(),
+                    line: 0,
+                    message: format!("unknown index {p:?} (allowed: {})", known.join(", ")),
+                })
+            }
+        })
+        .collect()
 }
 
 /// Parse "1e3,10000,2.5e5" (the value of command-line flag `flag`) into sizes of at least 1.
@@ -248,6 +273,7 @@ pub fn retrieval(a: RetrievalArgs) -> Result<(), EvalError> {
             .map(|s| s.split(',').map(|x| x.trim().to_string()).collect())
             .unwrap_or_default(),
         ann_max: parse_sizes("--ann-max", &a.ann_max)?.first().copied().unwrap_or(0),
+        ann_libs: parse_ann_libs(a.ann_libs.as_deref())?,
         seed: a.common.seed,
         progress: !a.common.quiet,
         ..RetrievalConfig::default()
@@ -812,7 +838,21 @@ pub fn scale_markdown(rows: &[ScaleRow], fits: &[Fit]) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_sizes;
+    use super::{parse_ann_libs, parse_sizes};
+
+    #[test]
+    fn ann_libs_parse_and_an_unknown_one_is_named() {
+        assert_eq!(parse_ann_libs(None).unwrap(), Vec::<String>::new());
+        assert_eq!(
+            parse_ann_libs(Some("graph, usearch-f32")).unwrap(),
+            vec!["graph".to_string(), "usearch-f32".to_string()]
+        );
+        let e = parse_ann_libs(Some("graph,faiss")).unwrap_err().to_string();
+        assert!(
+            e.contains("--ann-libs") && e.contains("\"faiss\"") && e.contains("hnsw_rs"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn sizes_parse_and_bad_ones_name_their_flag() {

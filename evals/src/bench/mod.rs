@@ -36,6 +36,7 @@ pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str
         "exact-scan",
         "nai-flat",
         "nai-hnsw",
+        "nai-graph",
         "nai-usearch",
         "nai-usearch-f32",
         "nai-usearch-i8-m8",

@@ -41,8 +41,8 @@ use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot_
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
-    HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex, Storage,
-    TrainedNai, UsearchIndex, UsearchParams, VectorIndex,
+    GraphIndex, HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex,
+    Storage, TrainedNai, UsearchIndex, UsearchParams, VectorIndex,
 };
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
@@ -75,6 +75,8 @@ pub struct RetrievalConfig {
     pub ann_max: usize,
     /// ef values of the sweep.
     pub ef_sweep: Vec<usize>,
+    /// Our indexes in the sweep (short names from [`OUR_LIBS`], e.g. `graph`); empty: all.
+    pub ann_libs: Vec<String>,
     /// HNSW parameters.
     #[serde(skip)]
     pub hnsw: HnswParams,
@@ -97,6 +99,7 @@ impl Default for RetrievalConfig {
             arms: Vec::new(),
             ann_max: 1_000_000,
             ef_sweep: vec![10, 16, 32, 64, 128, 256],
+            ann_libs: Vec::new(),
             hnsw: HnswParams {
                 max_connections: 16,
                 ef_construction: 100,
@@ -111,11 +114,12 @@ impl Default for RetrievalConfig {
 }
 
 /// The retrieval arms this build has.
-pub const ARMS: [&str; 8] = [
+pub const ARMS: [&str; 9] = [
     "exact-scan",
     "serial",
     "nai-flat",
     "nai-hnsw",
+    "nai-graph",
     "nai-usearch",
     "nai-usearch-f32",
     "nai-usearch-i8-m8",
@@ -836,6 +840,8 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
         "nai-flat" => Some(nai_arm(name, Nai::flat(nai_cfg), |db| (db.width() * 4 + 4 + 1) as f64)),
         // hnsw_rs keeps its own copy of each (augmented, d + 1) vector.
         "nai-hnsw" => Some(nai_arm(name, Nai::hnsw(nai_cfg), |db| ((db.width() + 1) * 4) as f64)),
+        // The crate's own graph keeps each f32 vector beside its level-0 list.
+        "nai-graph" => Some(nai_arm(name, Nai::graph(nai_cfg), |db| (db.width() * 4) as f64)),
         // USearch with f16 storage (the default) of the augmented vector.
         "nai-usearch" => Some(nai_arm(name, Nai::usearch(nai_cfg), |db| ((db.width() + 1) * 2) as f64)),
         "nai-usearch-f32" => {
@@ -1137,7 +1143,12 @@ pub fn exact_ip(base: &[Vec<f32>], queries: &[Vec<f32>], k: usize) -> Vec<Vec<(u
 /// ef = k′, so each sweep point asks for max(ef, 10) and keeps the best 10).
 /// USearch runs with both storages, so that what f16 rounding costs the graph shows beside
 /// what the graph costs.
-pub const OUR_LIBS: [&str; 3] = ["xmmm hnsw_rs", "xmmm usearch f16", "xmmm usearch f32"];
+pub const OUR_LIBS: [&str; 4] = ["xmmm hnsw_rs", "xmmm usearch f16", "xmmm usearch f32", "xmmm graph"];
+
+/// A lib's name on the command line: `xmmm usearch f32` is `usearch-f32`.
+pub fn short_lib(lib: &str) -> String {
+    lib.trim_start_matches("xmmm ").replace(' ', "-")
+}
 
 fn our_index(lib: &str, dim: usize, n: usize, cfg: &RetrievalConfig) -> Box<dyn VectorIndex + Sync> {
     let usearch = |storage| {
@@ -1157,6 +1168,14 @@ fn our_index(lib: &str, dim: usize, n: usize, cfg: &RetrievalConfig) -> Box<dyn 
     match lib {
         "xmmm usearch f16" => Box::new(usearch(Storage::F16)),
         "xmmm usearch f32" => Box::new(usearch(Storage::F32)),
+        "xmmm graph" => Box::new(GraphIndex::new(
+            dim,
+            HnswParams {
+                ef_search: 1,
+                capacity: n.max(1),
+                ..cfg.hnsw
+            },
+        )),
         _ => Box::new(HnswIndex::new(
             dim,
             HnswParams {
@@ -1193,6 +1212,7 @@ pub fn ann_sweep(
 ) -> Vec<AnnRow> {
     OUR_LIBS
         .iter()
+        .filter(|lib| cfg.ann_libs.is_empty() || cfg.ann_libs.iter().any(|s| *s == short_lib(lib)))
         .flat_map(|lib| ann_sweep_one(lib, base, queries, truth, probes, cfg))
         .collect()
 }
@@ -1219,8 +1239,13 @@ fn ann_sweep_one(
     let bpp = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
     pb.finish_and_clear();
     let mut rows = Vec::new();
+    // An index whose similarities are the f32 inner products (to 10⁻⁴) is searched as the
+    // peers are: a beam of ef, its best 10 returned (and re-ranked, which changes nothing).
+    // One that reports rounded similarities (f16) returns its whole beam, re-ranked exactly.
+    let exact_sims = index.similarity_tolerance() < 1e-4;
     for &ef in &cfg.ef_sweep {
-        let kk = ef.max(10);
+        let kk = if exact_sims { 10 } else { ef.max(10) };
+        index.set_beam(if exact_sims { ef.max(10) } else { 1 });
         let mut lat = Vec::with_capacity(queries.len());
         let mut recall = 0.0;
         for (q, tr) in queries.iter().zip(truth) {
