@@ -219,7 +219,7 @@ fn bad_planes_value_names_the_key() {
     let text = "world = \"troopy\"\ncycles = 10\n[planes]\nnai_backend = \"faiss\"\n";
     let msg = Scenario::from_toml_str(text, "p.toml").unwrap_err().to_string();
     assert!(
-        msg.contains("planes.nai_backend") && msg.contains("\"hnsw\", \"flat\""),
+        msg.contains("planes.nai_backend") && msg.contains("\"hnsw\", \"graph\", \"flat\""),
         "{msg}"
     );
     let text = "world = \"troopy\"\ncycles = 10\n[planes.nta]\nbackend = \"usearch\"\nstorage = \"i8\"\n";
