@@ -34,7 +34,7 @@ use rand_chacha::ChaCha8Rng;
 
 use xmmm_core::association::dot_tree;
 
-use crate::index::{HnswParams, VectorIndex};
+use crate::index::{HnswParams, VectorIndex, augment_into};
 
 /// The generator's seed: the graph depends only on the insertion order.
 const SEED: u64 = 0x4e41_495f_6772_6170;
@@ -451,14 +451,11 @@ impl VectorIndex for GraphIndex {
         let level = ((-(1.0 - u).ln() * ml) as usize).min(30);
         self.level0.push(0);
         self.level0.extend(std::iter::repeat_n(0, self.m0));
-        // The MIPS-to-cosine reduction of the other backends (crate::index's module doc):
-        // `[x, √(1 − |x|²)]`, unit, so that the graph is built on a metric.
-        let n2: f64 = v.iter().map(|&x| f64::from(x) * f64::from(x)).sum();
-        let tail = (1.0 - n2).max(0.0).sqrt();
-        let norm = (n2 + tail * tail).sqrt().max(1e-30);
-        self.level0
-            .extend(v.iter().map(|&x| ((f64::from(x) / norm) as f32).to_bits()));
-        self.level0.push(((tail / norm) as f32).to_bits());
+        // The MIPS-to-cosine reduction of the other backends: unit vectors, so that the graph
+        // is built on a metric.
+        let mut a = Vec::with_capacity(self.width);
+        augment_into(v, 1.0, &mut a);
+        self.level0.extend(a.iter().map(|x| x.to_bits()));
         self.ids.push(id);
         self.points.insert(id, p);
         self.dead.push(false);

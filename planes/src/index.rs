@@ -20,6 +20,17 @@
 use hnsw_rs::prelude::{DistDot, Hnsw};
 use xmmm_core::association::dot;
 
+/// The MIPS-to-cosine reduction (module doc): `[x, √(1 − |x|²)]`, normalised and scaled by
+/// `scale`, into `out` (replaced). Shared by every graph backend.
+pub(crate) fn augment_into(x: &[f32], scale: f64, out: &mut Vec<f32>) {
+    let n2: f64 = x.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
+    let tail = (1.0 - n2).max(0.0).sqrt();
+    let norm = (n2 + tail * tail).sqrt().max(1e-30);
+    out.clear();
+    out.extend(x.iter().map(|&v| (f64::from(v) / norm * scale) as f32));
+    out.push((tail / norm * scale) as f32);
+}
+
 /// A store of vectors searched by inner product.
 pub trait VectorIndex {
     /// Store `v` under `id`. Ids are unique; a vector is never changed once stored.
@@ -392,11 +403,9 @@ impl HnswIndex {
     /// `[x, √(1 − |x|²)]`, normalised (norm `UNIT`).
     fn augment(&self, x: &[f32]) -> Vec<f32> {
         assert_eq!(x.len(), self.dim, "vector width");
-        let n2: f64 = x.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
-        let mut out: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
-        out.push((1.0 - n2).max(0.0).sqrt());
-        let norm = out.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-30);
-        out.into_iter().map(|v| (v / norm * UNIT) as f32).collect()
+        let mut out = Vec::with_capacity(x.len() + 1);
+        augment_into(x, UNIT, &mut out);
+        out
     }
 
     fn mark_alive(&mut self, id: u32) {

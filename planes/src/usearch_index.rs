@@ -237,12 +237,7 @@ impl UsearchIndex {
     /// `[x, √(1 − |x|²)]`, normalised (norm `UNIT`).
     fn augment(&self, x: &[f32], out: &mut Vec<f32>) {
         assert_eq!(x.len(), self.dim, "vector width");
-        let n2: f64 = x.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
-        let tail = (1.0 - n2).max(0.0).sqrt();
-        let norm = (n2 + tail * tail).sqrt().max(1e-30);
-        out.clear();
-        out.extend(x.iter().map(|&v| (f64::from(v) / norm * UNIT) as f32));
-        out.push((tail / norm * UNIT) as f32);
+        crate::index::augment_into(x, UNIT, out);
     }
 
     /// The query `[q/|q|, 0]` and `|q|` (`None` for a zero query).
