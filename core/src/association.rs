@@ -1506,7 +1506,7 @@ impl CodedRows {
 /// [`CodedRows`] take; each row's sum is independent of every other's, so the rows of a
 /// block overlap in the CPU without being interleaved by hand.
 #[inline]
-fn dot_half(q: &[f32], h: &[f16]) -> f32 {
+pub fn dot_half(q: &[f32], h: &[f16]) -> f32 {
     let mut acc = [0.0f32; 16];
     let mut x = [0.0f32; 16];
     let (qs, hs) = (q.chunks_exact(16), h.chunks_exact(16));
@@ -1525,6 +1525,29 @@ fn dot_half(q: &[f32], h: &[f16]) -> f32 {
         for k in 0..n {
             acc[k] += qr[k] * x[k];
         }
+    }
+    tree_sum(acc)
+}
+
+/// `q · c` for a row of signed byte codes `c` (as long as `q`), in f32: each code converted
+/// exactly, 16 lane sums added as a tree, like [`dot_tree`] (the caller applies the codes'
+/// scale). Within `γ_w·Σ|q_i·c_i|` of the exact value.
+#[inline]
+pub fn dot_i8(q: &[f32], c: &[i8]) -> f32 {
+    let n = q.len().min(c.len());
+    let (q, c) = (&q[..n], &c[..n]);
+    let mut acc = [0.0f32; 16];
+    let (qs, cs) = (q.chunks_exact(16), c.chunks_exact(16));
+    let (qr, cr) = (qs.remainder(), cs.remainder());
+    for (a, b) in qs.zip(cs) {
+        let a: &[f32; 16] = a.try_into().expect("16-lane chunk");
+        let b: &[i8; 16] = b.try_into().expect("16-lane chunk");
+        for k in 0..16 {
+            acc[k] += a[k] * f32::from(b[k]);
+        }
+    }
+    for (k, (x, &y)) in qr.iter().zip(cr).enumerate() {
+        acc[k] += x * f32::from(y);
     }
     tree_sum(acc)
 }
@@ -1971,6 +1994,21 @@ mod tests {
             // Every lane counts, the remainder's too.
             let ones = vec![1.0f32; d];
             assert_eq!(dot_tree(&ones, &ones), d as f32, "d = {d}");
+        }
+    }
+
+    #[test]
+    fn dot_i8_is_the_inner_product_with_the_codes() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        for d in [0usize, 1, 5, 16, 17, 65, 81] {
+            let q: Vec<f32> = (0..d).map(|_| rng.random::<f32>() - 0.5).collect();
+            let c: Vec<i8> = (0..d).map(|_| rng.random_range(-127i8..=127)).collect();
+            let exact: f64 = q.iter().zip(&c).map(|(x, &y)| f64::from(*x) * f64::from(y)).sum();
+            let tol = 1e-6 * 127.0 * (1.0 + d as f64);
+            assert!((f64::from(dot_i8(&q, &c)) - exact).abs() < tol, "d = {d}");
+            // Every lane counts, the remainder's too, and the codes keep their sign.
+            assert_eq!(dot_i8(&vec![1.0; d], &vec![-3; d]), -3.0 * d as f32, "d = {d}");
         }
     }
 

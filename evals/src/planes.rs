@@ -15,6 +15,8 @@
 //! ef_search = 64
 //! tier_scan = 0.25         # IF-tier certificate budget (fraction of the searched part; 0: off)
 //! nearest_exact_fallback = false  # store-or-update at the widening limit: true = exact scan
+//! storage = "f16"          # "f16" | "f32" | "i8": the USearch index's or the graph's vectors
+//! max_connections = 16     # HNSW M (8 with i8: the memory-budget configuration)
 //!
 //! [planes.nga]             # NgaConfig
 //! gate = "sigmoid"         # "threshold" | "sigmoid" | "softmax"
@@ -175,8 +177,8 @@ choice!(
 );
 
 choice!(
-    /// The vector storage of the NAI's USearch index (`xmmm_planes::Storage`; also the trained
-    /// NAI's).
+    /// The vector storage of the NAI's USearch index or graph (`xmmm_planes::Storage`; also
+    /// the trained NAI's).
     NaiStorage, "planes.nai.storage", default F16, {
         /// Half precision.
         F16 = "f16",
@@ -242,7 +244,7 @@ pub struct NaiSection {
     pub ef_construction: usize,
     /// HNSW ef at search.
     pub ef_search: usize,
-    /// USearch vector storage.
+    /// Vector storage of the USearch index or the graph (`nai_backend = "usearch" | "graph"`).
     pub storage: NaiStorage,
 }
 
@@ -289,6 +291,7 @@ impl NaiSection {
             tier_scan: self.tier_scan,
             hnsw: self.hnsw(),
             usearch: self.usearch(),
+            graph_storage: self.storage.storage(),
             ..NaiConfig::default()
         }
     }

@@ -128,6 +128,14 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
         "one row per size × ef × our library"
     );
     assert_eq!(report.id_by_size.len(), cfg.sizes.len());
+    assert_eq!(report.db_bytes.len(), cfg.sizes.len());
+    // The anchors alone are 4·d bytes.
+    assert!(
+        report
+            .db_bytes
+            .iter()
+            .all(|&(_, parts, _)| parts > (4 * report.width) as f64)
+    );
     assert_eq!(
         report.unavailable.len() + ARMS.len() + 2,
         11,

@@ -3,14 +3,31 @@
 //!
 //! `hnsw_rs` keeps a vector and its neighbour lists in separate heap objects and holds about
 //! 2.5 kB per point; USearch is a C++ library behind a call boundary. [`GraphIndex`] stores
-//! each point's level-0 neighbour list and its f32 vector side by side in one `u32` arena
-//! (`[count, links[2M], vector[d + 1]]` per point, as hnswlib's `data_level0_memory_` does),
-//! so expanding a node touches one block, and it prefetches the next neighbour's vector while
-//! it scores the current one. Vectors are stored in f32 with the MIPS-to-cosine reduction of
-//! the other backends (`[x, √(1 − |x|²)]`, searched with `[q/|q|, 0]`; see [`crate::index`]),
-//! so the graph is built on unit vectors and orders by the inner product; the similarities it
-//! reports are the f32 inner products rescaled by `|q|` (within 10⁻⁵,
-//! [`VectorIndex::similarity_tolerance`]). Built on the raw inner product instead, as
+//! each point's level-0 neighbour list and its vector side by side in one `u32` arena
+//! (`[count, links[2M], vector]` per point, as hnswlib's `data_level0_memory_` does), so
+//! expanding a node touches one block, and it prefetches the next neighbour's vector while it
+//! scores the current one. Vectors are stored with the MIPS-to-cosine reduction of the other
+//! backends (`[x, √(1 − |x|²)]`, searched with `[q/|q|, 0]`; see [`crate::index`]), so the
+//! graph is built on unit vectors and orders by the inner product; the similarities it reports
+//! are inner products rescaled by `|q|`.
+//!
+//! # Storage
+//!
+//! [`Storage::F32`] (the default) stores the unit vector as it is: a reported similarity is
+//! within 10⁻⁵ of the exact one ([`VectorIndex::similarity_tolerance`]). [`Storage::F16`]
+//! rounds each coordinate to half precision and [`Storage::I8`] to a signed byte
+//! `round(127·a)` (one scale for every vector: the coordinates of a unit vector lie in
+//! [−1, 1]), so that at d = 64 a point's block is 136 bytes at M = 8 against 328 in f32. The
+//! query stays in f32 (an asymmetric product), so only the stored side is rounded, and the
+//! index keeps the largest rounding error `ε = max |a − â|` of any vector it stores or
+//! [covers](VectorIndex::cover): a reported similarity is then within
+//! `|q|·(ε + γ·(1 + ε))` of the exact one, `γ` the f32 accumulation's
+//! ([`VectorIndex::query_tolerance`]; at most `2⁻¹¹` for f16 and `√(d + 1)/254` for i8, the
+//! worst case that [`VectorIndex::similarity_tolerance`] states). On the benchmark's
+//! anchors ε is about a third of the i8 worst case, far inside USearch's i8 bound (which
+//! rounds both sides and renormalises, [`crate::UsearchIndex`]).
+//!
+//! Built on the raw inner product instead, as
 //! hnswlib's `ip` space is, the graph ranked well on the benchmark's data but lost the best
 //! match on one agent's anchors of unequal norms (`tests/agreement.rs`: 94 of 3,000 certified
 //! decisions differed from the serial agent's).
@@ -32,15 +49,25 @@ use std::sync::Mutex;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use xmmm_core::association::dot_tree;
+use half::f16;
+use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
+use xmmm_core::association::{dot_half, dot_i8, dot_tree};
 
-use crate::index::{HnswParams, VectorIndex, augment_into};
+use crate::Storage;
+use crate::index::{HnswParams, MaxF32, VectorIndex, augment_into, next_up};
 
 /// The generator's seed: the graph depends only on the insertion order.
 const SEED: u64 = 0x4e41_495f_6772_6170;
 
 /// No upper-level slot.
 const NONE: u32 = u32::MAX;
+
+/// The value of one step of an i8 code (`a ≈ code / 127`).
+const I8_STEP: f32 = 1.0 / 127.0;
+
+/// What f32 storage may report off the exact product (the augmentation's and the sum's
+/// rounding; measured ≤ 10⁻⁶).
+const F32_TOLERANCE: f32 = 1e-5;
 
 /// A point and its similarity, ordered by similarity (then by the smaller point first, so
 /// that ties break the same way every run).
@@ -103,26 +130,34 @@ impl Visited {
 }
 
 /// HNSW on flat arrays (see the module doc). Takes [`HnswParams`] (M, ef at construction and
-/// at search, a capacity hint; `parallel_batch` is not used: inserts are sequential).
+/// at search, a capacity hint; `parallel_batch` is not used: inserts are sequential) and a
+/// [`Storage`] (f32 unless [`GraphIndex::with_storage`] says otherwise).
 pub struct GraphIndex {
     dim: usize,
     params: HnswParams,
+    storage: Storage,
     /// Level-0 lists hold up to `m0 = 2M`; higher levels up to M.
     m0: usize,
     /// The stored width: `dim + 1` (the augmented vector).
     width: usize,
-    /// `u32` words per point in `level0`: `1 + m0 + width`.
+    /// `u32` words of one stored vector: `width` in f32, `⌈width / 2⌉` in f16, `⌈width / 4⌉`
+    /// in i8.
+    words: usize,
+    /// `u32` words per point in `level0`: `1 + m0 + words`.
     stride: usize,
-    /// Per point: `[count, links[m0], augmented vector bits[width]]`.
+    /// Per point: `[count, links[m0], the augmented vector's codes[words]]`.
     level0: Vec<u32>,
+    /// The largest `|a − â|` of a stored or covered vector (f16 and i8; 0 in f32).
+    error: MaxF32,
     /// Point → the caller's id.
     ids: Vec<u32>,
-    /// The caller's id → point.
-    points: HashMap<u32, u32>,
-    /// Point → its slot in `upper` (`NONE` for points on level 0 only).
+    /// The caller's id → point, once ids have come out of order; while they rise (as the
+    /// NAI's do) `ids` is sorted and searched instead, and no map is held.
+    points: Option<HashMap<u32, u32>>,
+    /// Point → its block in `upper` (`NONE` for points on level 0 only).
     upper_of: Vec<u32>,
-    /// Per point above level 0: `level × [count, links[M]]`.
-    upper: Vec<Vec<u32>>,
+    /// Per point above level 0: `[levels, levels × [count, links[M]]]`.
+    upper: Vec<u32>,
     /// Tombstoned points (never returned).
     dead: Vec<bool>,
     /// How many are tombstoned.
@@ -140,6 +175,7 @@ impl std::fmt::Debug for GraphIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GraphIndex")
             .field("dim", &self.dim)
+            .field("storage", &self.storage)
             .field("len", &self.ids.len())
             .field("top_level", &self.top_level)
             .field("params", &self.params)
@@ -148,8 +184,13 @@ impl std::fmt::Debug for GraphIndex {
 }
 
 impl GraphIndex {
-    /// An empty index of vectors of width `dim`.
+    /// An empty index of vectors of width `dim`, stored in f32.
     pub fn new(dim: usize, params: HnswParams) -> Self {
+        Self::with_storage(dim, params, Storage::F32)
+    }
+
+    /// An empty index of vectors of width `dim`, stored as `storage` says (module doc).
+    pub fn with_storage(dim: usize, params: HnswParams, storage: Storage) -> Self {
         let m = params.max_connections.max(2);
         let params = HnswParams {
             max_connections: m,
@@ -157,17 +198,26 @@ impl GraphIndex {
         };
         let m0 = 2 * m;
         let width = dim + 1;
-        let stride = 1 + m0 + width;
-        let cap = params.capacity.min(1 << 24);
+        let words = match storage {
+            Storage::F32 => width,
+            Storage::F16 => width.div_ceil(2),
+            Storage::I8 => width.div_ceil(4),
+        };
+        let stride = 1 + m0 + words;
+        // Room for the capacity hint, up to 2¹⁶ points (the arrays grow beyond it).
+        let cap = params.capacity.min(1 << 16);
         Self {
             dim,
             width,
+            words,
             params,
+            storage,
             m0,
             stride,
             level0: Vec::with_capacity(cap * stride),
+            error: MaxF32::default(),
             ids: Vec::with_capacity(cap),
-            points: HashMap::with_capacity(cap),
+            points: None,
             upper_of: Vec::with_capacity(cap),
             upper: Vec::new(),
             dead: Vec::with_capacity(cap),
@@ -185,15 +235,107 @@ impl GraphIndex {
         self.params
     }
 
+    /// The vector storage.
+    pub fn storage(&self) -> Storage {
+        self.storage
+    }
+
     /// The highest level of the graph (0 when empty).
     pub fn top_level(&self) -> usize {
         self.top_level
     }
 
-    /// Point `p`'s vector.
-    fn vector(&self, p: u32) -> &[f32] {
+    /// Where point `p`'s list on `level` ≥ 1 starts in `upper`.
+    fn upper_at(&self, p: u32, level: usize) -> usize {
+        self.upper_of[p as usize] as usize + 1 + (level - 1) * (1 + self.params.max_connections)
+    }
+
+    /// The point that holds the caller's `id`.
+    fn point_of(&self, id: u32) -> Option<u32> {
+        match &self.points {
+            Some(map) => map.get(&id).copied(),
+            None => self.ids.binary_search(&id).ok().map(|p| p as u32),
+        }
+    }
+
+    /// Point `p`'s stored codes.
+    fn code(&self, p: u32) -> &[u32] {
         let at = p as usize * self.stride + 1 + self.m0;
-        bytemuck::cast_slice(&self.level0[at..at + self.width])
+        &self.level0[at..at + self.words]
+    }
+
+    /// The augmented unit vector `a` as stored, appended to `out`; returns `|a − â|`.
+    fn encode(&self, a: &[f32], out: &mut Vec<u32>) -> f64 {
+        // Native byte order, as `bytemuck` reads the words back.
+        fn pack(out: &mut Vec<u32>, bytes: impl Iterator<Item = u8>) {
+            let bytes: Vec<u8> = bytes.collect();
+            out.extend(bytes.chunks(4).map(|c| {
+                let mut w = [0u8; 4];
+                w[..c.len()].copy_from_slice(c);
+                u32::from_ne_bytes(w)
+            }));
+        }
+        let err = |decoded: &mut dyn Iterator<Item = f64>| {
+            a.iter()
+                .zip(decoded)
+                .map(|(&x, y)| (f64::from(x) - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        match self.storage {
+            Storage::F32 => {
+                out.extend(a.iter().map(|x| x.to_bits()));
+                0.0
+            }
+            Storage::F16 => {
+                let h: Vec<f16> = a.iter().map(|&x| f16::from_f32(x)).collect();
+                pack(out, h.iter().flat_map(|x| x.to_bits().to_ne_bytes()));
+                err(&mut h.iter().map(|x| f64::from(x.to_f32())))
+            }
+            Storage::I8 => {
+                let c: Vec<i8> = a
+                    .iter()
+                    .map(|&x| (x * 127.0).round().clamp(-127.0, 127.0) as i8)
+                    .collect();
+                pack(out, c.iter().map(|&x| x.to_ne_bytes()[0]));
+                err(&mut c.iter().map(|&x| f64::from(x) / 127.0))
+            }
+        }
+    }
+
+    /// Stored codes as the f32 vector they stand for, into `out` (replaced).
+    fn decode(&self, code: &[u32], out: &mut Vec<f32>) {
+        out.clear();
+        match self.storage {
+            Storage::F32 => out.extend_from_slice(bytemuck::cast_slice(code)),
+            Storage::F16 => {
+                let h: &[f16] = bytemuck::cast_slice::<u32, u16>(code)[..self.width].reinterpret_cast();
+                out.resize(self.width, 0.0);
+                h.convert_to_f32_slice(out);
+            }
+            Storage::I8 => {
+                let c = &bytemuck::cast_slice::<u32, i8>(code)[..self.width];
+                out.extend(c.iter().map(|&x| f32::from(x) * I8_STEP));
+            }
+        }
+    }
+
+    /// Point `p`'s vector as stored, in f32.
+    fn vector(&self, p: u32) -> Vec<f32> {
+        let mut v = Vec::with_capacity(self.width);
+        self.decode(self.code(p), &mut v);
+        v
+    }
+
+    /// What a reported similarity may be off the exact product when the stored vectors are
+    /// within `err` of their own and the query has norm `qn` (module doc).
+    fn bound(&self, err: f64, qn: f64) -> f32 {
+        let u = f64::powi(2.0, -24);
+        // The sum of `width` products, the i8 step and the rescaling by |q|.
+        let n = (self.width + 2) as f64;
+        let gamma = n * u / (1.0 - n * u);
+        let tol = f64::from(F32_TOLERANCE) * qn.max(1.0) + qn * (err + gamma * (1.0 + err));
+        next_up(tol * 1.01)
     }
 
     /// Point `p`'s neighbours on `level` (`p` must reach that level).
@@ -203,11 +345,9 @@ impl GraphIndex {
             let n = self.level0[at] as usize;
             &self.level0[at + 1..at + 1 + n]
         } else {
-            let m = self.params.max_connections;
-            let list = &self.upper[self.upper_of[p as usize] as usize];
-            let at = (level - 1) * (1 + m);
-            let n = list[at] as usize;
-            &list[at + 1..at + 1 + n]
+            let at = self.upper_at(p, level);
+            let n = self.upper[at] as usize;
+            &self.upper[at + 1..at + 1 + n]
         }
     }
 
@@ -217,16 +357,24 @@ impl GraphIndex {
             let at = p as usize * self.stride;
             &mut self.level0[at..at + 1 + self.m0]
         } else {
-            let m = self.params.max_connections;
-            let at = (level - 1) * (1 + m);
-            &mut self.upper[self.upper_of[p as usize] as usize][at..at + 1 + m]
+            let at = self.upper_at(p, level);
+            &mut self.upper[at..at + 1 + self.params.max_connections]
         };
         list[0] = to.len() as u32;
         list[1..=to.len()].copy_from_slice(to);
     }
 
+    #[inline]
     fn sim(&self, q: &[f32], p: u32) -> f32 {
-        dot_tree(q, self.vector(p))
+        let code = self.code(p);
+        match self.storage {
+            Storage::F32 => dot_tree(q, bytemuck::cast_slice(code)),
+            Storage::F16 => dot_half(
+                q,
+                bytemuck::cast_slice::<u32, u16>(code)[..self.width].reinterpret_cast(),
+            ),
+            Storage::I8 => dot_i8(q, &bytemuck::cast_slice::<u32, i8>(code)[..self.width]) * I8_STEP,
+        }
     }
 
     /// Greedy descent on `level` from `from` (similarity `s`) to a local best.
@@ -309,9 +457,7 @@ impl GraphIndex {
     fn prefetch(&self, p: u32) {
         #[cfg(target_arch = "x86_64")]
         {
-            let at = p as usize * self.stride + 1 + self.m0;
-            let v = &self.level0[at..at + self.width];
-            for x in v.iter().step_by(16) {
+            for x in self.code(p).iter().step_by(16) {
                 safe_arch::prefetch_t0(x);
             }
         }
@@ -326,9 +472,10 @@ impl GraphIndex {
             return cands.iter().map(|c| c.i).collect();
         }
         let mut kept: Vec<u32> = Vec::with_capacity(m);
+        let mut v = Vec::with_capacity(self.width);
         for c in cands {
-            let v = self.vector(c.i);
-            if kept.iter().all(|&r| dot_tree(v, self.vector(r)) <= c.s) {
+            self.decode(self.code(c.i), &mut v);
+            if kept.iter().all(|&r| self.sim(&v, r) <= c.s) {
                 kept.push(c.i);
                 if kept.len() == m {
                     break;
@@ -345,7 +492,7 @@ impl GraphIndex {
             self.top_level = level;
             return;
         };
-        let q = self.vector(p).to_vec();
+        let q = self.vector(p);
         let m = self.params.max_connections;
         let mut at = Near {
             s: self.sim(&q, entry),
@@ -393,7 +540,7 @@ impl GraphIndex {
             .iter()
             .chain(std::iter::once(&p))
             .map(|&j| Near {
-                s: dot_tree(base, self.vector(j)),
+                s: self.sim(&base, j),
                 i: j,
             })
             .collect();
@@ -443,7 +590,7 @@ impl GraphIndex {
 impl VectorIndex for GraphIndex {
     fn insert(&mut self, id: u32, v: &[f32]) {
         assert_eq!(v.len(), self.dim, "vector width");
-        assert!(!self.points.contains_key(&id), "id {id} is already stored");
+        assert!(self.point_of(id).is_none(), "id {id} is already stored");
         let p = self.ids.len() as u32;
         let m = self.params.max_connections;
         let ml = 1.0 / (m as f64).ln();
@@ -455,13 +602,23 @@ impl VectorIndex for GraphIndex {
         // is built on a metric.
         let mut a = Vec::with_capacity(self.width);
         augment_into(v, 1.0, &mut a);
-        self.level0.extend(a.iter().map(|x| x.to_bits()));
+        let mut code = Vec::with_capacity(self.words);
+        let err = self.encode(&a, &mut code);
+        self.error.offer(next_up(err));
+        self.level0.extend(code);
+        if self.points.is_none() && self.ids.last().is_some_and(|&last| id < last) {
+            self.points = Some(self.ids.iter().enumerate().map(|(p, &i)| (i, p as u32)).collect());
+        }
         self.ids.push(id);
-        self.points.insert(id, p);
+        if let Some(map) = &mut self.points {
+            map.insert(id, p);
+        }
         self.dead.push(false);
         if level > 0 {
-            self.upper_of.push(self.upper.len() as u32);
-            self.upper.push(vec![0; level * (1 + m)]);
+            self.upper_of
+                .push(u32::try_from(self.upper.len()).expect("upper levels fit u32 offsets"));
+            self.upper.push(level as u32);
+            self.upper.extend(std::iter::repeat_n(0, level * (1 + m)));
         } else {
             self.upper_of.push(NONE);
         }
@@ -469,7 +626,7 @@ impl VectorIndex for GraphIndex {
     }
 
     fn tombstone(&mut self, id: u32) {
-        if let Some(&p) = self.points.get(&id)
+        if let Some(p) = self.point_of(id)
             && !std::mem::replace(&mut self.dead[p as usize], true)
         {
             self.n_dead += 1;
@@ -496,27 +653,66 @@ impl VectorIndex for GraphIndex {
         false
     }
 
-    /// The f32 inner product of the unit vectors, rescaled by `|q|` (measured ≤ 10⁻⁶).
+    /// f32: the inner product of the unit vectors, rescaled by `|q|` (measured ≤ 10⁻⁶); f16
+    /// and i8: the bound of the module doc with the storage's worst rounding, for `|q| ≤ 1`.
     fn similarity_tolerance(&self) -> f32 {
-        1e-5
+        let worst = match self.storage {
+            Storage::F32 => return F32_TOLERANCE,
+            // Relative 2⁻¹¹ per coordinate of a unit vector, and subnormals' 2⁻²⁵ each.
+            Storage::F16 => f64::powi(2.0, -11) + f64::powi(2.0, -25) * (self.width as f64).sqrt(),
+            // Half a step per coordinate.
+            Storage::I8 => 0.5 / 127.0 * (self.width as f64).sqrt(),
+        };
+        self.bound(worst, 1.0)
+    }
+
+    /// f16 and i8: the bound of the module doc with the largest rounding of any vector stored
+    /// or covered, for this query's norm.
+    fn query_tolerance(&self, q: &[f32]) -> f32 {
+        if self.storage == Storage::F32 {
+            return F32_TOLERANCE;
+        }
+        let qn = q.iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>().sqrt();
+        self.bound(f64::from(self.error.get()), qn)
+    }
+
+    /// f16 and i8: the augmented vector as it would be stored (two vectors with the same codes
+    /// are one point); f32: `v`.
+    fn stored_form(&self, v: &[f32], out: &mut Vec<f32>) {
+        if self.storage == Storage::F32 {
+            out.clear();
+            out.extend_from_slice(v);
+            return;
+        }
+        let mut a = Vec::with_capacity(self.width);
+        augment_into(v, 1.0, &mut a);
+        let mut code = Vec::with_capacity(self.words);
+        self.encode(&a, &mut code);
+        self.decode(&code, out);
+    }
+
+    fn cover(&self, v: &[f32]) {
+        if self.storage != Storage::F32 {
+            let mut a = Vec::with_capacity(self.width);
+            augment_into(v, 1.0, &mut a);
+            let err = self.encode(&a, &mut Vec::with_capacity(self.words));
+            self.error.offer(next_up(err));
+        }
     }
 
     fn memory_bytes(&self) -> Option<usize> {
-        let upper: usize = self.upper.iter().map(|u| u.capacity() * 4 + 24).sum();
+        // A map slot is a key, a value and a control byte.
+        let map = self.points.as_ref().map_or(0, |m| m.capacity() * 9);
         Some(
-            self.level0.capacity() * 4
-                + self.ids.capacity() * 4
-                + self.upper_of.capacity() * 4
+            (self.level0.capacity() + self.ids.capacity() + self.upper_of.capacity() + self.upper.capacity()) * 4
                 + self.dead.capacity()
-                + self.points.capacity() * 8
-                + self.upper.capacity() * 24
-                + upper,
+                + map,
         )
     }
 
     fn stored_bytes(&self) -> Option<usize> {
-        let upper: usize = self.upper.iter().map(|u| u.len() * 4).sum();
-        Some(self.level0.len() * 4 + self.ids.len() * 13 + upper)
+        let map = self.points.as_ref().map_or(0, |m| m.len() * 8);
+        Some((self.level0.len() + self.upper.len()) * 4 + self.ids.len() * 9 + map)
     }
 }
 
@@ -595,6 +791,67 @@ mod tests {
         assert!(missed <= n / 200, "{missed} points not found by their own vector");
     }
 
+    /// f16 and i8 storage: every reported similarity lies within the index's tolerance for
+    /// the query of the exact inner product, the per-query tolerance never exceeds the worst
+    /// case, the stored form is what the search scores, and the top 10 found are the exact
+    /// top 10 up to that tolerance. i8 at d = 64, M = 8 stores under 160 bytes a point.
+    #[test]
+    fn rounded_storage_reports_within_its_tolerance() {
+        let (n, d) = (3000, 64);
+        let data = clustered(n, d, 11);
+        let mut flat = FlatIndex::new(d);
+        for (i, v) in data.iter().enumerate() {
+            flat.insert(i as u32, v);
+        }
+        for storage in [Storage::F16, Storage::I8] {
+            let params = HnswParams {
+                max_connections: 8,
+                ef_search: 256,
+                ..HnswParams::default()
+            };
+            let mut g = GraphIndex::with_storage(d, params, storage);
+            for (i, v) in data.iter().enumerate() {
+                g.insert(i as u32, v);
+            }
+            assert_eq!(g.storage(), storage);
+            let queries = clustered(100, d, 12);
+            let (mut total, mut worst_seen) = (0.0, 0.0f32);
+            for q in &queries {
+                let tol = g.query_tolerance(q);
+                assert!(tol > 0.0 && tol <= g.similarity_tolerance(), "{storage:?}: {tol}");
+                let got = g.search(q, 10);
+                assert_eq!(got.len(), 10);
+                for &(id, s) in &got {
+                    let off = (s - dot_tree(q, &data[id as usize])).abs();
+                    worst_seen = worst_seen.max(off);
+                    assert!(off <= tol, "{storage:?}: id {id} off by {off} > {tol}");
+                    let mut form = Vec::new();
+                    g.stored_form(&data[id as usize], &mut form);
+                    let mut qa = q.clone();
+                    qa.push(0.0);
+                    assert!(
+                        (dot_tree(&qa, &form) - s).abs() < 1e-5,
+                        "{storage:?}: the stored form is scored"
+                    );
+                }
+                let truth = flat.search(q, 10);
+                let kth = truth[9].1 - 2.0 * tol;
+                let hits = got
+                    .iter()
+                    .filter(|&&(id, _)| dot_tree(q, &data[id as usize]) >= kth)
+                    .count();
+                total += hits as f64 / 10.0;
+            }
+            let r = total / queries.len() as f64;
+            assert!(r >= 0.98, "{storage:?}: recall@10 within the tolerance {r}");
+            assert!(worst_seen > 0.0, "{storage:?}: the storage rounds");
+            if storage == Storage::I8 {
+                let per_point = g.stored_bytes().expect("counted") as f64 / n as f64;
+                assert!(per_point < 160.0, "i8, M = 8, d = 64: {per_point} bytes a point");
+            }
+        }
+    }
+
     #[test]
     fn lists_stay_within_their_caps_and_point_to_stored_points() {
         let (n, d) = (1500, 16);
@@ -610,7 +867,8 @@ mod tests {
             assert!(l0.iter().all(|&j| (j as usize) < n && j != p));
             let slot = g.upper_of[p as usize];
             if slot != NONE {
-                let levels = g.upper[slot as usize].len() / (1 + m);
+                let levels = g.upper[slot as usize] as usize;
+                assert!(levels >= 1);
                 for l in 1..=levels {
                     assert!(g.links(p, l).len() <= m);
                 }
@@ -637,6 +895,63 @@ mod tests {
             let got = g.search_filtered(q, 10, &keep);
             assert_eq!(got.len(), 10);
             assert!(got.iter().all(|&(id, _)| id % 3 != 0 && id.is_multiple_of(2)));
+        }
+    }
+
+    /// An alias (the same i8 codes as a stored vector, kept out of the graph by the NAI) is
+    /// bounded by the tolerance once covered: `e₀` is stored exactly, so before the cover the
+    /// tolerance counts no rounding and the alias's offset exceeds it.
+    #[test]
+    fn a_covered_alias_lies_within_the_query_tolerance() {
+        let d = 16;
+        let stored: Vec<f32> = (0..d).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
+        // Under half a step (0.5 / 127) off e₀ on coordinate 1, renormalised.
+        let delta = 0.003f32;
+        let n = (1.0 + delta * delta).sqrt();
+        let alias: Vec<f32> = (0..d)
+            .map(|i| [1.0 / n, delta / n].get(i).copied().unwrap_or(0.0))
+            .collect();
+        let mut g = GraphIndex::with_storage(d, HnswParams::default(), Storage::I8);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        g.stored_form(&stored, &mut a);
+        g.stored_form(&alias, &mut b);
+        assert_eq!(a, b, "one stored form");
+        g.insert(0, &stored);
+        let q: Vec<f32> = (0..d).map(|i| if i == 1 { 1.0 } else { 0.0 }).collect();
+        let offset = |g: &GraphIndex| {
+            (
+                (g.search(&q, 1)[0].1 - dot_tree(&q, &alias)).abs(),
+                g.query_tolerance(&q),
+            )
+        };
+        let (err, before) = offset(&g);
+        assert!(
+            err > before,
+            "uncovered: the alias is {err:e} off, tolerance {before:e}"
+        );
+        g.cover(&alias);
+        let (err, after) = offset(&g);
+        assert!(err <= after, "covered: the alias is {err:e} off, tolerance {after:e}");
+    }
+
+    /// Ids that arrive out of order are found by a map (in order, by searching the ids).
+    #[test]
+    fn ids_in_any_order_are_found() {
+        let (n, d) = (600, 16);
+        let data = clustered(n, d, 4);
+        let order: Vec<u32> = (0..n as u32).map(|i| (i * 7919) % n as u32).collect();
+        for ids in [(0..n as u32).collect::<Vec<_>>(), order] {
+            let mut g = GraphIndex::new(d, HnswParams::default());
+            for &i in &ids {
+                g.insert(i, &data[i as usize]);
+            }
+            assert_eq!(g.points.is_some(), !ids.is_sorted());
+            g.tombstone(5);
+            for (i, v) in data.iter().enumerate().skip(1).step_by(37) {
+                let got = g.search(v, 3);
+                assert_eq!(got[0].0, i as u32, "a point is its own nearest");
+                assert!(got.iter().all(|r| r.0 != 5));
+            }
         }
     }
 

@@ -17,6 +17,8 @@
 //! returned id exactly anyway; the NAI also recomputes each returned similarity from the
 //! database before it uses it for certification.
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use hnsw_rs::prelude::{DistDot, Hnsw};
 use xmmm_core::association::dot;
 
@@ -29,6 +31,31 @@ pub(crate) fn augment_into(x: &[f32], scale: f64, out: &mut Vec<f32>) {
     out.clear();
     out.extend(x.iter().map(|&v| (f64::from(v) / norm * scale) as f32));
     out.push((tail / norm * scale) as f32);
+}
+
+/// A running maximum of non-negative f32s, updated from parallel adds (the bit patterns of
+/// non-negative floats order as the floats do).
+#[derive(Debug, Default)]
+pub(crate) struct MaxF32(AtomicU32);
+
+impl MaxF32 {
+    pub(crate) fn offer(&self, v: f32) {
+        self.0.fetch_max(v.max(0.0).to_bits(), Ordering::Relaxed);
+    }
+
+    pub(crate) fn get(&self) -> f32 {
+        f32::from_bits(self.0.load(Ordering::Relaxed))
+    }
+}
+
+/// The smallest f32 at or above `x` (non-negative `x`), from an f64.
+pub(crate) fn next_up(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) >= x {
+        f
+    } else {
+        f32::from_bits(f.to_bits() + 1)
+    }
 }
 
 /// A store of vectors searched by inner product.

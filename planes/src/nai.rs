@@ -69,7 +69,7 @@ use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall
 use crate::encoder::{AnchorEncoder, Encoder};
 use crate::graph::GraphIndex;
 use crate::index::{FlatIndex, HnswIndex, HnswParams, Layered, SharedIndexFactory, VectorIndex};
-use crate::usearch_index::{UsearchIndex, UsearchParams};
+use crate::usearch_index::{Storage, UsearchIndex, UsearchParams};
 
 /// NAI parameters.
 #[derive(Debug, Clone, Copy)]
@@ -110,6 +110,8 @@ pub struct NaiConfig {
     pub hnsw: HnswParams,
     /// USearch parameters (for [`Nai::usearch`]).
     pub usearch: UsearchParams,
+    /// The vector storage of the crate's graph (for [`Nai::graph`]; f32 by default).
+    pub graph_storage: Storage,
 }
 
 impl Default for NaiConfig {
@@ -127,6 +129,7 @@ impl Default for NaiConfig {
             tiers_first: true,
             hnsw: HnswParams::default(),
             usearch: UsearchParams::default(),
+            graph_storage: Storage::F32,
         }
     }
 }
@@ -266,10 +269,40 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     /// Scratch of the IF-tier read.
     tier_scratch: TierScratch,
     /// Representatives in the index segment, by a hash of their stored form's bits.
-    reps: HashMap<u64, Vec<u32>>,
+    reps: Reps,
     /// Ids whose stored form equals a representative's, by representative (kept out of the
     /// index).
     aliases: HashMap<u32, Vec<u32>>,
+}
+
+/// Representatives by a hash of their stored form: one id per hash (12 bytes an entry, the
+/// NAI's largest structure beside the index), and apart the rare hashes that several share.
+#[derive(Debug, Clone, Default)]
+struct Reps {
+    first: HashMap<u64, u32>,
+    more: HashMap<u64, Vec<u32>>,
+}
+
+impl Reps {
+    /// The representatives under hash `h`, in the order they were added.
+    fn get(&self, h: u64) -> impl Iterator<Item = u32> + '_ {
+        let more = self.more.get(&h).map_or(&[][..], Vec::as_slice);
+        self.first.get(&h).copied().into_iter().chain(more.iter().copied())
+    }
+
+    fn push(&mut self, h: u64, id: u32) {
+        match self.first.entry(h) {
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(id);
+            }
+            std::collections::hash_map::Entry::Occupied(_) => self.more.entry(h).or_default().push(id),
+        }
+    }
+
+    fn clear(&mut self) {
+        self.first.clear();
+        self.more.clear();
+    }
 }
 
 fn code_hash(code: &[f32]) -> u64 {
@@ -570,10 +603,11 @@ impl Nai<HnswIndex> {
 
 impl Nai<GraphIndex> {
     /// An NAI on the crate's own flat-array HNSW ([`GraphIndex`], with `config.hnsw`'s M and
-    /// ef; f32 storage, so its similarities are the inner products).
+    /// ef and `config.graph_storage`; in f32 its similarities are the inner products, in f16
+    /// and i8 within the index's stated tolerance).
     pub fn graph(config: NaiConfig) -> Self {
-        let p = config.hnsw;
-        Self::with_index(config, Arc::new(move |d| GraphIndex::new(d, p)))
+        let (p, storage) = (config.hnsw, config.graph_storage);
+        Self::with_index(config, Arc::new(move |d| GraphIndex::with_storage(d, p, storage)))
     }
 }
 
@@ -615,7 +649,7 @@ impl<I: VectorIndex> Nai<I> {
             found: Vec::new(),
             top: TopK::default(),
             tier_scratch: TierScratch::default(),
-            reps: HashMap::new(),
+            reps: Reps::default(),
             aliases: HashMap::new(),
         }
     }
@@ -717,20 +751,22 @@ impl<I: VectorIndex> Nai<I> {
         // A large backlog goes straight to the index, keeping at most `segment_cap` recent ones.
         if n - self.indexed > self.config.segment_cap {
             let upto = n - self.config.segment_cap / 2;
-            let mut codes: Vec<Vec<f32>> = Vec::with_capacity(upto - self.indexed + self.segment.len());
-            let mut ids: Vec<u32> = Vec::with_capacity(codes.capacity());
+            // One flat array of codes (one allocation, returned whole when dropped).
+            let count = upto - self.indexed + self.segment.len();
+            let dim = self.encoder.dim(self.width);
+            let mut codes: Vec<f32> = Vec::with_capacity(count * dim);
+            let mut ids: Vec<u32> = Vec::with_capacity(count);
             for (id, v) in self.segment.iter() {
                 ids.push(id);
-                codes.push(v.to_vec());
+                codes.extend_from_slice(v);
             }
             self.segment.clear();
             for j in self.indexed..upto {
-                let mut c = Vec::new();
-                self.encoder.encode(db.anchor(AssociationId(j as u32)), &mut c);
+                self.encoder.encode(db.anchor(AssociationId(j as u32)), &mut self.code);
                 ids.push(j as u32);
-                codes.push(c);
+                codes.extend_from_slice(&self.code);
             }
-            let items: Vec<(u32, &[f32])> = ids.iter().copied().zip(codes.iter().map(Vec::as_slice)).collect();
+            let items: Vec<(u32, &[f32])> = ids.iter().copied().zip(codes.chunks_exact(dim.max(1))).collect();
             self.add_to_index(db, &items);
             self.indexed = upto;
         }
@@ -782,8 +818,8 @@ impl<I: VectorIndex> Nai<I> {
         'items: for &(id, code) in items {
             let pd = pds[id as usize];
             keyer.stored_form(code, &mut form);
-            let list = self.reps.entry(code_hash(&form) ^ u64::from(pd)).or_default();
-            for &rep in list.iter() {
+            let h = code_hash(&form) ^ u64::from(pd);
+            for rep in self.reps.get(h) {
                 self.encoder.encode(db.anchor(AssociationId(rep)), &mut rep_code);
                 keyer.stored_form(&rep_code, &mut rep_form);
                 if pds[rep as usize] == pd && rep_form == form {
@@ -792,7 +828,7 @@ impl<I: VectorIndex> Nai<I> {
                     continue 'items;
                 }
             }
-            list.push(id);
+            self.reps.push(h, id);
             let pd = pd as usize;
             if fresh.len() <= pd {
                 fresh.resize_with(pd + 1, Vec::new);
@@ -881,10 +917,10 @@ impl<I: VectorIndex> Nai<I> {
             if part.is_none() || prime.is_some_and(|p| p as usize != pd) {
                 continue;
             }
-            let (Some(keyer), Some(list)) = (keyer, self.reps.get(&(code_hash(&self.form) ^ pd as u64))) else {
+            let Some(keyer) = keyer else {
                 continue;
             };
-            for &rep in list {
+            for rep in self.reps.get(code_hash(&self.form) ^ pd as u64) {
                 self.encoder.encode(db.anchor(AssociationId(rep)), &mut self.rep_code);
                 keyer.stored_form(&self.rep_code, &mut self.rep_form);
                 if pds[rep as usize] as usize == pd && self.rep_form == self.form {

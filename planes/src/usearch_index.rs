@@ -31,14 +31,12 @@
 //! are added from rayon tasks (USearch's adds are thread-safe); the graph then depends on
 //! thread timing. Smaller batches are added in order, which is deterministic.
 
-use std::sync::atomic::{AtomicU32, Ordering};
-
 use half::f16;
 use rayon::prelude::*;
 use thiserror::Error;
 use usearch::{Index, IndexOptions, MetricKind, ScalarKind};
 
-use crate::index::{SharedIndexFactory, VectorIndex};
+use crate::index::{MaxF32, SharedIndexFactory, VectorIndex, next_up};
 
 /// Failures of the USearch library (a C++ exception carried through `cxx`).
 #[derive(Debug, Error)]
@@ -114,21 +112,6 @@ pub struct UsearchIndex {
     f16_error: MaxF32,
     /// f16 storage: the largest `|f16(a)|`.
     f16_norm: MaxF32,
-}
-
-/// A running maximum of non-negative f32s, updated from parallel adds (the bit patterns of
-/// non-negative floats order as the floats do).
-#[derive(Debug, Default)]
-struct MaxF32(AtomicU32);
-
-impl MaxF32 {
-    fn offer(&self, v: f32) {
-        self.0.fetch_max(v.max(0.0).to_bits(), Ordering::Relaxed);
-    }
-
-    fn get(&self) -> f32 {
-        f32::from_bits(self.0.load(Ordering::Relaxed))
-    }
 }
 
 /// Round `x` to f16 (to nearest, ties to even) into `bits`; return `(|x − f16(x)|, |f16(x)|)`.
@@ -315,16 +298,6 @@ impl UsearchIndex {
         };
         // The width is checked by `query`'s construction; USearch fails only on allocation.
         found.unwrap_or_else(|e| panic!("usearch search: {e}"))
-    }
-}
-
-/// The smallest f32 above `x` (non-negative `x`), from an f64.
-fn next_up(x: f64) -> f32 {
-    let f = x as f32;
-    if f64::from(f) >= x {
-        f
-    } else {
-        f32::from_bits(f.to_bits() + 1)
     }
 }
 

@@ -7,7 +7,7 @@ use xmmm_core::Params;
 use xmmm_core::association::{DecayTable, dot};
 use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, Recall, SerialScan, exact_nearest};
 use xmmm_planes::synth::{Synth, SynthSpec};
-use xmmm_planes::{Nai, NaiConfig, VectorIndex};
+use xmmm_planes::{Nai, NaiConfig, Storage, VectorIndex};
 
 /// `max_misses`: queries (of 480) whose candidates may lack an exact top-k id: 0 for the exact
 /// index, where the certificate is a proof; a few for HNSW, whose certificate inherits its recall.
@@ -104,6 +104,15 @@ fn a_scanned_part_gives_the_exact_top_k() {
 #[test]
 fn graph_nai_contains_the_exact_top_k() {
     check(Nai::graph(config()), "graph", 5);
+}
+
+/// The memory-budget graph (i8 codes, M = 8): rounded similarities, exact answers.
+#[test]
+fn i8_graph_nai_contains_the_exact_top_k() {
+    let mut c = config();
+    c.graph_storage = Storage::I8;
+    c.hnsw.max_connections = 8;
+    check(Nai::graph(c), "graph-i8", 5);
 }
 
 #[test]

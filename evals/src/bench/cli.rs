@@ -430,9 +430,12 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
         r.id_recorded.pca95,
         r.id_recorded.width
     );
-    let _ = writeln!(s, "| \\|A\\| | TwoNN | PCA-95 % |\n|---|---|---|");
-    for (n, id) in &r.id_by_size {
-        let _ = writeln!(s, "| {n} | {:.1} | {} |", id.two_nn, id.pca95);
+    let _ = writeln!(
+        s,
+        "| \\|A\\| | TwoNN | PCA-95 % | database B/assoc: its parts / the process's growth while generated |\n|---|---|---|---|"
+    );
+    for ((n, id), (_, parts, grown)) in r.id_by_size.iter().zip(&r.db_bytes) {
+        let _ = writeln!(s, "| {n} | {:.1} | {} | {parts:.0} / {grown:.0} |", id.two_nn, id.pca95);
     }
     let _ = writeln!(
         s,

@@ -37,6 +37,7 @@ pub fn arm_availability() -> (Vec<&'static str>, Vec<(&'static str, &'static str
         "nai-flat",
         "nai-hnsw",
         "nai-graph",
+        "nai-graph-i8-m8",
         "nai-usearch",
         "nai-usearch-f32",
         "nai-usearch-i8-m8",

@@ -9,6 +9,8 @@
 //!   serial agent's own retrieval, with a fresh anchor per query so no cycle cache helps.
 //! - `nai-flat`: the NAI over the exact flat index (its certificates are proofs).
 //! - `nai-hnsw`: the NAI over `hnsw_rs`.
+//! - `nai-graph`: the NAI over the crate's own flat-array HNSW (`GraphIndex`, f32).
+//! - `nai-graph-i8-m8`: the same with i8 codes and M = 8 (the memory budget).
 //! - `nai-usearch`: the NAI over USearch (f16 storage).
 //! - `nai-usearch-f32`: the same with f32 storage.
 //! - `nai-usearch-i8-m8`: the same with i8 storage and M = 8, the configuration that fits the
@@ -114,12 +116,13 @@ impl Default for RetrievalConfig {
 }
 
 /// The retrieval arms this build has.
-pub const ARMS: [&str; 9] = [
+pub const ARMS: [&str; 10] = [
     "exact-scan",
     "serial",
     "nai-flat",
     "nai-hnsw",
     "nai-graph",
+    "nai-graph-i8-m8",
     "nai-usearch",
     "nai-usearch-f32",
     "nai-usearch-i8-m8",
@@ -500,6 +503,9 @@ pub struct RetrievalReport {
     pub id_recorded: IntrinsicDimension,
     /// Intrinsic dimension of each benchmark database (size, estimate).
     pub id_by_size: Vec<(usize, IntrinsicDimension)>,
+    /// Each benchmark database's bytes per association (size, computed from its parts as
+    /// in [`Bytes`], the process's resident growth while it was generated).
+    pub db_bytes: Vec<(usize, f64, f64)>,
     /// Size × arm rows.
     pub rows: Vec<ArmRow>,
     /// Full-scan bandwidth rows.
@@ -840,8 +846,23 @@ pub fn make_arm(name: &str, cfg: &RetrievalConfig, capacity: usize) -> Option<Ar
         "nai-flat" => Some(nai_arm(name, Nai::flat(nai_cfg), |db| (db.width() * 4 + 4 + 1) as f64)),
         // hnsw_rs keeps its own copy of each (augmented, d + 1) vector.
         "nai-hnsw" => Some(nai_arm(name, Nai::hnsw(nai_cfg), |db| ((db.width() + 1) * 4) as f64)),
-        // The crate's own graph keeps each f32 vector beside its level-0 list.
-        "nai-graph" => Some(nai_arm(name, Nai::graph(nai_cfg), |db| (db.width() * 4) as f64)),
+        // The crate's own graph keeps each (augmented) f32 vector beside its level-0 list.
+        "nai-graph" => Some(nai_arm(name, Nai::graph(nai_cfg), |db| ((db.width() + 1) * 4) as f64)),
+        // The same graph with i8 codes (padded to whole words) and M = 8, for the memory budget
+        // (spec-notes §40).
+        "nai-graph-i8-m8" => {
+            let config = NaiConfig {
+                hnsw: HnswParams {
+                    max_connections: 8,
+                    ..nai_cfg.hnsw
+                },
+                graph_storage: Storage::I8,
+                ..nai_cfg
+            };
+            Some(nai_arm(name, Nai::graph(config), |db| {
+                ((db.width() + 1).div_ceil(4) * 4) as f64
+            }))
+        }
         // USearch with f16 storage (the default) of the augmented vector.
         "nai-usearch" => Some(nai_arm(name, Nai::usearch(nai_cfg), |db| ((db.width() + 1) * 2) as f64)),
         "nai-usearch-f32" => {
@@ -1314,10 +1335,14 @@ pub fn run_retrieval(
     let mut threading = Vec::new();
     let mut ann = Vec::new();
     let mut id_by_size = Vec::new();
+    let mut db_bytes = Vec::new();
     let recorded_db = model.database(model.recorded_len(), cfg.seed);
     let id_recorded = intrinsic_dimension(&recorded_db, 2000);
     for &n in &cfg.sizes {
+        let rss0 = rss_bytes();
         let db = model.database(n, cfg.seed ^ n as u64);
+        let grown = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
+        db_bytes.push((n, (db.width() * 4) as f64 + metadata_bytes(&db), grown));
         id_by_size.push((n, intrinsic_dimension(&db, 2000)));
         let queries = model.queries(cfg.queries.max(1), cfg.seed ^ (n as u64).rotate_left(17));
         let view = AssociationView::new(&db, &decay, 0, 0);
@@ -1357,6 +1382,7 @@ pub fn run_retrieval(
         recorded_duplicates: model.duplicate_fraction,
         id_recorded,
         id_by_size,
+        db_bytes,
         rows,
         scans,
         gut_feel,
