@@ -275,22 +275,29 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     aliases: HashMap<u32, Vec<u32>>,
 }
 
-/// Representatives by a hash of their stored form: one id per hash (12 bytes an entry, the
-/// NAI's largest structure beside the index), and apart the rare hashes that several share.
+/// Representatives by a hash of their stored form, folded to 32 bits: one id per key (an
+/// 8-byte slot, the NAI's largest structure beside the index), and apart the keys that
+/// several share (the callers compare stored forms, so a shared key only costs a look).
 #[derive(Debug, Clone, Default)]
 struct Reps {
-    first: HashMap<u64, u32>,
-    more: HashMap<u64, Vec<u32>>,
+    first: HashMap<u32, u32>,
+    more: HashMap<u32, Vec<u32>>,
 }
 
 impl Reps {
+    fn key(h: u64) -> u32 {
+        (h ^ (h >> 32)) as u32
+    }
+
     /// The representatives under hash `h`, in the order they were added.
     fn get(&self, h: u64) -> impl Iterator<Item = u32> + '_ {
+        let h = Self::key(h);
         let more = self.more.get(&h).map_or(&[][..], Vec::as_slice);
         self.first.get(&h).copied().into_iter().chain(more.iter().copied())
     }
 
     fn push(&mut self, h: u64, id: u32) {
+        let h = Self::key(h);
         match self.first.entry(h) {
             std::collections::hash_map::Entry::Vacant(e) => {
                 e.insert(id);
@@ -766,6 +773,7 @@ impl<I: VectorIndex> Nai<I> {
                 ids.push(j as u32);
                 codes.extend_from_slice(&self.code);
             }
+            debug_assert_eq!(codes.len(), count * dim, "every code has the encoder's width");
             let items: Vec<(u32, &[f32])> = ids.iter().copied().zip(codes.chunks_exact(dim.max(1))).collect();
             self.add_to_index(db, &items);
             self.indexed = upto;
