@@ -23,9 +23,9 @@
 //! [covers](VectorIndex::cover): a reported similarity is then within
 //! `|q|·(ε + γ·(1 + ε))` of the exact one, `γ` the f32 accumulation's
 //! ([`VectorIndex::query_tolerance`]; at most `2⁻¹¹` for f16 and `√(d + 1)/254` for i8, the
-//! worst case that [`VectorIndex::similarity_tolerance`] states). On the benchmark's
-//! anchors ε is about a third of the i8 worst case, far inside USearch's i8 bound (which
-//! rounds both sides and renormalises, [`crate::UsearchIndex`]).
+//! worst case that [`VectorIndex::similarity_tolerance`] states; a typical i8 vector's error
+//! is nearer `√((d + 1)/12)/127`, about 0.018 at d = 64). USearch's i8 bound is 0.13 at the
+//! same width: it rounds both sides and renormalises ([`crate::UsearchIndex`]).
 //!
 //! Built on the raw inner product instead, as
 //! hnswlib's `ip` space is, the graph ranked well on the benchmark's data but lost the best
