@@ -138,8 +138,8 @@ fn retrieval_and_loop_tables_have_their_shape_and_exact_arms_are_exact() {
     );
     assert_eq!(
         report.unavailable.len() + ARMS.len() + 2,
-        11,
-        "every arm the issue names (USearch with three storages, and the crate's own graph) is accounted for (the NGA and the NTA in their own tables)"
+        12,
+        "every arm the issue names (USearch with three storages, and the crate's own graph in f32 and i8) is accounted for (the NGA and the NTA in their own tables)"
     );
     // The threading table: the serial step and the NTA on each backend per size up to
     // `ann_max`; the serial step scores every row of the query's prime drive, and each NTA runs
