@@ -1870,6 +1870,13 @@ impl DecayTable {
         Self { powers }
     }
 
+    /// The largest factor the table gives (1 when β ≤ 1, as [`Params`] validates): a decayed
+    /// IF of a written `f ≥ 0` is at most `f · max_factor()`, which a scan uses to reject a
+    /// row from its written IF alone.
+    pub fn max_factor(&self) -> f32 {
+        self.powers.iter().copied().fold(0.0, f32::max)
+    }
+
     /// β^periods.
     #[inline]
     pub fn factor(&self, periods: u32) -> f32 {

@@ -1,13 +1,14 @@
 //! The full undirected exact scan against the machine's read bandwidth, in one run: the
-//! benchmark's `exact-scan` (rows scored four at a time with `dot4`) beside the same scan
-//! scoring one row at a time with `dot` (`cargo run --release -p xmmm-evals --example
+//! benchmark's `exact-scan` (rows scored four at a time with `dot4`, a row passed over on its
+//! written IF when it cannot enter the top k) beside the scan it replaced (one row at a time
+//! with `dot`, every column of every row read) (`cargo run --release -p xmmm-evals --example
 //! exact_scan [-- N]`, default N = 10⁶).
 //!
 //! The database and queries are `xmmm bench retrieval`'s (the default scenario recorded for
-//! 3000 cycles, then generated from it; seed 1). Each scan reads every row's anchor, IF,
-//! decay period and CS; the two must keep the same top 10 (checked), and each is timed over
-//! the first 20 queries, alternating, medians printed with the bandwidth measured in the same
-//! run.
+//! 3000 cycles, then generated from it; seed 1). The two must keep the same top 10 (checked);
+//! each is timed over the first 20 queries, alternating with a plain read of the same anchors,
+//! and the medians are printed as GB/s of anchors and IF (the bytes every row's test needs)
+//! against that read's median and the bandwidth measured at the start (best of five).
 
 use std::time::Instant;
 
@@ -15,7 +16,7 @@ use xmmm_core::Params;
 use xmmm_core::association::{AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery};
 use xmmm_evals::bench::data::{ExperienceModel, record_experience};
-use xmmm_evals::bench::machine::measure_bandwidth;
+use xmmm_evals::bench::machine::{measure_bandwidth, time_read};
 use xmmm_evals::bench::retrieval::{exact_top_k, undirected};
 
 /// The scan one row at a time (the benchmark's before `dot4`).
@@ -60,8 +61,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
     let bw = measure_bandwidth(256 << 20, 5);
-    let (mut four, mut one) = (Vec::new(), Vec::new());
+    let (mut four, mut one, mut read) = (Vec::new(), Vec::new(), Vec::new());
     for q in &queries {
+        read.push(time_read(db.anchors(), false));
         let cq = undirected(&q.anchor, 10);
         let t = Instant::now();
         let a = std::hint::black_box(exact_top_k(&view, &cq));
@@ -71,20 +73,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         one.push(t.elapsed().as_secs_f64());
         assert_eq!(a, b, "the two scans keep the same top 10");
     }
-    let bytes = (db.len() * (db.width() * 4 + 12)) as f64;
+    let bytes = (db.len() * (db.width() * 4 + 4)) as f64;
     let (f, o) = (median(&mut four), median(&mut one));
+    let paired = (db.anchors().len() * 4) as f64 / median(&mut read) / 1e9;
     println!(
-        "|A| = {n}, d = {}: {:.1} MB per scan; read bandwidth {:.1} GB/s (one thread)",
+        "|A| = {n}, d = {}: {:.1} MB per scan; read bandwidth {:.1} GB/s at the start, {paired:.1} GB/s paired (one thread)",
         db.width(),
         bytes / 1e6,
         bw.one_thread_gbs
     );
-    for (name, s) in [("dot4, four rows at a time", f), ("dot, one row at a time", o)] {
+    for (name, s) in [("dot4 and the IF bound", f), ("dot, one row at a time", o)] {
         let gbs = bytes / s / 1e9;
         println!(
-            "  {name:<26} {:8.3} ms  {gbs:5.1} GB/s  {:3.0} % of bandwidth",
+            "  {name:<26} {:8.3} ms  {gbs:5.1} GB/s  {:3.0} % of bandwidth, {:3.0} % of the paired read",
             s * 1e3,
-            100.0 * gbs / bw.one_thread_gbs
+            100.0 * gbs / bw.one_thread_gbs,
+            100.0 * gbs / paired
         );
     }
     println!("  ratio one-row / four-row: {:.2}", o / f);

@@ -45,6 +45,91 @@ fn hand_db() -> AssociationDb {
     db
 }
 
+/// The undirected scan passes over rows whose written IF times similarity cannot enter the
+/// top k before it reads their decay, CS and period: on a database with decayed and
+/// non-decaying rows, CS floors, an IF floor and tied scores, it keeps exactly what the full
+/// test of every row keeps, on one thread and on all cores.
+#[test]
+fn the_bounded_undirected_scan_keeps_what_the_full_test_keeps() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut db = AssociationDb::new(4, 2, 0.7);
+    let emotions = [0.0; 4];
+    let mut a = Vec::new();
+    for j in 0..3000 {
+        // Every seventh row is the query's own state with the same IF and period: exact ties.
+        let tied = j % 7 == 0;
+        let s: [f32; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let d = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
+        if tied {
+            db.build_anchor(&[0.6, -0.2, 0.5, 0.1], &[0.8, 0.3], &mut a);
+        } else {
+            db.build_anchor(&s, &d, &mut a);
+        }
+        let snap = Snapshot {
+            anchor: &a,
+            action: MotorAction::ALL[j % MotorAction::ALL.len()],
+            prime_drive: (j % 2) as u8,
+            autonomic: 0.0,
+            emotions: &emotions,
+        };
+        // Phobias do not decay.
+        let (f, cs, period) = if tied {
+            (0.5, 0.0, 10)
+        } else {
+            (
+                rng.random_range(0.0..1.0),
+                rng.random_range(0.0..0.6),
+                rng.random_range(0..60),
+            )
+        };
+        let origin = if j % 11 == 0 && !tied {
+            Origin::Phobia
+        } else {
+            Origin::Experience
+        };
+        db.insert(&snap, f, cs, 0, period, origin);
+    }
+    let decay = DecayTable::new(&Params::default());
+    for (period, cs_scale, min_impact, k) in [
+        (0, 0.0, 0.0, 10),
+        (60, 1.0, 0.05, 10),
+        (30, 0.5, 0.2, 1),
+        (60, 1.0, 0.0, 400),
+    ] {
+        let view = AssociationView::new(&db, &decay, period, 0);
+        let mut q = Vec::new();
+        db.build_anchor(&[0.6, -0.2, 0.5, 0.1], &[0.8, 0.3], &mut q);
+        let query = ContextQuery {
+            anchor: &q,
+            prime_drive: None,
+            cs_scale,
+            min_impact,
+            k,
+        };
+        let mut full: Vec<(u32, f32)> = (0..db.len() as u32)
+            .filter_map(|j| {
+                let id = AssociationId(j);
+                let (f, s) = (view.impact(id), xmmm_core::association::similarity(&q, db.anchor(id)));
+                (f >= min_impact && s >= db.correlation_sensitivity(id) * cs_scale).then_some((j, f * s))
+            })
+            .collect();
+        full.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        full.truncate(k);
+        assert_eq!(full.len(), k, "the case keeps k rows");
+        assert_eq!(
+            exact_top_k(&view, &query),
+            full,
+            "period {period}, CS scale {cs_scale}, k {k}"
+        );
+        assert_eq!(
+            exact_top_k_par(&view, &query),
+            full,
+            "all cores: period {period}, k {k}"
+        );
+    }
+}
+
 #[test]
 fn exact_reference_recall_and_agreement_on_a_hand_constructed_database() {
     let db = hand_db();

@@ -165,9 +165,8 @@ pub struct GraphIndex {
     entry: Option<u32>,
     top_level: usize,
     rng: ChaCha8Rng,
-    /// The construction's marks (inserts hold `&mut self`).
-    build_marks: Visited,
-    /// Marks for concurrent searches, one taken per search.
+    /// Marks for concurrent searches, one taken per search; an insert (holding `&mut self`)
+    /// takes one too, so a graph built and searched on one thread keeps one tag per point.
     marks: Mutex<Vec<Visited>>,
 }
 
@@ -225,7 +224,6 @@ impl GraphIndex {
             entry: None,
             top_level: 0,
             rng: ChaCha8Rng::seed_from_u64(SEED),
-            build_marks: Visited::default(),
             marks: Mutex::new(Vec::new()),
         }
     }
@@ -501,7 +499,8 @@ impl GraphIndex {
         for l in (level + 1..=self.top_level).rev() {
             at = self.greedy(&q, at, l);
         }
-        let mut marks = std::mem::take(&mut self.build_marks);
+        let pool = self.marks.get_mut().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut marks = pool.pop().unwrap_or_default();
         for l in (0..=level.min(self.top_level)).rev() {
             let found = self.beam(&q, at, (self.params.ef_construction.max(m), l), &mut marks, Takes::All);
             let mut cands: Vec<Near> = found.into_iter().map(|r| r.0).collect();
@@ -516,7 +515,10 @@ impl GraphIndex {
                 at = best;
             }
         }
-        self.build_marks = marks;
+        self.marks
+            .get_mut()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .push(marks);
         if level > self.top_level {
             self.entry = Some(p);
             self.top_level = level;

@@ -90,7 +90,8 @@ pub struct NaiConfig {
     /// scans (spec-notes §32).
     pub nearest_exact_fallback: bool,
     /// An index part of at most `scan_ratio · k′` entries is scanned exactly instead of
-    /// searched (0: never). An HNSW search with beam ef ≥ k′ evaluates on the order of
+    /// searched (0: never; and never a part of more than `scan_ratio · max_fetch`, whose ids
+    /// the NAI no longer lists). An HNSW search with beam ef ≥ k′ evaluates on the order of
     /// ef · M distances, so below this size a scan costs no more, and it exhausts the part
     /// (the certificate becomes a proof for it). Qdrant's `full_scan_threshold` is the same
     /// idea with a fixed size.
@@ -247,8 +248,10 @@ pub struct Nai<I: VectorIndex = HnswIndex> {
     factory: SharedIndexFactory<I>,
     /// One index segment per prime drive (built on first use; layers shared with forks).
     parts: Vec<Option<Layered<I>>>,
-    /// The ids in each index part (representatives; their aliases are in `aliases`).
-    part_ids: Vec<Vec<u32>>,
+    /// The ids in each index part (representatives; their aliases are in `aliases`), while
+    /// the part may be scanned (at most `scan_ratio · max_fetch` of them); `None` once it has
+    /// grown past that (4 bytes an association no longer held).
+    part_ids: Vec<Option<Vec<u32>>>,
     built: bool,
     /// The first and last indexed anchors, to detect a different database of the same width.
     ends: Vec<f32>,
@@ -815,7 +818,7 @@ impl<I: VectorIndex> Nai<I> {
             let pd = pds[items[0].0 as usize] as usize;
             if self.parts.len() <= pd {
                 self.parts.resize_with(pd + 1, || None);
-                self.part_ids.resize_with(pd + 1, Vec::new);
+                self.part_ids.resize_with(pd + 1, || Some(Vec::new()));
             }
             self.parts[pd] = Some(Layered::with_layer((self.factory)(dim)));
         }
@@ -845,17 +848,21 @@ impl<I: VectorIndex> Nai<I> {
         }
         if self.parts.len() < fresh.len() {
             self.parts.resize_with(fresh.len(), || None);
-            self.part_ids.resize_with(fresh.len(), Vec::new);
+            self.part_ids.resize_with(fresh.len(), || Some(Vec::new()));
         }
         drop(keyer);
         for (pd, batch) in fresh.iter().enumerate() {
             if batch.is_empty() {
                 continue;
             }
-            self.part_ids[pd].extend(batch.iter().map(|b| b.0));
-            self.parts[pd]
-                .get_or_insert_with(Layered::default)
-                .insert_batch(batch, || (self.factory)(dim));
+            let part = self.parts[pd].get_or_insert_with(Layered::default);
+            part.insert_batch(batch, || (self.factory)(dim));
+            let ids = &mut self.part_ids[pd];
+            if part.len() > self.config.scan_ratio.saturating_mul(self.config.max_fetch) {
+                *ids = None;
+            } else if let Some(ids) = ids {
+                ids.extend(batch.iter().map(|b| b.0));
+            }
         }
         for (pd, code) in covered {
             // A representative is in its part already (from this batch or an earlier one).
@@ -887,9 +894,11 @@ impl<I: VectorIndex> Nai<I> {
                 continue;
             }
             largest = largest.max(index.len());
-            if self.config.scan_ratio > 0 && index.len() <= fetch.saturating_mul(self.config.scan_ratio) {
+            if let Some(ids) = &self.part_ids[pd]
+                && index.len() <= fetch.saturating_mul(self.config.scan_ratio)
+            {
                 // Small enough to scan: every entry is found, so nothing here is unseen.
-                for &id in &self.part_ids[pd] {
+                for &id in ids {
                     push_with_aliases(&mut self.found, id, &self.aliases);
                 }
                 continue;

@@ -101,6 +101,48 @@ fn a_scanned_part_gives_the_exact_top_k() {
     assert_eq!(check(Nai::hnsw(scan_all), "hnsw, parts scanned", 0), 480);
 }
 
+/// A part grown past `scan_ratio · max_fetch` no longer lists its ids, so a query whose
+/// fetch would make it small enough to scan (a large k) searches it instead: the answers
+/// stay the serial scan's.
+#[test]
+fn a_part_past_the_scan_limit_is_searched() {
+    let cfg = NaiConfig {
+        segment_cap: 64,
+        scan_ratio: 4,
+        initial_fetch: 32,
+        max_fetch: 32,
+        ..NaiConfig::default()
+    };
+    let mut nai = Nai::flat(cfg);
+    let mut synth = Synth::new(SynthSpec::default(), 8);
+    let mut db = synth.empty_db();
+    synth.fill(&mut db, 3000);
+    let decay = DecayTable::new(&Params::default());
+    let view = AssociationView::new(&db, &decay, 0, 0);
+    let mut serial = SerialScan::new();
+    for qn in 0..20 {
+        let q = synth.anchor(&db);
+        for (pd, k) in [
+            (None, 10),
+            (Some((qn % 4) as u8), 10),
+            (Some((qn % 4) as u8), 200),
+            (None, 300),
+        ] {
+            let query = ContextQuery {
+                anchor: &q,
+                prime_drive: pd,
+                cs_scale: 0.5,
+                min_impact: 0.05,
+                k,
+            };
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            serial.candidates(&view, &query, &mut want);
+            assert_eq!(nai.candidates(&view, &query, &mut got), Recall::Exact);
+            assert_eq!(got, want, "query {qn}, prime drive {pd:?}, k {k}");
+        }
+    }
+}
+
 #[test]
 fn graph_nai_contains_the_exact_top_k() {
     check(Nai::graph(config()), "graph", 5);

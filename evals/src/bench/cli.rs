@@ -508,12 +508,12 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
     }
     let _ = writeln!(
         s,
-        "\nFull undirected exact scan (every row: anchor, IF, decay period, CS):\n\n| \\|A\\| | MB/query | ms 1 thr | ms all | GB/s 1 thr | GB/s all | % of bandwidth 1 thr | % all |\n|---|---|---|---|---|---|---|---|"
+        "\nFull undirected exact scan (every row's anchor and IF; decay period and CS where the IF admits the row), against the run's bandwidth and against a plain read of the same anchors just before each scan (medians):\n\n| \\|A\\| | MB/query | ms 1 thr | ms all | GB/s 1 thr | GB/s all | % of bandwidth 1 thr | % all | paired read GB/s 1 thr / all | % of paired read 1 thr | % all |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for x in &r.scans {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {} | {} | {:.1} | {:.1} | {:.0} % | {:.0} % |",
+            "| {} | {:.1} | {} | {} | {:.1} | {:.1} | {:.0} % | {:.0} % | {:.1} / {:.1} | {:.0} % | {:.0} % |",
             x.size,
             x.bytes_per_query / 1e6,
             fmt(Some(x.one_thread_ms)),
@@ -521,7 +521,11 @@ pub fn retrieval_markdown(r: &RetrievalReport, pr: &[PeerRatio]) -> String {
             x.one_thread_gbs,
             x.all_cores_gbs,
             x.one_thread_pct,
-            x.all_cores_pct
+            x.all_cores_pct,
+            x.read_one_thread_gbs,
+            x.read_all_cores_gbs,
+            x.paired_one_thread_pct,
+            x.paired_all_cores_pct
         );
     }
     let _ = writeln!(

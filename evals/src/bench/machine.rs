@@ -50,8 +50,10 @@ pub struct Bandwidth {
     pub all_cores_gbs: f64,
 }
 
-/// Sum with 16 independent accumulators so the loop vectorises and is bound by loads.
-fn stream_sum(x: &[f32]) -> f32 {
+/// Sum with 16 independent accumulators so the loop vectorises and is bound by loads: the
+/// read kernel of [`measure_bandwidth`], public so that a scan can be timed against a read of
+/// its own rows.
+pub fn stream_sum(x: &[f32]) -> f32 {
     let mut acc = [0.0f32; 16];
     let chunks = x.chunks_exact(16);
     let rest: f32 = chunks.remainder().iter().sum();
@@ -63,24 +65,32 @@ fn stream_sum(x: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + rest
 }
 
+/// Seconds to read `x` once with [`stream_sum`]: on one thread, or split over every core
+/// (four chunks a thread, as the scans split).
+pub fn time_read(x: &[f32], all_cores: bool) -> f64 {
+    let t = Instant::now();
+    let sum = if all_cores {
+        let parts = rayon::current_num_threads().max(1) * 4;
+        x.par_chunks(x.len().div_ceil(parts).max(1))
+            .map(stream_sum)
+            .sum::<f32>()
+    } else {
+        stream_sum(x)
+    };
+    std::hint::black_box(sum);
+    t.elapsed().as_secs_f64()
+}
+
 /// Measure read bandwidth over a buffer of `bytes` (rounded to whole f32), `repeats` times each.
 pub fn measure_bandwidth(bytes: usize, repeats: usize) -> Bandwidth {
     let n = (bytes / 4).max(16);
     let data: Vec<f32> = (0..n).map(|i| (i % 7) as f32).collect();
-    let mut one = 0.0f64;
-    let mut all = 0.0f64;
-    let mut sink = 0.0f32;
+    let gbs = |s: f64| (n * 4) as f64 / s / 1e9;
+    let (mut one, mut all) = (0.0f64, 0.0f64);
     for _ in 0..repeats.max(1) {
-        let t = Instant::now();
-        sink += stream_sum(&data);
-        one = one.max((n * 4) as f64 / t.elapsed().as_secs_f64() / 1e9);
-        let t = Instant::now();
-        let parts = rayon::current_num_threads().max(1) * 4;
-        let chunk = n.div_ceil(parts);
-        sink += data.par_chunks(chunk).map(stream_sum).sum::<f32>();
-        all = all.max((n * 4) as f64 / t.elapsed().as_secs_f64() / 1e9);
+        one = one.max(gbs(time_read(&data, false)));
+        all = all.max(gbs(time_read(&data, true)));
     }
-    std::hint::black_box(sink);
     Bandwidth {
         buffer_bytes: (n * 4) as u64,
         one_thread_gbs: one,

@@ -48,7 +48,7 @@ use xmmm_planes::{
 };
 
 use super::data::{BenchQuery, ExperienceModel, IntrinsicDimension, intrinsic_dimension};
-use super::machine::{Bandwidth, rss_bytes};
+use super::machine::{Bandwidth, rss_bytes, time_read};
 use super::stats::{decision_agrees, median, percentile, recall_at_k, top_k};
 
 /// Memory the "largest size that fits" is computed against: 24 GiB less 4 GiB of room.
@@ -208,7 +208,8 @@ pub struct ArmRow {
 pub struct ScanRow {
     /// |A|.
     pub size: usize,
-    /// Bytes read per query (anchors, IF, decay period, CS).
+    /// Bytes every query reads: each row's anchor and written IF (a row's decay period,
+    /// modifiable flag and CS are read only when its written IF could put it in the top k).
     pub bytes_per_query: f64,
     /// Median ms per query, one thread.
     pub one_thread_ms: f64,
@@ -218,10 +219,19 @@ pub struct ScanRow {
     pub one_thread_gbs: f64,
     /// GB/s all cores.
     pub all_cores_gbs: f64,
-    /// % of the one-thread read bandwidth.
+    /// % of the one-thread read bandwidth measured at the start of the run (best of five).
     pub one_thread_pct: f64,
-    /// % of the all-core read bandwidth.
+    /// % of the all-core read bandwidth measured at the start of the run (best of five).
     pub all_cores_pct: f64,
+    /// Median GB/s of a plain read of the same anchors ([`stream_sum`](super::machine::stream_sum)), one thread, each
+    /// read just before a scan: the bandwidth paired with the scans, under the same load.
+    pub read_one_thread_gbs: f64,
+    /// The same, split over every core.
+    pub read_all_cores_gbs: f64,
+    /// Median scan GB/s as a % of the median paired read's, one thread.
+    pub paired_one_thread_pct: f64,
+    /// The same, all cores.
+    pub paired_all_cores_pct: f64,
 }
 
 /// The gut-feel pass (S3.3) on one database: the serial S-match sum or the NGA, on every
@@ -547,6 +557,66 @@ pub fn exact_top_k(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<(u32
     scan_range(view, q, 0, view.len())
 }
 
+/// The k best rows offered so far (ties to the lower id), and the worst score among them
+/// once there are k.
+struct Kept {
+    k: usize,
+    rows: Vec<(u32, f32)>,
+    worst: f32,
+}
+
+impl Kept {
+    fn new(k: usize) -> Self {
+        Self {
+            k,
+            rows: Vec::with_capacity(k + 1),
+            worst: f32::NEG_INFINITY,
+        }
+    }
+
+    /// Whether a row scoring `score` would be kept now.
+    #[inline]
+    fn admits(&self, score: f32) -> bool {
+        self.rows.len() < self.k || score > self.worst
+    }
+
+    #[inline]
+    fn offer(&mut self, j: usize, score: f32) {
+        if !self.admits(score) {
+            return;
+        }
+        self.rows.push((j as u32, score));
+        if self.rows.len() > self.k {
+            let at = self
+                .rows
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(b.1.0.cmp(&a.1.0)))
+                .map_or(0, |e| e.0);
+            self.rows.swap_remove(at);
+        }
+        if self.rows.len() == self.k {
+            self.worst = self.rows.iter().map(|e| e.1).fold(f32::INFINITY, f32::min);
+        }
+    }
+}
+
+/// max over a block of max(written IF, 0) · sim (NaN products ignored: such a row never
+/// passes the full test), in eight lanes so that it vectorises.
+#[inline]
+fn block_bound(written: &[f32], dots: &[f32]) -> f32 {
+    let mut m = [f32::NEG_INFINITY; 8];
+    let (w8, d8) = (written.chunks_exact(8), dots.chunks_exact(8));
+    let (wr, dr) = (w8.remainder(), d8.remainder());
+    for (w, d) in w8.zip(d8) {
+        for l in 0..8 {
+            m[l] = m[l].max(w[l].max(0.0) * d[l].clamp(0.0, 1.0));
+        }
+    }
+    let tail = wr.iter().zip(dr).map(|(w, d)| w.max(0.0) * d.clamp(0.0, 1.0));
+    m.into_iter().chain(tail).fold(f32::NEG_INFINITY, f32::max)
+}
+
 fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to: usize) -> Vec<(u32, f32)> {
     let db = view.db();
     let w = db.width();
@@ -554,27 +624,12 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
     let anchors = db.anchors();
     let row = |j: usize| &anchors[j * w..(j + 1) * w];
     let k = q.k.max(1);
-    let mut heap: Vec<(u32, f32)> = Vec::with_capacity(k + 1);
-    let mut worst = f32::NEG_INFINITY;
-    let mut offer = |j: usize, f: f32, dot: f32| {
+    let mut kept = Kept::new(k);
+    // The full test of one row: IF floor, CS floor (S0 Eq. 16), score IF · sim.
+    let test = |kept: &mut Kept, j: usize, f: f32, dot: f32| {
         let s = dot.clamp(0.0, 1.0);
-        if s < cs[j] * q.cs_scale {
-            return;
-        }
-        let score = f * s;
-        if heap.len() < k || score > worst {
-            heap.push((j as u32, score));
-            if heap.len() > k {
-                let at = heap
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(b.1.0.cmp(&a.1.0)))
-                    .map_or(0, |e| e.0);
-                heap.swap_remove(at);
-            }
-            if heap.len() == k {
-                worst = heap.iter().map(|e| e.1).fold(f32::INFINITY, f32::min);
-            }
+        if f >= q.min_impact && s >= cs[j] * q.cs_scale {
+            kept.offer(j, f * s);
         }
     };
     if q.prime_drive.is_none() {
@@ -582,6 +637,13 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
         // products as `dot`, with the four horizontal sums overlapped) in one streaming pass,
         // then filter the block, in row order, so the kept set is the one a row-by-row scan
         // keeps.
+        //
+        // A decayed IF is at most max(written IF, 0) when no decay factor exceeds 1 (β ≤ 1),
+        // and rounding is monotone, so a row whose written IF times its similarity would not
+        // be kept is passed over before its decay, CS and period are read: the kept set is
+        // the one the full test keeps, and most rows cost one IF read and one product.
+        let bound = view.decay().max_factor() <= 1.0;
+        let (written, _, _) = db.impact_raw();
         const BLOCK: usize = 256;
         let mut dots = [0.0f32; BLOCK];
         let mut start = from;
@@ -596,15 +658,20 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
             for j in j..end {
                 dots[j - start] = dot(q.anchor, row(j));
             }
-            for (j, &d) in (start..end).zip(&dots) {
-                let f = view.impact(AssociationId(j as u32));
-                if f >= q.min_impact {
-                    offer(j, f, d);
+            let dots = &dots[..end - start];
+            if bound && !kept.admits(block_bound(&written[start..end], dots)) {
+                start = end;
+                continue;
+            }
+            for (j, &d) in (start..end).zip(dots) {
+                if bound && !kept.admits(written[j].max(0.0) * d.clamp(0.0, 1.0)) {
+                    continue;
                 }
+                test(&mut kept, j, view.impact(AssociationId(j as u32)), d);
             }
             start = end;
         }
-        return top_k(&heap, k);
+        return top_k(&kept.rows, k);
     }
     // A directed query reads only its prime drive's rows: those that pass the cheap filters
     // are scored four at a time, in row order.
@@ -615,8 +682,8 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
         let f = view.impact(AssociationId(j as u32));
         (f >= q.min_impact).then_some((j, f))
     });
-    dot_each(q.anchor, rows, row, &mut offer);
-    top_k(&heap, k)
+    dot_each(q.anchor, rows, row, &mut |j, f, d| test(&mut kept, j, f, d));
+    top_k(&kept.rows, k)
 }
 
 /// The same scan split over every core (chunks merged).
@@ -1109,32 +1176,43 @@ pub fn measure_arm(
     }
 }
 
-/// A full undirected exact scan of `db`: time and bandwidth.
+/// A full undirected exact scan of `db`: time and bandwidth. Each scan (up to 20 queries,
+/// on one thread and on every core) follows a plain read of the same anchors, so that the
+/// medians compare the scan with the read rate of its own rows under the same load as well
+/// as with the run's bandwidth `bw`.
 pub fn measure_scan(db: &AssociationDb, decay: &DecayTable, queries: &[BenchQuery], bw: &Bandwidth) -> ScanRow {
     let view = AssociationView::new(db, decay, 0, 0);
     let reps = queries.len().clamp(1, 20);
-    let (mut one, mut all) = (Vec::new(), Vec::new());
+    let [mut one, mut all, mut read_one, mut read_all] = [(); 4].map(|_| Vec::with_capacity(reps));
     for q in queries.iter().take(reps) {
         let cq = undirected(&q.anchor, 10);
+        read_one.push(time_read(db.anchors(), false));
         let t = Instant::now();
         std::hint::black_box(exact_top_k(&view, &cq));
         one.push(t.elapsed().as_secs_f64());
+        read_all.push(time_read(db.anchors(), true));
         let t = Instant::now();
         std::hint::black_box(exact_top_k_par(&view, &cq));
         all.push(t.elapsed().as_secs_f64());
     }
-    let bytes = (db.len() * (db.width() * 4 + 4 + 4 + 4)) as f64;
-    let (o, a) = (median(&one), median(&all));
-    let (ogbs, agbs) = (bytes / o / 1e9, bytes / a / 1e9);
+    let bytes = (db.len() * (db.width() * 4 + 4)) as f64;
+    let read_bytes = (db.anchors().len() * 4) as f64;
+    let gbs = |bytes: f64, secs: &[f64]| bytes / median(secs) / 1e9;
+    let (ogbs, agbs) = (gbs(bytes, &one), gbs(bytes, &all));
+    let (rogbs, ragbs) = (gbs(read_bytes, &read_one), gbs(read_bytes, &read_all));
     ScanRow {
         size: db.len(),
         bytes_per_query: bytes,
-        one_thread_ms: o * 1e3,
-        all_cores_ms: a * 1e3,
+        one_thread_ms: median(&one) * 1e3,
+        all_cores_ms: median(&all) * 1e3,
         one_thread_gbs: ogbs,
         all_cores_gbs: agbs,
         one_thread_pct: 100.0 * ogbs / bw.one_thread_gbs,
         all_cores_pct: 100.0 * agbs / bw.all_cores_gbs,
+        read_one_thread_gbs: rogbs,
+        read_all_cores_gbs: ragbs,
+        paired_one_thread_pct: 100.0 * ogbs / rogbs,
+        paired_all_cores_pct: 100.0 * agbs / ragbs,
     }
 }
 
@@ -1351,12 +1429,15 @@ pub fn run_retrieval(
             .map(|q| exact_top_k(&view, &context(q, cfg)))
             .collect();
         scans.push(measure_scan(&db, &decay, &queries, &bandwidth));
-        gut_feel.extend(measure_gut_feel(&db, &decay, &queries));
+        // The arms before the gut-feel section: an arm's growth while built is then measured
+        // before the gut-feel planes' temporaries are freed for it to reuse (at the first size,
+        // the first arm's growth is what it holds).
         for name in &arms {
             if let Some(arm) = make_arm(name, cfg, n) {
                 rows.push(measure_arm(arm, &db, model, &queries, &exact, &decay, cfg));
             }
         }
+        gut_feel.extend(measure_gut_feel(&db, &decay, &queries));
         if n <= cfg.ann_max {
             threading.extend(measure_threading(&db, &decay, &queries, cfg));
             let base = distinct_vectors(&db);
