@@ -1763,6 +1763,10 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
     if rows.iter().any(|r| r.len() != n) {
         return rows.map(|r| dot(a, r));
     }
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    if n % 16 == 0 {
+        return avx::dot4(a, rows);
+    }
     let mut acc = [[0.0f32; 16]; 4];
     let chunks = n / 16;
     for (r, row) in rows.iter().enumerate() {
@@ -1797,6 +1801,64 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
         }
     }
     s
+}
+
+/// [`dot4`] on AVX for widths of whole 16-lane chunks, bit-identical to [`dot`]: each row's 16
+/// lane sums are two 8-wide registers (the products and additions of `lane_sums`, lane for
+/// lane), then the four rows' lanes are transposed (unpack, shuffle) so that the horizontal
+/// sums run as four-wide additions in lane order, `((0 + l₀) + l₁) + … + l₁₅` for each row,
+/// as `dot` adds them: 16 additions and 16 shuffles for four rows where the scalar order
+/// costs 64 additions and as many extractions. The exact scan at d = 64 reads 5–24 % faster
+/// (benchmarks.md, nineteenth run).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod avx {
+    use safe_arch::{
+        add_m128, add_m256, cast_to_m128_from_m256, extract_m128_from_m256, load_unaligned_m256, m128, m256, mul_m256,
+        shuffle_m256, unpack_hi_m256, unpack_lo_m256, zeroed_m128, zeroed_m256,
+    };
+
+    /// A row's lane sums 0..8 and 8..16.
+    #[inline(always)]
+    fn lane_sums(a: &[f32], row: &[f32]) -> (m256, m256) {
+        let (mut lo, mut hi) = (zeroed_m256(), zeroed_m256());
+        for (x, y) in a.chunks_exact(16).zip(row.chunks_exact(16)) {
+            let (x0, x1) = x.split_at(8);
+            let (y0, y1) = y.split_at(8);
+            let load = |v: &[f32]| load_unaligned_m256(v.try_into().expect("8 lanes"));
+            lo = add_m256(lo, mul_m256(load(x0), load(y0)));
+            hi = add_m256(hi, mul_m256(load(x1), load(y1)));
+        }
+        (lo, hi)
+    }
+
+    /// `s + l₀ + l₁ + … + l₇` in that order, `l_k` holding lane k of rows a, b, c, d.
+    #[inline(always)]
+    fn add_in_lane_order(s: m128, [a, b, c, d]: [m256; 4]) -> m128 {
+        let (ab_lo, ab_hi) = (unpack_lo_m256(a, b), unpack_hi_m256(a, b));
+        let (cd_lo, cd_hi) = (unpack_lo_m256(c, d), unpack_hi_m256(c, d));
+        // Lane k (k < 4) of the four rows in the low half of `l[k]`, lane k + 4 in its high.
+        let l = [
+            shuffle_m256::<0x44>(ab_lo, cd_lo),
+            shuffle_m256::<0xEE>(ab_lo, cd_lo),
+            shuffle_m256::<0x44>(ab_hi, cd_hi),
+            shuffle_m256::<0xEE>(ab_hi, cd_hi),
+        ];
+        let mut s = s;
+        for v in l {
+            s = add_m128(s, cast_to_m128_from_m256(v));
+        }
+        for v in l {
+            s = add_m128(s, extract_m128_from_m256::<1>(v));
+        }
+        s
+    }
+
+    #[inline]
+    pub(super) fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
+        let sums = rows.map(|r| lane_sums(a, r));
+        let s = add_in_lane_order(zeroed_m128(), sums.map(|l| l.0));
+        add_in_lane_order(s, sums.map(|l| l.1)).to_array()
+    }
 }
 
 /// Score rows against `a` in the order `items` gives them: `each(j, payload, dot(a, row(j)))`
@@ -1920,12 +1982,15 @@ mod tests {
             x ^= x << 5;
             (x as f32 / u32::MAX as f32) * 2.0 - 1.0
         };
-        for w in [0, 1, 7, 16, 17, 64, 80, 95] {
-            let a: Vec<f32> = (0..w).map(|_| r()).collect();
-            let rows: Vec<Vec<f32>> = (0..4).map(|_| (0..w).map(|_| r()).collect()).collect();
-            let got = dot4(&a, [&rows[0], &rows[1], &rows[2], &rows[3]]);
-            for (g, row) in got.iter().zip(&rows) {
-                assert_eq!(g.to_bits(), dot(&a, row).to_bits(), "width {w}");
+        // (On AVX the widths of whole chunks take the transposed kernel.)
+        for w in [0, 1, 7, 16, 17, 32, 64, 80, 95, 128] {
+            for _ in 0..50 {
+                let a: Vec<f32> = (0..w).map(|_| r()).collect();
+                let rows: Vec<Vec<f32>> = (0..4).map(|_| (0..w).map(|_| r()).collect()).collect();
+                let got = dot4(&a, [&rows[0], &rows[1], &rows[2], &rows[3]]);
+                for (g, row) in got.iter().zip(&rows) {
+                    assert_eq!(g.to_bits(), dot(&a, row).to_bits(), "width {w}");
+                }
             }
         }
         // A width of whole 16-lane chunks, summed as before the tail-free path: every lane
