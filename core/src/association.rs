@@ -1764,7 +1764,7 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
         return rows.map(|r| dot(a, r));
     }
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    if n % 16 == 0 {
+    if n.is_multiple_of(16) {
         return avx::dot4(a, rows);
     }
     let mut acc = [[0.0f32; 16]; 4];
