@@ -1808,7 +1808,8 @@ pub fn dot4(a: &[f32], rows: [&[f32]; 4]) -> [f32; 4] {
 /// lane), then the four rows' lanes are transposed (unpack, shuffle) so that the horizontal
 /// sums run as four-wide additions in lane order, `((0 + l₀) + l₁) + … + l₁₅` for each row,
 /// as `dot` adds them: 16 additions and 16 shuffles for four rows where the scalar order
-/// costs 64 additions and as many extractions. The exact scan at d = 64 reads 5–24 % faster
+/// costs 64 additions and as many extractions. The product pass alone ran 5–24 % faster at
+/// d = 64 in a probe, and the exact scan went from 66–67 % to 71–72 % of a paired read
 /// (benchmarks.md, nineteenth run).
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
 mod avx {

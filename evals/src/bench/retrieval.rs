@@ -219,9 +219,9 @@ pub struct ScanRow {
     pub one_thread_gbs: f64,
     /// GB/s all cores.
     pub all_cores_gbs: f64,
-    /// % of the one-thread read bandwidth measured at the start of the run (best of five).
+    /// % of the one-thread read bandwidth measured at the start of the run (best of its repeats).
     pub one_thread_pct: f64,
-    /// % of the all-core read bandwidth measured at the start of the run (best of five).
+    /// % of the all-core read bandwidth measured at the start of the run (best of its repeats).
     pub all_cores_pct: f64,
     /// Median GB/s of a plain read of the same anchors ([`stream_sum`](super::machine::stream_sum)), one thread, each
     /// read just before a scan: the bandwidth paired with the scans, under the same load.
