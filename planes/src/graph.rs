@@ -703,12 +703,20 @@ impl VectorIndex for GraphIndex {
     }
 
     fn memory_bytes(&self) -> Option<usize> {
-        // A map slot is a key, a value and a control byte.
+        // A map slot is a key, a value and a control byte; a visit tag two bytes.
         let map = self.points.as_ref().map_or(0, |m| m.capacity() * 9);
+        let tags: usize = self
+            .marks
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .iter()
+            .map(|v| v.tags.capacity() * 2)
+            .sum();
         Some(
             (self.level0.capacity() + self.ids.capacity() + self.upper_of.capacity() + self.upper.capacity()) * 4
                 + self.dead.capacity()
-                + map,
+                + map
+                + tags,
         )
     }
 
