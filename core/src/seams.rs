@@ -418,6 +418,14 @@ impl TopK {
         }
     }
 
+    /// Append the kept (id, score) pairs to `out`, best first, and empty this.
+    pub fn drain_scored_into(&mut self, out: &mut Vec<(u32, f32)>) {
+        let mut kept = std::mem::take(&mut self.heap).into_sorted_vec();
+        out.extend(kept.iter().map(|e| (e.id, e.score)));
+        kept.clear();
+        self.heap = BinaryHeap::from(kept);
+    }
+
     /// Append the kept ids to `out`, best first (a deterministic order), and empty this.
     pub fn drain_into(&mut self, out: &mut Vec<AssociationId>) {
         let mut kept = std::mem::take(&mut self.heap).into_sorted_vec();

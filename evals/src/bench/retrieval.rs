@@ -40,7 +40,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationDb, AssociationId, DecayTable, dot, dot_each, dot4};
-use xmmm_core::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading};
+use xmmm_core::seams::{
+    AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading, TopK,
+};
 use xmmm_planes::nai::NaiCounters;
 use xmmm_planes::{
     GraphIndex, HnswIndex, HnswParams, Nai, NaiConfig, Nga, NgaConfig, Nta, NtaConfig, SMatchConfig, SMatchIndex,
@@ -557,50 +559,6 @@ pub fn exact_top_k(view: &AssociationView<'_>, q: &ContextQuery<'_>) -> Vec<(u32
     scan_range(view, q, 0, view.len())
 }
 
-/// The k best rows offered so far (ties to the lower id), and the worst score among them
-/// once there are k.
-struct Kept {
-    k: usize,
-    rows: Vec<(u32, f32)>,
-    worst: f32,
-}
-
-impl Kept {
-    fn new(k: usize) -> Self {
-        Self {
-            k,
-            rows: Vec::with_capacity(k + 1),
-            worst: f32::NEG_INFINITY,
-        }
-    }
-
-    /// Whether a row scoring `score` would be kept now.
-    #[inline]
-    fn admits(&self, score: f32) -> bool {
-        self.rows.len() < self.k || score > self.worst
-    }
-
-    #[inline]
-    fn offer(&mut self, j: usize, score: f32) {
-        if !self.admits(score) {
-            return;
-        }
-        self.rows.push((j as u32, score));
-        if self.rows.len() > self.k {
-            let at = self
-                .rows
-                .iter()
-                .enumerate()
-                .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(b.1.0.cmp(&a.1.0)))
-                .map_or(0, |e| e.0);
-            self.rows.swap_remove(at);
-        }
-        if self.rows.len() == self.k {
-            self.worst = self.rows.iter().map(|e| e.1).fold(f32::INFINITY, f32::min);
-        }
-    }
-}
-
 /// max over a block of max(written IF, 0) · sim (NaN products ignored: such a row never
 /// passes the full test), in eight lanes so that it vectorises.
 #[inline]
@@ -623,14 +581,18 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
     let (pds, cs) = (db.prime_drives_raw(), db.cs_raw());
     let anchors = db.anchors();
     let row = |j: usize| &anchors[j * w..(j + 1) * w];
-    let k = q.k.max(1);
-    let mut kept = Kept::new(k);
+    let mut kept = TopK::new(q.k);
     // The full test of one row: IF floor, CS floor (S0 Eq. 16), score IF · sim.
-    let test = |kept: &mut Kept, j: usize, f: f32, dot: f32| {
+    let test = |kept: &mut TopK, j: usize, f: f32, dot: f32| {
         let s = dot.clamp(0.0, 1.0);
         if f >= q.min_impact && s >= cs[j] * q.cs_scale {
-            kept.offer(j, f * s);
+            kept.offer(j as u32, f * s);
         }
+    };
+    let done = |mut kept: TopK| {
+        let mut out = Vec::with_capacity(kept.len());
+        kept.drain_scored_into(&mut out);
+        out
     };
     if q.prime_drive.is_none() {
         // Every row is read: score blocks of consecutive rows four at a time (`dot4`: the same
@@ -641,7 +603,9 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
         // A decayed IF is at most max(written IF, 0) when no decay factor exceeds 1 (β ≤ 1),
         // and rounding is monotone, so a row whose written IF times its similarity would not
         // be kept is passed over before its decay, CS and period are read: the kept set is
-        // the one the full test keeps, and most rows cost one IF read and one product.
+        // the one the full test keeps, and most rows cost one IF read and one product. (Rows
+        // come in increasing id order, so one whose bound ties the k-th score, which has a
+        // lower id, would not be kept either.)
         let bound = view.decay().max_factor() <= 1.0;
         let (written, _, _) = db.impact_raw();
         const BLOCK: usize = 256;
@@ -659,19 +623,19 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
                 dots[j - start] = dot(q.anchor, row(j));
             }
             let dots = &dots[..end - start];
-            if bound && !kept.admits(block_bound(&written[start..end], dots)) {
+            if bound && block_bound(&written[start..end], dots) <= kept.floor() {
                 start = end;
                 continue;
             }
             for (j, &d) in (start..end).zip(dots) {
-                if bound && !kept.admits(written[j].max(0.0) * d.clamp(0.0, 1.0)) {
+                if bound && written[j].max(0.0) * d.clamp(0.0, 1.0) <= kept.floor() {
                     continue;
                 }
                 test(&mut kept, j, view.impact(AssociationId(j as u32)), d);
             }
             start = end;
         }
-        return top_k(&kept.rows, k);
+        return done(kept);
     }
     // A directed query reads only its prime drive's rows: those that pass the cheap filters
     // are scored four at a time, in row order.
@@ -683,7 +647,7 @@ fn scan_range(view: &AssociationView<'_>, q: &ContextQuery<'_>, from: usize, to:
         (f >= q.min_impact).then_some((j, f))
     });
     dot_each(q.anchor, rows, row, &mut |j, f, d| test(&mut kept, j, f, d));
-    top_k(&kept.rows, k)
+    done(kept)
 }
 
 /// The same scan split over every core (chunks merged).
