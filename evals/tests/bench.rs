@@ -456,3 +456,58 @@ fn the_d64_scenario_records_anchors_of_width_64() {
     let model = ExperienceModel::fit(&rec.db).expect("fit");
     assert_eq!(model.width(), 64);
 }
+
+/// `ann_shuffle` hands every index (ours and, through the exporter, the peers) one seeded
+/// permutation of the same distinct anchors: the same vectors in another order, the exact top
+/// 10 of each query the same vectors at the same inner products, and the same permutation on
+/// every run.
+#[test]
+fn the_shuffled_sweep_hands_out_a_permutation_of_the_same_vectors() {
+    use xmmm_evals::bench::retrieval::index_level;
+    let rec = record_experience(400, 3).expect("recording");
+    let model = ExperienceModel::fit(&rec.db).expect("fit");
+    let db = model.database(2_000, 9);
+    let queries = model.queries(20, 10);
+    type Seen = (Vec<Vec<f32>>, Vec<Vec<(u32, f32)>>);
+    let handed = |shuffle: bool| -> Seen {
+        let cfg = RetrievalConfig {
+            ef_sweep: vec![16],
+            ann_libs: vec!["graph".into()],
+            ann_shuffle: shuffle,
+            self_probes: 10,
+            progress: false,
+            ..RetrievalConfig::default()
+        };
+        let seen = std::cell::RefCell::new(None);
+        let export = |_n: usize, base: &[Vec<f32>], _q: &[Vec<f32>], t: &[Vec<(u32, f32)>], _p: &[u32]| {
+            *seen.borrow_mut() = Some((base.to_vec(), t.to_vec()));
+            Vec::new()
+        };
+        let rows = index_level(&db, &queries, &cfg, Some(&export));
+        assert_eq!(rows.len(), 1, "one row: the graph at ef = 16");
+        assert!(rows[0].recall10 > 0.5, "recall {}", rows[0].recall10);
+        seen.into_inner().expect("the exporter was called")
+    };
+    let (base, truth) = handed(false);
+    let (shuffled, shuffled_truth) = handed(true);
+    assert_eq!(handed(true).0, shuffled, "the same permutation every run");
+    assert_ne!(base, shuffled, "another order");
+    let sorted = |v: &[Vec<f32>]| {
+        let mut v: Vec<Vec<u32>> = v.iter().map(|x| x.iter().map(|f| f.to_bits()).collect()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(sorted(&base), sorted(&shuffled), "the same vectors");
+    for (t, s) in truth.iter().zip(&shuffled_truth) {
+        let sims = |t: &[(u32, f32)]| t.iter().map(|x| x.1).collect::<Vec<_>>();
+        assert_eq!(sims(t), sims(s), "the same exact top 10");
+        for (&(i, si), &(j, _)) in t.iter().zip(s) {
+            if t.iter().filter(|x| x.1 == si).count() == 1 {
+                assert_eq!(
+                    base[i as usize], shuffled[j as usize],
+                    "an untied neighbour is the same vector"
+                );
+            }
+        }
+    }
+}

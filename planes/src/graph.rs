@@ -38,7 +38,16 @@
 //! Algorithm 4 (`getNeighborsByHeuristic2`: keep a candidate only if it is nearer the new
 //! point than every neighbour already kept), and back-links pruned by the same heuristic when
 //! a list is full. Inserts are sequential, so the graph is a function of the insertion order
-//! and the seed alone. Tombstoned points stay in the graph as waypoints and are never
+//! and the seed alone.
+//!
+//! A batch ([`VectorIndex::insert_batch`]) is stored in its order and linked in a random
+//! order drawn from the same seeded generator, as FAISS's `hnsw_add_vertices` shuffles the
+//! points it adds. An agent's associations arrive along its trajectory, runs of near-duplicate
+//! anchors, and linked in that order they make a graph that finds fewer of a query's true
+//! neighbours at the same beam: on the benchmark's data at 10⁵ (d = 80, M = 16,
+//! ef_construction = 100), recall@10 at ef = 32 is 0.940 linked in the database's order and
+//! 0.981 shuffled (docs/benchmarks.md, twentieth run). Inserts one at a time are linked as
+//! they come. Tombstoned points stay in the graph as waypoints and are never
 //! returned; a filtered search ([`VectorIndex::search_filtered`]) does the same with the
 //! points its predicate refuses.
 
@@ -46,6 +55,7 @@ use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
 use std::sync::Mutex;
 
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -587,10 +597,9 @@ impl GraphIndex {
         out.truncate(k);
         out
     }
-}
 
-impl VectorIndex for GraphIndex {
-    fn insert(&mut self, id: u32, v: &[f32]) {
+    /// Store `v` under `id` as a new point, not yet linked; returns the point and its level.
+    fn append(&mut self, id: u32, v: &[f32]) -> (u32, usize) {
         assert_eq!(v.len(), self.dim, "vector width");
         assert!(self.point_of(id).is_none(), "id {id} is already stored");
         let p = self.ids.len() as u32;
@@ -624,7 +633,26 @@ impl VectorIndex for GraphIndex {
         } else {
             self.upper_of.push(NONE);
         }
+        (p, level)
+    }
+}
+
+impl VectorIndex for GraphIndex {
+    fn insert(&mut self, id: u32, v: &[f32]) {
+        let (p, level) = self.append(id, v);
         self.connect(p, level);
+    }
+
+    /// Stores the batch's points in its order (so ids that rise keep rising), then links them
+    /// in an order shuffled by the graph's generator (module doc).
+    fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
+        let added: Vec<(u32, usize)> = items.iter().map(|&(id, v)| self.append(id, v)).collect();
+        let mut order: Vec<usize> = (0..added.len()).collect();
+        order.shuffle(&mut self.rng);
+        for i in order {
+            let (p, level) = added[i];
+            self.connect(p, level);
+        }
     }
 
     fn tombstone(&mut self, id: u32) {
@@ -963,6 +991,68 @@ mod tests {
                 assert!(got.iter().all(|r| r.0 != 5));
             }
         }
+    }
+
+    /// Points along a walk, as an agent's anchors arrive: each a small step from the one
+    /// before (renormalised), a jump to a fresh direction every `run` points.
+    fn trajectory(n: usize, d: usize, run: usize, seed: u64) -> Vec<Vec<f32>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut at = unit(&mut rng, d);
+        (0..n)
+            .map(|i| {
+                if i % run == 0 {
+                    at = unit(&mut rng, d);
+                }
+                let v: Vec<f32> = at.iter().map(|x| x + 0.08 * (rng.random::<f32>() - 0.5)).collect();
+                let norm = v.iter().map(|x| x * x).sum::<f32>().sqrt();
+                at = v.into_iter().map(|x| x / norm).collect();
+                at.clone()
+            })
+            .collect()
+    }
+
+    /// A batch is stored in its order (rising ids need no map) and linked in a shuffled one,
+    /// the same each time; along a trajectory that graph finds more of a query's true
+    /// neighbours at a small beam than the one linked in arrival order (module doc).
+    #[test]
+    fn a_batch_is_linked_in_a_shuffled_order() {
+        let (n, d) = (4000, 16);
+        let data = trajectory(n, d, 400, 21);
+        let params = HnswParams {
+            ef_search: 10,
+            ..HnswParams::default()
+        };
+        let items: Vec<(u32, &[f32])> = data.iter().enumerate().map(|(i, v)| (i as u32, &v[..])).collect();
+        let batch = || {
+            let mut g = GraphIndex::new(d, params);
+            g.insert_batch(&items);
+            g
+        };
+        let (a, b) = (batch(), batch());
+        assert_eq!(a.level0, b.level0, "the same batch links the same graph");
+        assert_eq!(a.ids, (0..n as u32).collect::<Vec<_>>(), "points in the batch's order");
+        assert!(a.points.is_none(), "rising ids need no map");
+        let mut one_by_one = GraphIndex::new(d, params);
+        for &(id, v) in &items {
+            one_by_one.insert(id, v);
+        }
+        let mut flat = FlatIndex::new(d);
+        for &(id, v) in &items {
+            flat.insert(id, v);
+        }
+        let queries = trajectory(300, d, 10, 22);
+        let recall_of = |g: &GraphIndex| {
+            queries
+                .iter()
+                .map(|q| recall(&g.search(q, 10), &flat.search(q, 10)))
+                .sum::<f64>()
+                / queries.len() as f64
+        };
+        let (shuffled, arrival) = (recall_of(&a), recall_of(&one_by_one));
+        assert!(
+            shuffled > arrival + 0.01,
+            "recall@10 at ef = 10: linked shuffled {shuffled:.3}, in arrival order {arrival:.3}"
+        );
     }
 
     #[test]

@@ -75,6 +75,10 @@ pub struct RetrievalArgs {
     /// Run hnswlib and FAISS on the same data (installs them into ~/.cache/xmmm-peers).
     #[arg(long)]
     pub peers: bool,
+    /// Give the sweep's vectors to every index, ours and the peers, in a seeded random order
+    /// (default: the database's order, along the agent's trajectory).
+    #[arg(long)]
+    pub ann_shuffle: bool,
     /// Shared settings.
     #[command(flatten)]
     pub common: Common,
@@ -274,6 +278,7 @@ pub fn retrieval(a: RetrievalArgs) -> Result<(), EvalError> {
             .unwrap_or_default(),
         ann_max: parse_sizes("--ann-max", &a.ann_max)?.first().copied().unwrap_or(0),
         ann_libs: parse_ann_libs(a.ann_libs.as_deref())?,
+        ann_shuffle: a.ann_shuffle,
         seed: a.common.seed,
         progress: !a.common.quiet,
         ..RetrievalConfig::default()

@@ -34,6 +34,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -81,6 +82,9 @@ pub struct RetrievalConfig {
     pub ef_sweep: Vec<usize>,
     /// Our indexes in the sweep (short names from [`OUR_LIBS`], e.g. `graph`); empty: all.
     pub ann_libs: Vec<String>,
+    /// Give the sweep's vectors to every index (ours and the peers) in a seeded random order
+    /// instead of the database's (which follows the agent's trajectory).
+    pub ann_shuffle: bool,
     /// HNSW parameters.
     #[serde(skip)]
     pub hnsw: HnswParams,
@@ -104,6 +108,7 @@ impl Default for RetrievalConfig {
             ann_max: 1_000_000,
             ef_sweep: vec![10, 16, 32, 64, 128, 256],
             ann_libs: Vec::new(),
+            ann_shuffle: false,
             hnsw: HnswParams {
                 max_connections: 16,
                 ef_construction: 100,
@@ -1295,9 +1300,9 @@ fn ann_sweep_one(
     let t = Instant::now();
     let mut index = our_index(lib, dim, n, cfg);
     let items: Vec<(u32, &[f32])> = base.iter().enumerate().map(|(i, v)| (i as u32, &v[..])).collect();
-    for chunk in items.chunks(100_000) {
-        index.insert_batch(chunk);
-    }
+    // One batch, as a library's bulk add takes them (the graph links a batch in a shuffled
+    // order; hnsw_rs and USearch insert it from all cores).
+    index.insert_batch(&items);
     let build_s = t.elapsed().as_secs_f64();
     let bpp = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
     pb.finish_and_clear();
@@ -1346,6 +1351,33 @@ fn ann_sweep_one(
             bytes_per_point: bpp,
             self_reach: reach as f64 / probes.len().max(1) as f64,
         });
+    }
+    rows
+}
+
+/// The index-level section at one size: our indexes' ef sweep ([`ann_sweep`]) and, when
+/// `export` is given, the peers' on the same distinct anchors (in the database's order, or
+/// shuffled with [`RetrievalConfig::ann_shuffle`]), queries (the queries' anchors,
+/// undirected), exact top 10 by the inner product and self-reachability probes.
+pub fn index_level(
+    db: &AssociationDb,
+    queries: &[BenchQuery],
+    cfg: &RetrievalConfig,
+    export: Option<&PeerRunner<'_>>,
+) -> Vec<AnnRow> {
+    let mut base = distinct_vectors(db);
+    if cfg.ann_shuffle {
+        base.shuffle(&mut ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5_4ff1e));
+    }
+    let qv: Vec<Vec<f32>> = queries.iter().map(|q| q.anchor.clone()).collect();
+    let truth = exact_ip(&base, &qv, 10);
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 77);
+    let probes: Vec<u32> = (0..cfg.self_probes.min(base.len()))
+        .map(|_| rng.random_range(0..base.len()) as u32)
+        .collect();
+    let mut rows = ann_sweep(&base, &qv, &truth, &probes, cfg);
+    if let Some(f) = export {
+        rows.extend(f(db.len(), &base, &qv, &truth, &probes));
     }
     rows
 }
@@ -1404,17 +1436,7 @@ pub fn run_retrieval(
         gut_feel.extend(measure_gut_feel(&db, &decay, &queries));
         if n <= cfg.ann_max {
             threading.extend(measure_threading(&db, &decay, &queries, cfg));
-            let base = distinct_vectors(&db);
-            let qv: Vec<Vec<f32>> = queries.iter().map(|q| q.anchor.clone()).collect();
-            let truth = exact_ip(&base, &qv, 10);
-            let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 77);
-            let probes: Vec<u32> = (0..cfg.self_probes.min(base.len()))
-                .map(|_| rng.random_range(0..base.len()) as u32)
-                .collect();
-            ann.extend(ann_sweep(&base, &qv, &truth, &probes, cfg));
-            if let Some(f) = export {
-                ann.extend(f(n, &base, &qv, &truth, &probes));
-            }
+            ann.extend(index_level(&db, &queries, cfg, export));
         }
     }
     let (_, missing) = super::arm_availability();

@@ -1,0 +1,98 @@
+//! The retrieval benchmark's index-level section alone: our indexes' ef sweep on one size of
+//! its data, and with `peers` hnswlib's and FAISS's on the same vectors, queries and ground
+//! truth, without the arms, the gut-feel and the threading tables that `xmmm bench retrieval`
+//! runs at the same size (at 10⁶ the threading table's hnsw_rs and USearch builds are most of
+//! its 35 minutes).
+//!
+//! ```text
+//! cargo run --release -p xmmm-evals --example ann_sweep -- [N [LIBS [EFS]]] [peers] [shuffled]
+//! ```
+//!
+//! N defaults to 10⁶, LIBS (our indexes, as `--ann-libs`) to `graph`, EFS to the benchmark's
+//! sweep `10,16,32,64,128,256`; `peers` runs hnswlib and FAISS too (`--peers`), `shuffled`
+//! gives every index the vectors in a seeded random order (`--ann-shuffle`). The data are `xmmm bench retrieval`'s with its defaults (the
+//! default scenario recorded for 3,000 cycles, then generated from it; seed 1, 300 queries,
+//! M = 16, ef_construction = 100). Prints the sweep's rows and, with the peers, the ratios of
+//! our p50 to hnswlib's and FAISS's at equal recall.
+
+use xmmm_evals::bench::data::{ExperienceModel, record_experience};
+use xmmm_evals::bench::peers::{ratios, run_peers, setup};
+use xmmm_evals::bench::retrieval::{AnnRow, PeerRunner, RetrievalConfig, index_level};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let (flags, mut args): (Vec<String>, Vec<String>) =
+        std::env::args().skip(1).partition(|a| a == "peers" || a == "shuffled");
+    args.reverse();
+    let n = args
+        .pop()
+        .map(|a| a.parse::<f64>().map_err(|e| format!("N `{a}`: {e}")))
+        .transpose()?
+        .map_or(1_000_000, |x| x as usize);
+    let libs: Vec<String> = args
+        .pop()
+        .unwrap_or_else(|| "graph".into())
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut cfg = RetrievalConfig {
+        ann_libs: libs,
+        ann_shuffle: flags.iter().any(|f| f == "shuffled"),
+        progress: false,
+        ..RetrievalConfig::default()
+    };
+    if let Some(efs) = args.pop() {
+        cfg.ef_sweep = efs
+            .split(',')
+            .map(str::parse)
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("EFS `{efs}`: {e}"))?;
+    }
+    if let Some(extra) = args.pop() {
+        return Err(
+            format!("unexpected argument `{extra}` (after N, LIBS and EFS only `peers` and `shuffled`)").into(),
+        );
+    }
+    let python = if flags.iter().any(|f| f == "peers") {
+        Some(setup()?)
+    } else {
+        None
+    };
+    let rec = record_experience(3000, cfg.seed)?;
+    let model = ExperienceModel::fit(&rec.db)?;
+    let db = model.database(n, cfg.seed ^ n as u64);
+    let queries = model.queries(cfg.queries, cfg.seed ^ (n as u64).rotate_left(17));
+    let dir = std::env::temp_dir().join(format!("xmmm-ann-sweep-{}", std::process::id()));
+    let peers = |n: usize, base: &[Vec<f32>], q: &[Vec<f32>], t: &[Vec<(u32, f32)>], p: &[u32]| -> Vec<AnnRow> {
+        let py = python.as_ref().expect("the runner is passed only with the peers");
+        let rows = run_peers(
+            py,
+            &dir.join(format!("n{n}")),
+            base,
+            q,
+            t,
+            p,
+            &cfg.ef_sweep,
+            cfg.hnsw.max_connections,
+            cfg.hnsw.ef_construction,
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+        rows.unwrap_or_else(|e| {
+            eprintln!("peers: {e}");
+            Vec::new()
+        })
+    };
+    let export: Option<&PeerRunner<'_>> = python.is_some().then_some(&peers);
+    let rows = index_level(&db, &queries, &cfg, export);
+    println!("| lib | ef | recall@10 | p50 µs | p99 µs | build s | bytes/point | self-reach |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {} | {} | {:.3} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} |",
+            r.lib, r.ef, r.recall10, r.p50_us, r.p99_us, r.build_s, r.bytes_per_point, r.self_reach
+        );
+    }
+    for pr in ratios(&rows, &[0.9, 0.95, 0.99]) {
+        println!("{pr:?}");
+    }
+    Ok(())
+}
