@@ -38,7 +38,9 @@
 //! Algorithm 4 (`getNeighborsByHeuristic2`: keep a candidate only if it is nearer the new
 //! point than every neighbour already kept), and back-links pruned by the same heuristic when
 //! a list is full. Inserts are sequential, so the graph is a function of the insertion order
-//! and the seed alone.
+//! and the seed alone. Tombstoned points stay in the graph as waypoints and are never
+//! returned; a filtered search ([`VectorIndex::search_filtered`]) does the same with the
+//! points its predicate refuses.
 //!
 //! A batch ([`VectorIndex::insert_batch`]) is stored in its order and linked in a random
 //! order drawn from the same seeded generator, as FAISS's `hnsw_add_vertices` shuffles the
@@ -46,10 +48,8 @@
 //! anchors, and linked in that order they make a graph that finds fewer of a query's true
 //! neighbours at the same beam: on the benchmark's data at 10⁵ (d = 80, M = 16,
 //! ef_construction = 100), recall@10 at ef = 32 is 0.940 linked in the database's order and
-//! 0.981 shuffled (docs/benchmarks.md, twentieth run). Inserts one at a time are linked as
-//! they come. Tombstoned points stay in the graph as waypoints and are never
-//! returned; a filtered search ([`VectorIndex::search_filtered`]) does the same with the
-//! points its predicate refuses.
+//! 0.965 linked shuffled (docs/benchmarks.md, twentieth run; spec-notes §42). Inserts one at
+//! a time are linked as they come.
 
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
