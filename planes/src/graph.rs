@@ -646,12 +646,14 @@ impl VectorIndex for GraphIndex {
     /// Stores the batch's points in its order (so ids that rise keep rising), then links them
     /// in an order shuffled by the graph's generator (module doc).
     fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
-        let added: Vec<(u32, usize)> = items.iter().map(|&(id, v)| self.append(id, v)).collect();
-        let mut order: Vec<usize> = (0..added.len()).collect();
+        // The batch's points are consecutive; a level is at most 30. Five bytes a point of
+        // temporaries, freed before the call returns.
+        let first = self.ids.len() as u32;
+        let levels: Vec<u8> = items.iter().map(|&(id, v)| self.append(id, v).1 as u8).collect();
+        let mut order: Vec<u32> = (0..items.len() as u32).collect();
         order.shuffle(&mut self.rng);
         for i in order {
-            let (p, level) = added[i];
-            self.connect(p, level);
+            self.connect(first + i, usize::from(levels[i as usize]));
         }
     }
 
