@@ -12,8 +12,8 @@
 //! sweep `10,16,32,64,128,256`; `peers` runs hnswlib and FAISS too (`--peers`), `shuffled`
 //! gives every index the vectors in a seeded random order (`--ann-shuffle`). The data are `xmmm bench retrieval`'s with its defaults (the
 //! default scenario recorded for 3,000 cycles, then generated from it; seed 1, 300 queries,
-//! M = 16, ef_construction = 100). Prints the sweep's rows and, with the peers, the ratios of
-//! our p50 to hnswlib's and FAISS's at equal recall.
+//! M = 16, ef_construction = 100). Prints the sweep's rows and, with the peers, a table of the
+//! ratios of our p50 to hnswlib's and FAISS's at equal recall.
 
 use xmmm_evals::bench::data::{ExperienceModel, record_experience};
 use xmmm_evals::bench::peers::{ratios, run_peers, setup};
@@ -91,8 +91,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.lib, r.ef, r.recall10, r.p50_us, r.p99_us, r.build_s, r.bytes_per_point, r.self_reach
         );
     }
-    for pr in ratios(&rows, &[0.9, 0.95, 0.99]) {
-        println!("{pr:?}");
+    let pr = ratios(&rows, &[0.9, 0.95, 0.99]);
+    if !pr.is_empty() {
+        println!("\n| ours | peer | recall ≥ | ours p50 µs | peer p50 µs | ours / peer |");
+        println!("|---|---|---|---|---|---|");
+    }
+    let us = |v: Option<f64>| v.map_or("never".to_string(), |x| format!("{x:.1}"));
+    for r in &pr {
+        let ratio = r.ratio.map_or("—".to_string(), |x| format!("{x:.2}"));
+        println!(
+            "| {} | {} | {} | {} | {} | {ratio} |",
+            r.ours,
+            r.peer,
+            r.recall,
+            us(r.ours_p50_us),
+            us(r.peer_p50_us)
+        );
     }
     Ok(())
 }
