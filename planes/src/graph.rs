@@ -5,11 +5,14 @@
 //! 2.5 kB per point; USearch is a C++ library behind a call boundary. [`GraphIndex`] stores
 //! each point's level-0 neighbour list and its vector side by side in one `u32` arena
 //! (`[count, links[2M], vector]` per point, as hnswlib's `data_level0_memory_` does), so
-//! expanding a node touches one block, and it prefetches the next neighbour's vector while it
-//! scores the current one. Vectors are stored with the MIPS-to-cosine reduction of the other
-//! backends (`[x, √(1 − |x|²)]`, searched with `[q/|q|, 0]`; see [`crate::index`]), so the
-//! graph is built on unit vectors and orders by the inner product; the similarities it reports
-//! are inner products rescaled by `|q|`.
+//! expanding a node touches one block. A beam search marks a node's unreached neighbours and
+//! prefetches their vectors first, then scores them, so their loads are in flight together
+//! and none is spent on a neighbour already reached (hnswlib prefetches the next neighbour
+//! as it scores the current one, reached or not; the change made queries at 10⁶ 1.5–1.65×
+//! faster with the same results, docs/benchmarks.md, twenty-first run). Vectors are stored
+//! with the MIPS-to-cosine reduction of the other backends (`[x, √(1 − |x|²)]`, searched
+//! with `[q/|q|, 0]`; see [`crate::index`]), so the graph is built on unit vectors and orders
+//! by the inner product; the similarities it reports are inner products rescaled by `|q|`.
 //!
 //! # Storage
 //!
@@ -42,14 +45,15 @@
 //! returned; a filtered search ([`VectorIndex::search_filtered`]) does the same with the
 //! points its predicate refuses.
 //!
-//! A batch ([`VectorIndex::insert_batch`]) is stored in its order and linked in a random
-//! order drawn from the same seeded generator, as FAISS's `hnsw_add_vertices` shuffles the
-//! points it adds. An agent's associations arrive along its trajectory, runs of near-duplicate
-//! anchors, and linked in that order they make a graph that finds fewer of a query's true
-//! neighbours at the same beam: on the benchmark's data at 10⁵ (d = 80, M = 16,
-//! ef_construction = 100), recall@10 at ef = 32 is 0.940 linked in the database's order and
-//! 0.965 linked shuffled (docs/benchmarks.md, twentieth run; spec-notes §42). Inserts one at
-//! a time are linked as they come.
+//! A batch ([`VectorIndex::insert_batch`]) is stored in its order and linked as FAISS's
+//! `hnsw_add_vertices` links the points it adds: the highest level first, and within a level
+//! in a random order drawn from the same seeded generator. An agent's associations arrive
+//! along its trajectory, runs of near-duplicate anchors, and linked in that order they make a
+//! graph that finds fewer of a query's true neighbours at the same beam (at 10⁵, recall@10 at
+//! ef = 32 0.940 against 0.965 shuffled; spec-notes §42); linked shuffled but with the levels
+//! interleaved, the graph stopped near 0.95 at 10⁶, where linking the upper levels first
+//! reaches 0.987 at ef = 256 (d = 80, M = 16, ef_construction = 100; docs/benchmarks.md,
+//! twenty-first run; spec-notes §43). Inserts one at a time are linked as they come.
 
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
@@ -389,7 +393,13 @@ impl GraphIndex {
     fn greedy(&self, q: &[f32], mut from: Near, level: usize) -> Near {
         loop {
             let mut moved = false;
-            for &j in self.links(from.i, level) {
+            let links = self.links(from.i, level);
+            // Every neighbour's vector asked for before the first is scored (−8 to −11 µs a
+            // query at 10⁶, the same answers; twenty-first run).
+            for &j in links {
+                self.prefetch(j);
+            }
+            for &j in links {
                 let s = self.sim(q, j);
                 if s > from.s {
                     from = Near { s, i: j };
@@ -427,21 +437,22 @@ impl GraphIndex {
         }
         front.push(from);
         let mut floor = if best.len() >= ef { from.s } else { f32::NEG_INFINITY };
+        let mut fresh: Vec<u32> = Vec::with_capacity(self.m0);
         while let Some(c) = front.pop() {
             if c.s < floor {
                 break;
             }
-            let links = self.links(c.i, level);
-            if let Some(&j) = links.first() {
-                self.prefetch(j);
+            // The unreached neighbours first, each vector prefetched as it is found, then
+            // scored: the loads of a node's new neighbours are in flight together, and none
+            // is spent on a neighbour already reached.
+            fresh.clear();
+            for &j in self.links(c.i, level) {
+                if marks.first(j) {
+                    self.prefetch(j);
+                    fresh.push(j);
+                }
             }
-            for (n, &j) in links.iter().enumerate() {
-                if let Some(&next) = links.get(n + 1) {
-                    self.prefetch(next);
-                }
-                if !marks.first(j) {
-                    continue;
-                }
+            for &j in &fresh {
                 let s = self.sim(q, j);
                 if best.len() < ef || s > floor {
                     front.push(Near { s, i: j });
@@ -542,9 +553,15 @@ impl GraphIndex {
             return;
         }
         if have.len() < cap {
-            let mut to = have.to_vec();
-            to.push(p);
-            self.set_links(n, level, &to);
+            let at = if level == 0 {
+                n as usize * self.stride
+            } else {
+                self.upper_at(n, level)
+            };
+            let list = if level == 0 { &mut self.level0 } else { &mut self.upper };
+            let len = list[at] as usize;
+            list[at + 1 + len] = p;
+            list[at] += 1;
             return;
         }
         let base = self.vector(n);
@@ -637,6 +654,20 @@ impl GraphIndex {
     }
 }
 
+/// The order a batch of points on `levels` is linked in (FAISS's `hnsw_add_vertices`): the
+/// highest level first, and within a level a random order drawn from `rng`. The points of
+/// the upper levels are then all linked before the bulk of level 0 arrives; linked in one
+/// shuffled order instead, the graph on the benchmark's data at 10⁶ found 0.923 of the true
+/// top 10 at ef = 64 and 0.942 at ef = 256 where this order finds 0.960 and 0.987
+/// (docs/benchmarks.md, twenty-first run; spec-notes §43).
+fn link_order(levels: &[u8], rng: &mut ChaCha8Rng) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..levels.len() as u32).collect();
+    order.shuffle(rng);
+    // Stable: the shuffle stays the order within a level.
+    order.sort_by_key(|&i| Reverse(levels[i as usize]));
+    order
+}
+
 impl VectorIndex for GraphIndex {
     fn insert(&mut self, id: u32, v: &[f32]) {
         let (p, level) = self.append(id, v);
@@ -647,12 +678,11 @@ impl VectorIndex for GraphIndex {
     /// in an order shuffled by the graph's generator (module doc).
     fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
         // The batch's points are consecutive; a level is at most 30. Five bytes a point of
-        // temporaries, freed before the call returns.
+        // temporaries (a level and the order), two more while the stable sort runs, freed
+        // before the call returns.
         let first = self.ids.len() as u32;
         let levels: Vec<u8> = items.iter().map(|&(id, v)| self.append(id, v).1 as u8).collect();
-        let mut order: Vec<u32> = (0..items.len() as u32).collect();
-        order.shuffle(&mut self.rng);
-        for i in order {
+        for i in link_order(&levels, &mut self.rng) {
             self.connect(first + i, usize::from(levels[i as usize]));
         }
     }
@@ -1055,6 +1085,33 @@ mod tests {
             shuffled > arrival + 0.01,
             "recall@10 at ef = 10: linked shuffled {shuffled:.3}, in arrival order {arrival:.3}"
         );
+    }
+
+    /// A batch is linked the highest level first, each level in a shuffled order.
+    #[test]
+    fn a_batch_is_linked_level_by_level_from_the_top() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let levels: Vec<u8> = (0..2000)
+            .map(|i| [0, 0, 0, 0, 0, 1, 0, 2, 0, 1][i % 10] + u8::from(i == 1234) * 3)
+            .collect();
+        let order = link_order(&levels, &mut ChaCha8Rng::seed_from_u64(7));
+        let mut seen = order.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..2000).collect::<Vec<u32>>(), "every point once");
+        assert_eq!(order[0], 1234, "the one point on level 3 first");
+        let along: Vec<u8> = order.iter().map(|&i| levels[i as usize]).collect();
+        assert!(
+            along.windows(2).all(|w| w[0] >= w[1]),
+            "levels never rise along the order"
+        );
+        let zero: Vec<u32> = order.iter().copied().filter(|&i| levels[i as usize] == 0).collect();
+        assert!(zero.windows(2).any(|w| w[0] > w[1]), "level 0 is not in arrival order");
+        assert_eq!(
+            order,
+            link_order(&levels, &mut ChaCha8Rng::seed_from_u64(7)),
+            "the same seed, the same order"
+        );
+        assert_ne!(order, link_order(&levels, &mut rng), "another seed, another order");
     }
 
     #[test]
