@@ -365,15 +365,20 @@ impl GraphIndex {
 
     /// Replace `p`'s neighbours on `level` with `to`.
     fn set_links(&mut self, p: u32, level: usize, to: &[u32]) {
-        let list = if level == 0 {
+        let list = self.list_mut(p, level);
+        list[0] = to.len() as u32;
+        list[1..=to.len()].copy_from_slice(to);
+    }
+
+    /// Point `p`'s list on `level` as stored: `[count, room for 2M links (level 0) or M]`.
+    fn list_mut(&mut self, p: u32, level: usize) -> &mut [u32] {
+        if level == 0 {
             let at = p as usize * self.stride;
             &mut self.level0[at..at + 1 + self.m0]
         } else {
             let at = self.upper_at(p, level);
             &mut self.upper[at..at + 1 + self.params.max_connections]
-        };
-        list[0] = to.len() as u32;
-        list[1..=to.len()].copy_from_slice(to);
+        }
     }
 
     #[inline]
@@ -553,15 +558,10 @@ impl GraphIndex {
             return;
         }
         if have.len() < cap {
-            let at = if level == 0 {
-                n as usize * self.stride
-            } else {
-                self.upper_at(n, level)
-            };
-            let list = if level == 0 { &mut self.level0 } else { &mut self.upper };
-            let len = list[at] as usize;
-            list[at + 1 + len] = p;
-            list[at] += 1;
+            let list = self.list_mut(n, level);
+            let len = list[0] as usize;
+            list[1 + len] = p;
+            list[0] += 1;
             return;
         }
         let base = self.vector(n);
@@ -675,7 +675,8 @@ impl VectorIndex for GraphIndex {
     }
 
     /// Stores the batch's points in its order (so ids that rise keep rising), then links them
-    /// in an order shuffled by the graph's generator (module doc).
+    /// the highest level first, each level in an order shuffled by the graph's generator
+    /// ([`link_order`], module doc).
     fn insert_batch(&mut self, items: &[(u32, &[f32])]) {
         // The batch's points are consecutive; a level is at most 30. Five bytes a point of
         // temporaries (a level and the order), two more while the stable sort runs, freed
