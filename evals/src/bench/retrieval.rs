@@ -1300,8 +1300,8 @@ fn ann_sweep_one(
     let t = Instant::now();
     let mut index = our_index(lib, dim, n, cfg);
     let items: Vec<(u32, &[f32])> = base.iter().enumerate().map(|(i, v)| (i as u32, &v[..])).collect();
-    // One batch, as a library's bulk add takes them (the graph links a batch in a shuffled
-    // order; hnsw_rs and USearch insert it from all cores).
+    // One batch, as a library's bulk add takes them (the graph links a batch the highest
+    // level first, each level shuffled; hnsw_rs and USearch insert it from all cores).
     index.insert_batch(&items);
     let build_s = t.elapsed().as_secs_f64();
     let bpp = rss_bytes().saturating_sub(rss0) as f64 / n.max(1) as f64;
