@@ -5,23 +5,31 @@
 //! its 35 minutes).
 //!
 //! ```text
-//! cargo run --release -p xmmm-evals --example ann_sweep -- [N [LIBS [EFS]]] [peers] [shuffled]
+//! cargo run --release -p xmmm-evals --example ann_sweep -- [N [LIBS [EFS]]] [peers] [shuffled] [d64]
 //! ```
 //!
 //! N defaults to 10⁶, LIBS (our indexes, as `--ann-libs`) to `graph`, EFS to the benchmark's
 //! sweep `10,16,32,64,128,256`; `peers` runs hnswlib and FAISS too (`--peers`), `shuffled`
-//! gives every index the vectors in a seeded random order (`--ann-shuffle`). The data are `xmmm bench retrieval`'s with its defaults (the
-//! default scenario recorded for 3,000 cycles, then generated from it; seed 1, 300 queries,
-//! M = 16, ef_construction = 100). Prints the sweep's rows and, with the peers, a table of the
-//! ratios of our p50 to hnswlib's and FAISS's at equal recall.
+//! gives every index the vectors in a seeded random order (`--ann-shuffle`). The data are
+//! `xmmm bench retrieval`'s with its defaults (the default scenario recorded for 3,000
+//! cycles, then generated from it; seed 1, 300 queries, M = 16, ef_construction = 100), or
+//! with `d64` those of its d = 64 arms (`evals/scenarios/troopy-d64.toml`, as
+//! `examples/nai_query`). Prints the sweep's rows and, with the peers, a table of the ratios
+//! of our p50 to hnswlib's and FAISS's at equal recall.
+//!
+//! The database is dropped once its distinct anchors are taken, before any index is built.
+//! At 10⁷ use `d64`: the default data (d = 80) grew past this machine's 24 GiB before the
+//! graph was built (killed for memory; their generation's resident peak is 3.5 GB at 10⁶, the
+//! d = 64 data's 1.0 GB). With `d64` at 10⁷ the process peaks at 7.4 GB.
 
-use xmmm_evals::bench::data::{ExperienceModel, record_experience};
+use xmmm_evals::bench::data::{ExperienceModel, d64_benchmark, record_experience};
 use xmmm_evals::bench::peers::{ratios, run_peers, setup};
-use xmmm_evals::bench::retrieval::{AnnRow, PeerRunner, RetrievalConfig, index_level};
+use xmmm_evals::bench::retrieval::{AnnRow, PeerRunner, RetrievalConfig, index_level_data, index_level_on};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let (flags, mut args): (Vec<String>, Vec<String>) =
-        std::env::args().skip(1).partition(|a| a == "peers" || a == "shuffled");
+    let (flags, mut args): (Vec<String>, Vec<String>) = std::env::args()
+        .skip(1)
+        .partition(|a| a == "peers" || a == "shuffled" || a == "d64");
     args.reverse();
     let n = args
         .pop()
@@ -48,19 +56,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map_err(|e| format!("EFS `{efs}`: {e}"))?;
     }
     if let Some(extra) = args.pop() {
-        return Err(
-            format!("unexpected argument `{extra}` (after N, LIBS and EFS only `peers` and `shuffled`)").into(),
-        );
+        return Err(format!(
+            "unexpected argument `{extra}` (after N, LIBS and EFS only `peers`, `shuffled` and `d64`)"
+        )
+        .into());
     }
     let python = if flags.iter().any(|f| f == "peers") {
         Some(setup()?)
     } else {
         None
     };
-    let rec = record_experience(3000, cfg.seed)?;
-    let model = ExperienceModel::fit(&rec.db)?;
-    let db = model.database(n, cfg.seed ^ n as u64);
-    let queries = model.queries(cfg.queries, cfg.seed ^ (n as u64).rotate_left(17));
+    let (db, queries) = if flags.iter().any(|f| f == "d64") {
+        d64_benchmark(n, cfg.queries)?
+    } else {
+        let rec = record_experience(3000, cfg.seed)?;
+        let model = ExperienceModel::fit(&rec.db)?;
+        let db = model.database(n, cfg.seed ^ n as u64);
+        (db, model.queries(cfg.queries, cfg.seed ^ (n as u64).rotate_left(17)))
+    };
+    let (base, qv) = index_level_data(&db, &queries, &cfg);
+    drop((db, queries));
     let dir = std::env::temp_dir().join(format!("xmmm-ann-sweep-{}", std::process::id()));
     let peers = |n: usize, base: &[Vec<f32>], q: &[Vec<f32>], t: &[Vec<(u32, f32)>], p: &[u32]| -> Vec<AnnRow> {
         let py = python.as_ref().expect("the runner is passed only with the peers");
@@ -82,7 +97,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
     };
     let export: Option<&PeerRunner<'_>> = python.is_some().then_some(&peers);
-    let rows = index_level(&db, &queries, &cfg, export);
+    let rows = index_level_on(n, &base, &qv, &cfg, export);
     println!("| lib | ef | recall@10 | p50 µs | p99 µs | build s | bytes/point | self-reach |");
     println!("|---|---|---|---|---|---|---|---|");
     for r in &rows {

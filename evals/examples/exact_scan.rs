@@ -2,10 +2,11 @@
 //! benchmark's `exact-scan` (rows scored four at a time with `dot4`, a row passed over on its
 //! written IF when it cannot enter the top k) beside the scan it replaced (one row at a time
 //! with `dot`, every column of every row read) (`cargo run --release -p xmmm-evals --example
-//! exact_scan [-- N]`, default N = 10⁶).
+//! exact_scan [-- N [d64]]`, default N = 10⁶).
 //!
 //! The database and queries are `xmmm bench retrieval`'s (the default scenario recorded for
-//! 3000 cycles, then generated from it; seed 1). The two must keep the same top 10 (checked);
+//! 3000 cycles, then generated from it, d = 80; seed 1), or with `d64` those of its d = 64
+//! arms (`evals/scenarios/troopy-d64.toml`). The two must keep the same top 10 (checked);
 //! each is timed over the first 20 queries, alternating with a plain read of the same anchors,
 //! and the medians are printed as GB/s of anchors and IF (the bytes every row's test needs)
 //! against that read's median and the bandwidth measured at the start (best of five).
@@ -15,7 +16,7 @@ use std::time::Instant;
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery};
-use xmmm_evals::bench::data::{ExperienceModel, record_experience};
+use xmmm_evals::bench::data::{ExperienceModel, d64_benchmark, record_experience};
 use xmmm_evals::bench::machine::{measure_bandwidth, time_read};
 use xmmm_evals::bench::retrieval::{exact_top_k, undirected};
 
@@ -50,14 +51,21 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let n = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse::<f64>().ok())
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let n = args
+        .iter()
+        .find_map(|a| a.parse::<f64>().ok())
         .map_or(1_000_000, |x| x as usize);
-    let rec = record_experience(3000, 1)?;
-    let model = ExperienceModel::fit(&rec.db)?;
-    let db = model.database(n, 1 ^ n as u64);
-    let queries = model.queries(20, 1 ^ (n as u64).rotate_left(17));
+    let (db, queries) = if args.iter().any(|a| a == "d64") {
+        d64_benchmark(n, 20)?
+    } else {
+        let rec = record_experience(3000, 1)?;
+        let model = ExperienceModel::fit(&rec.db)?;
+        (
+            model.database(n, 1 ^ n as u64),
+            model.queries(20, 1 ^ (n as u64).rotate_left(17)),
+        )
+    };
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);
     let bw = measure_bandwidth(256 << 20, 5);

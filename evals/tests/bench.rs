@@ -457,6 +457,35 @@ fn the_d64_scenario_records_anchors_of_width_64() {
     assert_eq!(model.width(), 64);
 }
 
+/// The sweep's base vectors are the database's distinct anchors, first occurrences in row
+/// order, and its streamed exact top 10 is the brute-force one (every product sorted, ties to
+/// the lower id), here on the base twice over so that every score ties.
+#[test]
+fn the_sweeps_base_and_truth_are_the_brute_force_ones() {
+    use xmmm_core::association::dot;
+    use xmmm_evals::bench::retrieval::{distinct_vectors, exact_ip};
+    let rec = record_experience(400, 3).expect("recording");
+    let model = ExperienceModel::fit(&rec.db).expect("fit");
+    let db = model.database(3_000, 5);
+    let bits = |r: &[f32]| r.iter().map(|v| v.to_bits()).collect::<Vec<u32>>();
+    let mut seen = std::collections::BTreeSet::new();
+    let reference: Vec<Vec<f32>> = db
+        .anchors()
+        .chunks_exact(db.width())
+        .filter(|r| seen.insert(bits(r)))
+        .map(<[f32]>::to_vec)
+        .collect();
+    assert_eq!(distinct_vectors(&db), reference);
+    let twice = [reference.clone(), reference].concat();
+    let queries: Vec<Vec<f32>> = model.queries(20, 6).into_iter().map(|q| q.anchor).collect();
+    for (q, got) in queries.iter().zip(exact_ip(&twice, &queries, 10)) {
+        let mut all: Vec<(u32, f32)> = twice.iter().enumerate().map(|(i, b)| (i as u32, dot(q, b))).collect();
+        all.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        all.truncate(10);
+        assert_eq!(got, all);
+    }
+}
+
 /// `ann_shuffle` hands every index (ours and, through the exporter, the peers) one seeded
 /// permutation of the same distinct anchors: the same vectors in another order, the exact top
 /// 10 of each query the same vectors at the same inner products, and the same permutation on

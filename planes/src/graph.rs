@@ -681,6 +681,14 @@ impl VectorIndex for GraphIndex {
         // The batch's points are consecutive; a level is at most 30. Five bytes a point of
         // temporaries (a level and the order), two more while the stable sort runs, freed
         // before the call returns.
+        // Room for the whole batch at once (`reserve`, so that batches of one still grow
+        // the arrays geometrically): a large batch then never holds an array and its doubled
+        // copy together, which at 10⁷ points is gigabytes.
+        let n = items.len();
+        self.level0.reserve(n * self.stride);
+        self.ids.reserve(n);
+        self.upper_of.reserve(n);
+        self.dead.reserve(n);
         let first = self.ids.len() as u32;
         let levels: Vec<u8> = items.iter().map(|&(id, v)| self.append(id, v).1 as u8).collect();
         for i in link_order(&levels, &mut self.rng) {

@@ -1185,23 +1185,48 @@ pub fn measure_scan(db: &AssociationDb, decay: &DecayTable, queries: &[BenchQuer
     }
 }
 
-/// The base vectors of the index-level sweep: every distinct anchor of `db`.
+/// The base vectors of the index-level sweep: every distinct anchor of `db`, first
+/// occurrences in row order. Rows are compared by their bits through references into the
+/// database, so the set costs a reference a row, not a copy.
 pub fn distinct_vectors(db: &AssociationDb) -> Vec<Vec<f32>> {
-    let mut seen = std::collections::HashSet::new();
+    /// A row hashed and compared by its bits.
+    struct Bits<'a>(&'a [f32]);
+    impl PartialEq for Bits<'_> {
+        fn eq(&self, other: &Self) -> bool {
+            self.0
+                .iter()
+                .map(|v| v.to_bits())
+                .eq(other.0.iter().map(|v| v.to_bits()))
+        }
+    }
+    impl Eq for Bits<'_> {}
+    impl std::hash::Hash for Bits<'_> {
+        fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+            self.0.iter().for_each(|v| h.write_u32(v.to_bits()));
+        }
+    }
+    let mut seen = std::collections::HashSet::with_capacity(db.len());
     db.anchors()
         .chunks_exact(db.width())
-        .filter(|r| seen.insert(r.iter().map(|v| v.to_bits()).collect::<Vec<u32>>()))
+        .filter(|r| seen.insert(Bits(r)))
         .map(<[f32]>::to_vec)
         .collect()
 }
 
-/// The exact top-`k` by inner product of each query over `base` (ids, sims), all cores.
+/// The exact top-`k` by inner product of each query over `base` (ids, sims; ties to the
+/// lower id), all cores. Each query keeps its best k as it streams (`TopK`): sorting every
+/// product took seconds and 120 MB a query at 10⁷.
 pub fn exact_ip(base: &[Vec<f32>], queries: &[Vec<f32>], k: usize) -> Vec<Vec<(u32, f32)>> {
     queries
         .par_iter()
         .map(|q| {
-            let all: Vec<(u32, f32)> = base.iter().enumerate().map(|(i, b)| (i as u32, dot(q, b))).collect();
-            top_k(&all, k)
+            let mut kept = TopK::new(k);
+            for (i, b) in base.iter().enumerate() {
+                kept.offer(i as u32, dot(q, b));
+            }
+            let mut out = Vec::with_capacity(k);
+            kept.drain_scored_into(&mut out);
+            out
         })
         .collect()
 }
@@ -1365,19 +1390,42 @@ pub fn index_level(
     cfg: &RetrievalConfig,
     export: Option<&PeerRunner<'_>>,
 ) -> Vec<AnnRow> {
+    let (base, qv) = index_level_data(db, queries, cfg);
+    index_level_on(db.len(), &base, &qv, cfg, export)
+}
+
+/// The vectors [`index_level`] indexes and asks: the distinct anchors of `db` (shuffled with
+/// [`RetrievalConfig::ann_shuffle`]) and the queries' anchors.
+pub fn index_level_data(
+    db: &AssociationDb,
+    queries: &[BenchQuery],
+    cfg: &RetrievalConfig,
+) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
     let mut base = distinct_vectors(db);
     if cfg.ann_shuffle {
         base.shuffle(&mut ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5_4ff1e));
     }
-    let qv: Vec<Vec<f32>> = queries.iter().map(|q| q.anchor.clone()).collect();
-    let truth = exact_ip(&base, &qv, 10);
+    (base, queries.iter().map(|q| q.anchor.clone()).collect())
+}
+
+/// [`index_level`] on its vectors ([`index_level_data`]) for a database of `size` rows, so
+/// that a caller can drop the database before the indexes are built (at 10⁷ it and the
+/// indexes do not fit in memory together).
+pub fn index_level_on(
+    size: usize,
+    base: &[Vec<f32>],
+    qv: &[Vec<f32>],
+    cfg: &RetrievalConfig,
+    export: Option<&PeerRunner<'_>>,
+) -> Vec<AnnRow> {
+    let truth = exact_ip(base, qv, 10);
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 77);
     let probes: Vec<u32> = (0..cfg.self_probes.min(base.len()))
         .map(|_| rng.random_range(0..base.len()) as u32)
         .collect();
-    let mut rows = ann_sweep(&base, &qv, &truth, &probes, cfg);
+    let mut rows = ann_sweep(base, qv, &truth, &probes, cfg);
     if let Some(f) = export {
-        rows.extend(f(db.len(), &base, &qv, &truth, &probes));
+        rows.extend(f(size, base, qv, &truth, &probes));
     }
     rows
 }
