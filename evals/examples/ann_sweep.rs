@@ -18,9 +18,8 @@
 //! of our p50 to hnswlib's and FAISS's at equal recall.
 //!
 //! The database is dropped once its distinct anchors are taken, before any index is built.
-//! At 10⁷ use `d64`: the default data (d = 80) grew past this machine's 24 GiB before the
-//! graph was built (killed for memory; their generation's resident peak is 3.5 GB at 10⁶, the
-//! d = 64 data's 1.0 GB). With `d64` at 10⁷ the process peaks at 7.4 GB.
+//! The process's resident peak is 0.88 GB at 10⁶ on the default data and 7.4 GB at 10⁷ with
+//! `d64` (docs/benchmarks.md, twenty-second run).
 
 use xmmm_evals::bench::data::{ExperienceModel, d64_benchmark, record_experience};
 use xmmm_evals::bench::peers::{ratios, run_peers, setup};
