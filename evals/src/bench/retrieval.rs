@@ -1215,7 +1215,7 @@ pub fn distinct_vectors(db: &AssociationDb) -> Vec<Vec<f32>> {
 
 /// The exact top-`k` by inner product of each query over `base` (ids, sims; ties to the
 /// lower id), all cores. Each query keeps its best k as it streams (`TopK`): sorting every
-/// product took seconds and 120 MB a query at 10⁷.
+/// product held 120 MB a query on each core at 10⁷.
 pub fn exact_ip(base: &[Vec<f32>], queries: &[Vec<f32>], k: usize) -> Vec<Vec<(u32, f32)>> {
     queries
         .par_iter()
@@ -1409,8 +1409,8 @@ pub fn index_level_data(
 }
 
 /// [`index_level`] on its vectors ([`index_level_data`]) for a database of `size` rows, so
-/// that a caller can drop the database before the indexes are built (at 10⁷ it and the
-/// indexes do not fit in memory together).
+/// that a caller can drop the database before the indexes are built, as
+/// `examples/ann_sweep` does for 10⁷.
 pub fn index_level_on(
     size: usize,
     base: &[Vec<f32>],
