@@ -21,7 +21,7 @@
 //! The process's resident peak is 0.88 GB at 10⁶ on the default data and 7.4 GB at 10⁷ with
 //! `d64` (docs/benchmarks.md, twenty-second run).
 
-use xmmm_evals::bench::data::{ExperienceModel, d64_benchmark, record_experience};
+use xmmm_evals::bench::data::{d64_benchmark, default_benchmark};
 use xmmm_evals::bench::peers::{ratios, run_peers, setup};
 use xmmm_evals::bench::retrieval::{AnnRow, PeerRunner, RetrievalConfig, index_level_data, index_level_on};
 
@@ -68,10 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (db, queries) = if flags.iter().any(|f| f == "d64") {
         d64_benchmark(n, cfg.queries)?
     } else {
-        let rec = record_experience(3000, cfg.seed)?;
-        let model = ExperienceModel::fit(&rec.db)?;
-        let db = model.database(n, cfg.seed ^ n as u64);
-        (db, model.queries(cfg.queries, cfg.seed ^ (n as u64).rotate_left(17)))
+        default_benchmark(n, cfg.queries)?
     };
     let (base, qv) = index_level_data(&db, &queries, &cfg);
     drop((db, queries));

@@ -16,7 +16,7 @@ use std::time::Instant;
 use xmmm_core::Params;
 use xmmm_core::association::{AssociationId, DecayTable, dot};
 use xmmm_core::seams::{AssociationView, ContextQuery};
-use xmmm_evals::bench::data::{ExperienceModel, d64_benchmark, record_experience};
+use xmmm_evals::bench::data::{d64_benchmark, default_benchmark};
 use xmmm_evals::bench::machine::{measure_bandwidth, time_read};
 use xmmm_evals::bench::retrieval::{exact_top_k, undirected};
 
@@ -59,12 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (db, queries) = if args.iter().any(|a| a == "d64") {
         d64_benchmark(n, 20)?
     } else {
-        let rec = record_experience(3000, 1)?;
-        let model = ExperienceModel::fit(&rec.db)?;
-        (
-            model.database(n, 1 ^ n as u64),
-            model.queries(20, 1 ^ (n as u64).rotate_left(17)),
-        )
+        default_benchmark(n, 20)?
     };
     let decay = DecayTable::new(&Params::default());
     let view = AssociationView::new(&db, &decay, 0, 0);

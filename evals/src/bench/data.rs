@@ -61,12 +61,22 @@ pub fn record_experience(cycles: u64, seed: u64) -> Result<Recording, EvalError>
     record_scenario(Scenario::default_scenario()?, cycles, seed)
 }
 
-/// The retrieval benchmark's data on anchors of d = 64, as the examples that time or probe
-/// one arm use it (`examples/nai_query`, `examples/tier_probe`): `evals/scenarios/troopy-d64.toml`
-/// recorded for 3,000 cycles with seed 1, a database of `n` associations generated from it
-/// and `queries` directed queries, with the benchmark's seeds for size `n`.
+/// The retrieval benchmark's data with its defaults, as the examples that time one part of
+/// it use them (`examples/ann_sweep`, `examples/exact_scan`): the default scenario (d = 80)
+/// recorded for 3,000 cycles with seed 1, a database of `n` associations generated from it and
+/// `queries` directed queries, with the benchmark's seeds for size `n`.
+pub fn default_benchmark(n: usize, queries: usize) -> Result<(AssociationDb, Vec<BenchQuery>), EvalError> {
+    benchmark_on(Scenario::default_scenario()?, n, queries)
+}
+
+/// [`default_benchmark`] on anchors of d = 64 (`evals/scenarios/troopy-d64.toml`), as the
+/// examples that time or probe one arm use it (`examples/nai_query`, `examples/tier_probe`).
 pub fn d64_benchmark(n: usize, queries: usize) -> Result<(AssociationDb, Vec<BenchQuery>), EvalError> {
     let scenario = Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/troopy-d64.toml"))?;
+    benchmark_on(scenario, n, queries)
+}
+
+fn benchmark_on(scenario: Scenario, n: usize, queries: usize) -> Result<(AssociationDb, Vec<BenchQuery>), EvalError> {
     let rec = record_scenario(scenario, 3000, 1)?;
     let model = ExperienceModel::fit(&rec.db)?;
     Ok((
