@@ -49,5 +49,5 @@ pub mod world;
 pub use agent::{Agent, AgentSpec, AgentState, CycleRecord, Planes};
 pub use association::{AssociationDb, AssociationId};
 pub use error::{SpecError, StepError};
-pub use params::Params;
+pub use params::{ParamSetting, Params};
 pub use world::{MotorAction, MotorCommand, Percept, PerceptSpec, Tutor};

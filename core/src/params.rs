@@ -264,6 +264,93 @@ impl Params {
     }
 }
 
+/// One `KEY=VALUE` assignment to a parameter, as `--set` takes it on the command line: the
+/// key is checked against [`Params`]'s fields when it is parsed, the value's type and range
+/// when it is applied ([`Params::with_settings`]). The value is TOML (`0.3`, `true`, `5`); a
+/// bare word is taken as a string (`stress_coupling=weighted_sum`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamSetting {
+    key: String,
+    value: toml::Value,
+}
+
+impl ParamSetting {
+    /// The parameter's key.
+    pub fn key(&self) -> &str {
+        &self.key
+    }
+
+    /// Every key a setting may name (the numeric table, then the choices and switches).
+    pub fn keys() -> Vec<String> {
+        let with_every_key = Params {
+            focus_clamp: Some(0.0),
+            ..Params::default()
+        };
+        let table = toml::Table::try_from(&with_every_key).expect("Params serialise to a TOML table");
+        table.keys().cloned().collect()
+    }
+}
+
+impl std::fmt::Display for ParamSetting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} = {}", self.key, self.value)
+    }
+}
+
+impl std::str::FromStr for ParamSetting {
+    type Err = ParamError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let err = |message: String| ParamError::Parse {
+            source_name: text.to_string(),
+            message,
+        };
+        let (key, value) = text
+            .split_once('=')
+            .ok_or_else(|| err("expected KEY=VALUE (see `xmmm params` for the keys)".into()))?;
+        let (key, value) = (key.trim(), value.trim());
+        let keys = Self::keys();
+        if !keys.iter().any(|k| k == key) {
+            return Err(err(format!(
+                "unknown parameter `{key}`; the parameters are {}",
+                keys.join(", ")
+            )));
+        }
+        if value.is_empty() {
+            return Err(err(format!("no value for `{key}`")));
+        }
+        let value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+            Ok(mut t) => t.remove("v").expect("the table has the key it was parsed with"),
+            Err(_) => toml::Value::String(value.to_string()),
+        };
+        Ok(Self {
+            key: key.to_string(),
+            value,
+        })
+    }
+}
+
+impl Params {
+    /// These parameters with `settings` applied in order, checked as a file would be (the
+    /// value's type, its range, and the consistency rules).
+    pub fn with_settings(&self, settings: &[ParamSetting]) -> Result<Params, ParamError> {
+        if settings.is_empty() {
+            return Ok(self.clone());
+        }
+        let mut table = toml::Table::try_from(self).expect("Params serialise to a TOML table");
+        for s in settings {
+            table.insert(s.key.clone(), s.value.clone());
+        }
+        let named: Vec<String> = settings.iter().map(ToString::to_string).collect();
+        let params: Params = table.try_into().map_err(|e: toml::de::Error| ParamError::Parse {
+            source_name: named.join(", "),
+            message: e.message().to_string(),
+        })?;
+        params.validate()?;
+        Ok(params)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,5 +399,57 @@ mod tests {
             t.iter()
                 .all(|r| !r.source_ref.is_empty() && r.min <= r.default && r.default <= r.max)
         );
+    }
+
+    fn set(text: &str) -> Result<Params, ParamError> {
+        let s: ParamSetting = text.parse()?;
+        Params::default().with_settings(&[s])
+    }
+
+    #[test]
+    fn a_setting_changes_only_its_key() {
+        let p = set("cs_default=0.3").unwrap();
+        assert_eq!(
+            p,
+            Params {
+                cs_default: 0.3,
+                ..Params::default()
+            }
+        );
+        assert_eq!(set("k_tb = 3").unwrap().k_tb, 3);
+        assert!(set("secondary_reinforcement=true").unwrap().secondary_reinforcement);
+        assert_eq!(set("focus_clamp=0.5").unwrap().focus_clamp, Some(0.5));
+        assert_eq!(
+            set("stress_coupling=weighted_sum").unwrap().stress_coupling,
+            StressCoupling::WeightedSum
+        );
+        let two: Vec<ParamSetting> = vec!["gamma=0.85".parse().unwrap(), "gamma=0.95".parse().unwrap()];
+        assert_eq!(
+            Params::default().with_settings(&two).unwrap().gamma,
+            0.95,
+            "applied in order"
+        );
+    }
+
+    #[test]
+    fn a_bad_setting_names_the_key_and_what_is_allowed() {
+        let e = "cs_defualt=0.3".parse::<ParamSetting>().unwrap_err().to_string();
+        assert!(
+            e.starts_with("cs_defualt=0.3: ") && e.contains("unknown parameter `cs_defualt`"),
+            "{e}"
+        );
+        assert!(
+            e.contains("cs_default") && e.contains("secondary_reinforcement"),
+            "lists the keys: {e}"
+        );
+        let e = "cs_default".parse::<ParamSetting>().unwrap_err().to_string();
+        assert!(e.contains("expected KEY=VALUE"), "{e}");
+        let e = "cs_default=".parse::<ParamSetting>().unwrap_err().to_string();
+        assert!(e.contains("no value"), "{e}");
+        let e = set("gamma=1.5").unwrap_err().to_string();
+        assert!(e.contains("`gamma` = 1.5") && e.contains("[0, 1]"), "{e}");
+        let e = set("k_tb=many").unwrap_err().to_string();
+        assert!(e.starts_with("k_tb = \"many\": ") && e.contains("u32"), "{e}");
+        assert!(matches!(set("if_init=0.2"), Err(ParamError::Inconsistent { .. })));
     }
 }

@@ -73,10 +73,20 @@ pub fn body_plan(sensory: usize, drives: usize) -> (AgentSpec, PerceptSpec) {
 /// and prime drives cycling, and skewed IF (uniform⁴: most weak, a few strong). Returns the
 /// agent and the cluster centres (percepts that hit the clusters).
 pub fn clustered_agent(n: usize, sensory: usize, drives: usize, seed: u64) -> (Agent, Vec<Vec<f32>>) {
+    clustered_agent_with(Params::default(), n, sensory, drives, seed)
+}
+
+/// [`clustered_agent`] with `params` instead of S0's defaults (panics if they are invalid).
+pub fn clustered_agent_with(
+    params: Params,
+    n: usize,
+    sensory: usize,
+    drives: usize,
+    seed: u64,
+) -> (Agent, Vec<Vec<f32>>) {
     let (aspec, pspec) = body_plan(sensory, drives);
-    let params = Params::default();
     let drives = aspec.drives.len();
-    let mut agent = Agent::new(params.clone(), aspec, pspec, seed).expect("the synthetic body plan is valid");
+    let mut agent = Agent::new(params.clone(), aspec, pspec, seed).expect("valid parameters and body plan");
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ n as u64);
     let centres: Vec<Vec<f32>> = (0..20)
         .map(|_| {

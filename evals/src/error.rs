@@ -44,6 +44,10 @@ pub enum EvalError {
         #[source]
         source: ParamError,
     },
+    /// A `--set KEY=VALUE` parameter setting is out of range, of the wrong type, or
+    /// inconsistent with another parameter.
+    #[error("--set: {0}")]
+    Setting(ParamError),
     /// The layout or the world is invalid (sim's typed error).
     #[error("{context}: {source}")]
     Sim {
@@ -115,6 +119,7 @@ impl EvalError {
             EvalError::Read { .. }
                 | EvalError::Scenario { .. }
                 | EvalError::Param { .. }
+                | EvalError::Setting(_)
                 | EvalError::Sim { .. }
                 | EvalError::Spec(_)
                 | EvalError::Checkpoint(

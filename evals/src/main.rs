@@ -67,6 +67,10 @@ enum Command {
         /// Seed the agent from this seed file (written by `xmmm seed`) before the first cycle.
         #[arg(long, value_name = "SEEDS.jsonl")]
         seeds: Option<PathBuf>,
+        /// Set a model parameter over the scenario's `[params]` (repeatable; `xmmm params`
+        /// lists the keys).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        settings: Vec<xmmm_core::ParamSetting>,
     },
     /// Ground foundation-model triples into a seed file (S4 Plane 4, FMSI).
     Seed(xmmm_evals::seed::SeedArgs),
@@ -137,6 +141,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             save_every,
             load_agent,
             seeds,
+            settings,
         } => {
             let options = RunOptions {
                 out: out.unwrap_or_default(),
@@ -148,7 +153,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 save_every,
                 seeds,
             };
-            run(scenario, seed, cycles, options, quiet)
+            run(scenario, seed, cycles, &settings, options, quiet)
         }
         Command::Inspect { path } => {
             let stdout = std::io::stdout();
@@ -179,6 +184,7 @@ fn run(
     scenario: Option<PathBuf>,
     seed: Option<u64>,
     cycles: Option<u64>,
+    settings: &[xmmm_core::ParamSetting],
     mut options: RunOptions,
     quiet: bool,
 ) -> Result<()> {
@@ -189,6 +195,7 @@ fn run(
     if let Some(seed) = seed {
         s.seed = seed;
     }
+    s.params = s.params.with_settings(settings).map_err(EvalError::Setting)?;
     if let Some(c) = cycles {
         anyhow::ensure!(
             c > 0,

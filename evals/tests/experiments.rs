@@ -44,6 +44,7 @@ fn the_registry_lists_every_issue_experiment_and_marks_the_missing_ones() {
         force: false,
         quick: false,
         no_plots: false,
+        settings: Vec::new(),
     };
     xmmm_evals::experiments::cli::run(&args, &mut out).expect("lists");
     let text = String::from_utf8(out).expect("utf-8");

@@ -66,7 +66,7 @@ use super::{Config, ExperimentInfo, Report, fmt_ci, over_seeds};
 use crate::error::EvalError;
 use crate::navigation::{NavTrial, Protocol, navigation_trials_observed};
 use crate::run::{CycleView, Run};
-use crate::scenario::{ResolvedScenario, Scenario};
+use crate::scenario::ResolvedScenario;
 use crate::stats;
 
 /// Drives held at zero in the bonding sub-tests (the experimenter keeps the agent fed,
@@ -89,9 +89,8 @@ pub const BIRTH_START: (f32, f32, f32) = (-0.05, -0.3, 0.0);
 /// Seconds per cycle (the default scenario's).
 const DT: f64 = 0.1;
 
-fn resolved(seed: u64, bonding: Bonding) -> Result<ResolvedScenario, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
+fn resolved(config: &Config, seed: u64, bonding: Bonding) -> Result<ResolvedScenario, EvalError> {
+    let mut s = config.scenario(seed)?;
     s.agent.bonding = bonding;
     let mut r = s.resolve("default")?;
     r.tutor.enabled = true;
@@ -294,8 +293,8 @@ pub struct HungerTrials {
     pub hunger_prime_fraction: f64,
 }
 
-fn hunger_trials(seed: u64, bonding: Bonding, protocol: &Protocol) -> Result<HungerTrials, EvalError> {
-    let r = resolved(seed, bonding)?;
+fn hunger_trials(config: &Config, seed: u64, bonding: Bonding, protocol: &Protocol) -> Result<HungerTrials, EvalError> {
+    let r = resolved(config, seed, bonding)?;
     let mut run = Run::new(&r)?;
     let hunger = run
         .agent()
@@ -540,8 +539,8 @@ fn sb_trials(run: &mut Run, p: &SwapProtocol, panels: &[(bool, f32, f32)]) -> Re
     Ok(out)
 }
 
-fn cohort(seed: u64, own: Colour, other: Colour, p: &SwapProtocol) -> Result<Cohort, EvalError> {
-    let mut r = resolved(seed, Bonding::Naturalistic)?;
+fn cohort(config: &Config, seed: u64, own: Colour, other: Colour, p: &SwapProtocol) -> Result<Cohort, EvalError> {
+    let mut r = resolved(config, seed, Bonding::Naturalistic)?;
     r.layout = swap_layout(&r.layout, own, other, seed % 2 == 1)?;
     let channels = format!("camera.*.{}", own.name());
     for d in &mut r.spec.drives {
@@ -651,12 +650,12 @@ pub fn run_dominant(info: &ExperimentInfo, config: &Config) -> Result<Report, Ev
         ..Protocol::default()
     };
     let results = over_seeds(config, |seed| {
-        let r = resolved(seed, Bonding::Dominant)?;
+        let r = resolved(config, seed, Bonding::Dominant)?;
         Ok(DominantSeed {
             proximity: proximity(&r, window_cycles)?,
             pain: pain_window(&r, window_cycles)?,
-            hunger_dominant: hunger_trials(seed, Bonding::Dominant, &protocol)?,
-            hunger_naturalistic: hunger_trials(seed, Bonding::Naturalistic, &protocol)?,
+            hunger_dominant: hunger_trials(config, seed, Bonding::Dominant, &protocol)?,
+            hunger_naturalistic: hunger_trials(config, seed, Bonding::Naturalistic, &protocol)?,
             compound: (compound(&r, window_cycles, false)?, compound(&r, window_cycles, true)?),
         })
     })?;
@@ -774,14 +773,14 @@ pub fn run_naturalistic(info: &ExperimentInfo, config: &Config) -> Result<Report
         reach_m: 0.15,
     };
     let results = over_seeds(config, |seed| {
-        let r = resolved(seed, Bonding::Naturalistic)?;
+        let r = resolved(config, seed, Bonding::Naturalistic)?;
         Ok(NaturalisticSeed {
             secure_base: secure_base(&r, long)?,
             fear: (fear_trials(&r, &swap, false)?, fear_trials(&r, &swap, true)?),
             compound: (compound(&r, window_cycles, false)?, compound(&r, window_cycles, true)?),
             cohorts: (
-                cohort(seed, Colour::Blue, Colour::Green, &swap)?,
-                cohort(seed, Colour::Green, Colour::Blue, &swap)?,
+                cohort(config, seed, Colour::Blue, Colour::Green, &swap)?,
+                cohort(config, seed, Colour::Green, Colour::Blue, &swap)?,
             ),
         })
     })?;

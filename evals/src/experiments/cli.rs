@@ -1,5 +1,6 @@
-//! `xmmm experiment NAME [--seeds N] [--out DIR] [--quick]` and `xmmm experiment --list`:
-//! the arguments and the job, so that `main.rs` only adds one subcommand variant.
+//! `xmmm experiment NAME [--seeds N] [--out DIR] [--quick] [--set KEY=VALUE …]` and
+//! `xmmm experiment --list`: the arguments and the job, so that `main.rs` only adds one
+//! subcommand variant.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -36,6 +37,10 @@ pub struct ExperimentArgs {
     /// Skip the PNG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Set a model parameter for every agent of the experiment (repeatable; `xmmm params`
+    /// lists the keys): the experiment's own manipulation is applied on top.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub settings: Vec<xmmm_core::ParamSetting>,
 }
 
 fn io(e: std::io::Error) -> EvalError {
@@ -92,6 +97,8 @@ pub fn run(args: &ExperimentArgs, w: &mut dyn Write) -> Result<(), EvalError> {
         return Err(EvalError::OutDirExists { dir: out });
     }
     let mut config = Config::new(seeds, if args.quick { Size::Quick } else { Size::Full });
+    config.settings = args.settings.clone();
+    config.params()?; // a bad value fails here, before anything is written
     config.first_seed = args.first_seed;
     config.out = Some(out.clone());
     config.plots = !args.no_plots;

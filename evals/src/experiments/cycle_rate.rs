@@ -15,7 +15,8 @@
 use std::time::Instant;
 
 use serde::Serialize;
-use xmmm_core::synthetic::clustered_agent;
+use xmmm_core::Params;
+use xmmm_core::synthetic::clustered_agent_with;
 use xmmm_core::world::{MotorAction, Percept, Tutor};
 
 use super::figures::{self, Axes, Series};
@@ -42,8 +43,8 @@ pub struct SizePoint {
     pub retrieval_ns: f64,
 }
 
-fn time_size(n: usize, seed: u64, cycles: usize) -> Result<SizePoint, EvalError> {
-    let (mut agent, centres) = clustered_agent(n, 32, 8, seed);
+fn time_size(params: &Params, n: usize, seed: u64, cycles: usize) -> Result<SizePoint, EvalError> {
+    let (mut agent, centres) = clustered_agent_with(params.clone(), n, 32, 8, seed);
     let body = vec![0.0; agent.percept_spec().body.len()];
     let percepts: Vec<Percept> = centres
         .iter()
@@ -87,11 +88,12 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         vec![300, 1_000, 3_000, 10_000],
     );
     let cycles: usize = config.pick(400, 60);
+    let params = config.params()?;
     let mut results = Vec::new();
     for s in config.seed_list() {
         let pts = ladder
             .iter()
-            .map(|&n| time_size(n, s, cycles))
+            .map(|&n| time_size(&params, n, s, cycles))
             .collect::<Result<Vec<_>, _>>()?;
         results.push((s, pts));
     }

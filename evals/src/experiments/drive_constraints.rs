@@ -28,7 +28,7 @@ use super::{Config, ExperimentInfo, Report, over_seeds};
 use crate::error::EvalError;
 use crate::navigation::Protocol;
 use crate::run::{CycleView, Run};
-use crate::scenario::{ResolvedScenario, Scenario};
+use crate::scenario::ResolvedScenario;
 use crate::stats::{self, Interval};
 
 /// One gustatory-delay arm.
@@ -57,10 +57,8 @@ pub struct SeedResult {
     pub first_without_coupling: String,
 }
 
-fn base(seed: u64) -> Result<ResolvedScenario, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    let mut r = s.resolve("default")?;
+fn base(config: &Config, seed: u64) -> Result<ResolvedScenario, EvalError> {
+    let mut r = config.scenario(seed)?.resolve("default")?;
     r.tutor.enabled = true;
     Ok(r)
 }
@@ -159,8 +157,8 @@ fn first_satiated(r: &ResolvedScenario, limit: u64) -> Result<String, EvalError>
     Ok(first.unwrap_or_else(|| "none".into()))
 }
 
-fn run_seed(seed: u64, window: u64, leave_m: f32, limit: u64) -> Result<SeedResult, EvalError> {
-    let r = base(seed)?;
+fn run_seed(config: &Config, seed: u64, window: u64, leave_m: f32, limit: u64) -> Result<SeedResult, EvalError> {
+    let r = base(config, seed)?;
     let mut nd = r.clone();
     without_delay(&mut nd);
     let mut nc = r.clone();
@@ -184,7 +182,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     let window: u64 = config.pick(3000, 1200);
     let leave_m = 0.1;
     let limit: u64 = config.pick(1500, 900);
-    let results = over_seeds(config, |s| run_seed(s, window, leave_m, limit))?;
+    let results = over_seeds(config, |s| run_seed(config, s, window, leave_m, limit))?;
     let protocol = serde_json::json!({
         "window_cycles": window, "leave_m": leave_m, "start": Protocol::default().starts[0],
         "fasted_hunger": 0.8, "combined_deprivation": {"hunger": 0.8, "thirst": 0.8, "limit_cycles": limit},

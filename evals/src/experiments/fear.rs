@@ -40,7 +40,7 @@ use super::figures::{self, Axes};
 use super::{Config, ExperimentInfo, Report, over_seeds};
 use crate::error::EvalError;
 use crate::run::{CycleView, Run};
-use crate::scenario::{ResolvedScenario, Scenario};
+use crate::scenario::ResolvedScenario;
 use crate::stats::{self, Interval};
 
 /// Protocol sizes.
@@ -100,10 +100,8 @@ pub struct SeedResult {
     pub seeded: bool,
 }
 
-fn scenario(seed: u64) -> Result<ResolvedScenario, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    let mut r = s.resolve("default")?;
+fn scenario(config: &Config, seed: u64) -> Result<ResolvedScenario, EvalError> {
+    let mut r = config.scenario(seed)?.resolve("default")?;
     r.tutor.enabled = false;
     Ok(r)
 }
@@ -173,8 +171,8 @@ fn place(run: &mut Run, pose: (f32, f32, f32), cycles: u64, stress: usize) -> Re
     Ok(p)
 }
 
-fn run_seed(seed: u64, p: &FearProtocol) -> Result<SeedResult, EvalError> {
-    let r = scenario(seed)?;
+fn run_seed(config: &Config, seed: u64, p: &FearProtocol) -> Result<SeedResult, EvalError> {
+    let r = scenario(config, seed)?;
     let poses = poses(&r)?;
     let mut run = Run::new(&r)?;
     let index = |run: &Run, name: &str| {
@@ -275,7 +273,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         encounter_cycles: 60,
         measurable_decay: 0.05,
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let col = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

@@ -59,8 +59,8 @@ pub struct SeedResult {
     pub tests: Vec<ArmTest>,
 }
 
-fn run_seed(seed: u64, p: &FocusProtocol) -> Result<SeedResult, EvalError> {
-    let (resolved, training, run) = train(seed, &p.training)?;
+fn run_seed(config: &Config, seed: u64, p: &FocusProtocol) -> Result<SeedResult, EvalError> {
+    let (resolved, training, run) = train(config, seed, &p.training)?;
     let trained = run.agent();
     let protocol = test_protocol(&p.training, p.test_trials, p.training.starts.clone());
     let tests = p
@@ -80,7 +80,7 @@ fn run_seed(seed: u64, p: &FocusProtocol) -> Result<SeedResult, EvalError> {
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = FocusProtocol::for_config(config);
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let focus: Vec<f64> = p.focus.iter().map(|&f| f64::from(f)).collect();

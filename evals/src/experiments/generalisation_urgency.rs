@@ -102,8 +102,8 @@ pub struct SeedResult {
     pub tests: Vec<LevelTest>,
 }
 
-fn run_seed(seed: u64, p: &UrgencyProtocol) -> Result<SeedResult, EvalError> {
-    let (mut resolved, training, run) = train(seed, &p.training)?;
+fn run_seed(config: &Config, seed: u64, p: &UrgencyProtocol) -> Result<SeedResult, EvalError> {
+    let (mut resolved, training, run) = train(config, seed, &p.training)?;
     let trained = run.agent();
     let food = resolved
         .layout
@@ -169,7 +169,7 @@ fn run_seed(seed: u64, p: &UrgencyProtocol) -> Result<SeedResult, EvalError> {
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = UrgencyProtocol::for_config(config);
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let per = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

@@ -29,7 +29,6 @@ use super::{Config, ExperimentInfo, Report, fmt_ci, over_seeds};
 use crate::error::EvalError;
 use crate::navigation::{NavTrial, Protocol, navigation_trials, navigation_trials_observed};
 use crate::run::{CycleView, Run};
-use crate::scenario::Scenario;
 use crate::stats;
 
 /// Start poses never used in training (x, y, heading): free floor in the default layout,
@@ -91,12 +90,11 @@ impl ArmTest {
 /// Train an intact agent on `training` in the default scenario with `seed`: the resolved
 /// scenario, the training trials and the run holding the trained agent.
 pub(super) fn train(
+    config: &Config,
     seed: u64,
     training: &Protocol,
 ) -> Result<(crate::scenario::ResolvedScenario, Vec<NavTrial>, Run), EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    let resolved = s.resolve("default")?;
+    let resolved = config.scenario(seed)?.resolve("default")?;
     let mut run = Run::new(&resolved)?;
     let trials = navigation_trials(&mut run, training)?;
     Ok((resolved, trials, run))
@@ -171,8 +169,8 @@ pub(super) fn test_run(run: &mut Run, protocol: &Protocol) -> Result<ArmTest, Ev
     })
 }
 
-fn run_seed(seed: u64, p: &LesionProtocol) -> Result<SeedResult, EvalError> {
-    let (resolved, training, run) = train(seed, &p.training)?;
+fn run_seed(config: &Config, seed: u64, p: &LesionProtocol) -> Result<SeedResult, EvalError> {
+    let (resolved, training, run) = train(config, seed, &p.training)?;
     let trained = run.agent();
     let familiar = test_protocol(&p.training, p.test_trials, p.training.starts.clone());
     let changed = test_protocol(&p.training, p.test_trials, p.changed_starts.clone());
@@ -197,7 +195,7 @@ fn run_seed(seed: u64, p: &LesionProtocol) -> Result<SeedResult, EvalError> {
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = LesionProtocol::for_config(config);
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let per = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

@@ -26,7 +26,10 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use xmmm_core::{ParamSetting, Params};
+
 use crate::error::EvalError;
+use crate::scenario::Scenario;
 use crate::stats::{Bootstrap, MetricSummary};
 
 pub mod bonding;
@@ -69,6 +72,10 @@ pub struct Config {
     pub plots: bool,
     /// Bootstrap settings for the summaries.
     pub bootstrap: Bootstrap,
+    /// Parameter settings (`--set KEY=VALUE`) applied to every agent's base parameters,
+    /// before the experiment's own manipulation (so `--set k_tb=3` on `lesion` changes both
+    /// arms, and `rbp-delay`'s delays are its own).
+    pub settings: Vec<ParamSetting>,
 }
 
 impl Config {
@@ -81,7 +88,24 @@ impl Config {
             out: None,
             plots: true,
             bootstrap: Bootstrap::default(),
+            settings: Vec::new(),
         }
+    }
+
+    /// The default scenario with `seed` and the `--set` settings applied to its parameters:
+    /// where every experiment in the simulator starts.
+    pub fn scenario(&self, seed: u64) -> Result<Scenario, EvalError> {
+        let mut s = Scenario::default_scenario()?;
+        s.seed = seed;
+        s.params = s.params.with_settings(&self.settings).map_err(EvalError::Setting)?;
+        Ok(s)
+    }
+
+    /// S0's defaults with the `--set` settings (experiments on a synthetic body).
+    pub fn params(&self) -> Result<Params, EvalError> {
+        Params::default()
+            .with_settings(&self.settings)
+            .map_err(EvalError::Setting)
     }
 
     /// The seeds, in order.
@@ -133,6 +157,8 @@ pub struct Report {
     pub seeds: Vec<u64>,
     /// Protocol parameters, as JSON.
     pub protocol: serde_json::Value,
+    /// The `--set` settings the agents ran with (empty: S0's defaults).
+    pub settings: Vec<String>,
     /// One summary per metric.
     pub metrics: Vec<MetricSummary>,
     /// The pass criteria.
@@ -157,6 +183,7 @@ impl Report {
             size: config.size,
             seeds: config.seed_list(),
             protocol,
+            settings: config.settings.iter().map(ToString::to_string).collect(),
             metrics: Vec::new(),
             criteria: Vec::new(),
             passed: false,
@@ -502,6 +529,9 @@ pub fn render(report: &Report) -> String {
         report.size,
         report.seeds.len()
     );
+    if !report.settings.is_empty() {
+        s.push_str(&format!("parameters set: {}\n\n", report.settings.join(", ")));
+    }
     let w = report.metrics.iter().map(|m| m.name.len()).max().unwrap_or(6).max(6);
     s.push_str(&format!(
         "{:w$}  {:>4}  {:>10}  {:>10}  {:>23}\n",

@@ -25,7 +25,6 @@ use crate::error::EvalError;
 use crate::metrics::Metrics;
 use crate::navigation::{NavTrial, Protocol, navigation_trials_observed};
 use crate::run::{CycleView, Run};
-use crate::scenario::Scenario;
 use crate::stats;
 
 /// The protocol of both arms.
@@ -77,14 +76,12 @@ pub struct SeedResult {
     pub rho: Option<f64>,
 }
 
-fn scenario(seed: u64) -> Result<crate::scenario::ResolvedScenario, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    s.resolve("default")
+fn scenario(config: &Config, seed: u64) -> Result<crate::scenario::ResolvedScenario, EvalError> {
+    config.scenario(seed)?.resolve("default")
 }
 
-fn run_seed(seed: u64, p: &NavigationProtocol) -> Result<SeedResult, EvalError> {
-    let r = scenario(seed)?;
+fn run_seed(config: &Config, seed: u64, p: &NavigationProtocol) -> Result<SeedResult, EvalError> {
+    let r = scenario(config, seed)?;
     let food = r
         .layout
         .objects
@@ -154,7 +151,7 @@ fn run_seed(seed: u64, p: &NavigationProtocol) -> Result<SeedResult, EvalError> 
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let p = NavigationProtocol::for_config(config);
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let dt = 0.1;
@@ -242,6 +239,20 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         format!("rho {} over {} seeds", fmt_ci(&rho_ci), rhos.len()),
         rho_ci.is_some_and(|i| i.below_zero()),
     );
+    let (ttr_slopes, tutor_slopes) = (slopes(&ttr), slopes(&tutor));
+    let mean = |v: Vec<f64>| stats::mean(&v).unwrap_or(f64::NAN);
+    report.notes.push(format!(
+        "matched, as evals/tests/learning.rs counts them: time-to-reward {:.1} → {:.1} s (first → last \
+         third), slope < 0 in {}/{} seeds; tutor time {:.1} → {:.1} s, slope ≤ 0 in {}/{} seeds",
+        mean(thirds(&ttr, false)),
+        mean(thirds(&ttr, true)),
+        ttr_slopes.iter().filter(|&&x| x < 0.0).count(),
+        ttr_slopes.len(),
+        mean(thirds(&tutor, false)),
+        mean(thirds(&tutor, true)),
+        tutor_slopes.iter().filter(|&&x| x <= 0.0).count(),
+        tutor_slopes.len(),
+    ));
     report.notes.push(
         "FIXME(core): see docs/experiments.md — RBP credits only the last K_TB = 5 cycles before eating, \
          so without secondary reinforcement only the final half-second of a route is learned"
@@ -287,7 +298,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
             ],
         )?;
         // IF over the arena: mean IF of hunger associations stored in each cell, all seeds.
-        let layout = scenario(config.first_seed)?.layout;
+        let layout = scenario(config, config.first_seed)?.layout;
         let r = f64::from(layout.arena.radius.unwrap_or(0.56));
         let n = 20usize;
         let mut sum = vec![vec![(0.0f64, 0usize); n]; n];

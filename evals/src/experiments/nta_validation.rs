@@ -169,10 +169,10 @@ fn median_u64(v: impl Iterator<Item = u64>) -> f64 {
     stats::median(&v).unwrap_or(f64::NAN)
 }
 
-fn run_seed(seed: u64, p: &NtaProtocol) -> Result<SeedResult, EvalError> {
+fn run_seed(config: &Config, seed: u64, p: &NtaProtocol) -> Result<SeedResult, EvalError> {
     let times = Arc::new(Mutex::new(Recorded::default()));
     // Navigation.
-    let (resolved, _, run) = train(seed, &p.training)?;
+    let (resolved, _, run) = train(config, seed, &p.training)?;
     let trained = run.agent();
     let params = trained.params().clone();
     let changed = test_protocol(&p.training, p.test_trials, CHANGED_STARTS.to_vec());
@@ -186,7 +186,7 @@ fn run_seed(seed: u64, p: &NtaProtocol) -> Result<SeedResult, EvalError> {
     let serial_nav = nav(&Planes::default)?;
     let nta_nav = nav(&|| nta_planes(&times))?;
     // Problem solving: trained on red, searched for blue.
-    let layout = layout_without_food(seed)?;
+    let layout = layout_without_food(config, seed)?;
     let mut button_run = Run::new(&layout)?;
     navigation_trials(
         &mut button_run,
@@ -267,7 +267,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         button_training_trials: config.pick(12, 6),
         search_cycles: config.pick(3000, 1500),
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let per = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

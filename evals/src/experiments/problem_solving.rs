@@ -31,7 +31,7 @@ use super::{Config, ExperimentInfo, Report, over_seeds};
 use crate::error::EvalError;
 use crate::navigation::{Protocol, navigation_trials, navigation_trials_observed};
 use crate::run::{CycleView, Run};
-use crate::scenario::{ResolvedScenario, Scenario};
+use crate::scenario::ResolvedScenario;
 use crate::stats;
 
 /// One search trial's record.
@@ -62,10 +62,8 @@ pub struct SeedResult {
     pub naive: Search,
 }
 
-pub(super) fn layout_without_food(seed: u64) -> Result<ResolvedScenario, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    let mut r = s.resolve("default")?;
+pub(super) fn layout_without_food(config: &Config, seed: u64) -> Result<ResolvedScenario, EvalError> {
+    let mut r = config.scenario(seed)?.resolve("default")?;
     r.layout.objects.retain(|o| !o.kind.is_food());
     r.layout.buttons.rewarding = Some(Colour::Red);
     r.layout.name = "troopy_default_without_food".into();
@@ -127,8 +125,8 @@ pub(super) fn search(run: &mut Run, start: (f32, f32, f32), limit: u64) -> Resul
     Ok(s)
 }
 
-fn run_seed(seed: u64, train_trials: usize, limit: u64) -> Result<SeedResult, EvalError> {
-    let r = layout_without_food(seed)?;
+fn run_seed(config: &Config, seed: u64, train_trials: usize, limit: u64) -> Result<SeedResult, EvalError> {
+    let r = layout_without_food(config, seed)?;
     let start = Protocol::default().starts[0];
     let mut run = Run::new(&r)?;
     let training = navigation_trials(
@@ -165,7 +163,7 @@ fn run_seed(seed: u64, train_trials: usize, limit: u64) -> Result<SeedResult, Ev
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
     let train_trials = config.pick(12, 6);
     let limit: u64 = config.pick(3000, 1500);
-    let results = over_seeds(config, |s| run_seed(s, train_trials, limit))?;
+    let results = over_seeds(config, |s| run_seed(config, s, train_trials, limit))?;
     let protocol = serde_json::json!({
         "layout": "troopy_default without the food source",
         "training": {"trials": train_trials, "rewarding": "red", "protocol": Protocol::default()},

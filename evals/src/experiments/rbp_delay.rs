@@ -53,9 +53,9 @@ fn step(agent: &mut Agent, p: &Percept, cycle: u64) -> Result<(), EvalError> {
         .map_err(|source| EvalError::Step { cycle, source })
 }
 
-fn one_delay(seed: u64, delay: u32) -> Result<DelayPoint, EvalError> {
+fn one_delay(params: &Params, seed: u64, delay: u32) -> Result<DelayPoint, EvalError> {
     let (spec, percepts) = body_plan(4, 4);
-    let mut agent = Agent::new(Params::default(), spec, percepts, seed)?;
+    let mut agent = Agent::new(params.clone(), spec, percepts, seed)?;
     agent.set_drive_level("d0", 0.8);
     let background = Percept {
         sensory: vec![1.0, 0.0, 0.0, 0.0],
@@ -117,12 +117,14 @@ fn fit_exponential(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
 
 /// Run the experiment.
 pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> {
-    let params = Params::default();
+    let params = config.params()?;
     let k = params.k_tb as u64;
     let gamma = f64::from(params.gamma);
     let max_delay: u32 = config.pick(12, 9);
     let results = over_seeds(config, |s| {
-        (1..=max_delay).map(|d| one_delay(s, d)).collect::<Result<Vec<_>, _>>()
+        (1..=max_delay)
+            .map(|d| one_delay(&params, s, d))
+            .collect::<Result<Vec<_>, _>>()
     })?;
     let protocol = serde_json::json!({
         "delays": format!("1..={max_delay} cycles"), "k_tb": k, "gamma": gamma,

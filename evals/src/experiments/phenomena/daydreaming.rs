@@ -118,8 +118,8 @@ impl Phase {
     }
 }
 
-fn run_seed(seed: u64, p: &DaydreamProtocol) -> Result<SeedResult, EvalError> {
-    let r = scenario(seed, true)?;
+fn run_seed(config: &Config, seed: u64, p: &DaydreamProtocol) -> Result<SeedResult, EvalError> {
+    let r = scenario(config, seed, true)?;
     let floor = f64::from(r.scenario.params.if_retrieval_floor);
     let mut run = Run::new(&r)?;
     train_food(&mut run, p.food_trials)?;
@@ -243,7 +243,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         hunger: 0.8,
         plot_before: 200,
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let col = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

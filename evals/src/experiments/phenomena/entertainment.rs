@@ -186,8 +186,8 @@ fn window(
     Ok(w)
 }
 
-fn run_seed(seed: u64, p: &EntertainmentProtocol) -> Result<SeedResult, EvalError> {
-    let r = scenario(seed, true)?;
+fn run_seed(config: &Config, seed: u64, p: &EntertainmentProtocol) -> Result<SeedResult, EvalError> {
+    let r = scenario(config, seed, true)?;
     let ps = poses(&r)?;
     let mut run = Run::new(&r)?;
     train_food(&mut run, p.food_trials)?;
@@ -219,7 +219,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         pain_gap: 20,
         zone_m: 0.3,
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let col = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

@@ -163,8 +163,8 @@ fn trained(r: &ResolvedScenario, poses: &super::Poses, p: &GutFeelProtocol) -> R
     Ok((run, trials.iter().filter(|t| t.success).count()))
 }
 
-fn run_seed(seed: u64, p: &GutFeelProtocol) -> Result<SeedResult, EvalError> {
-    let r = scenario(seed, true)?;
+fn run_seed(config: &Config, seed: u64, p: &GutFeelProtocol) -> Result<SeedResult, EvalError> {
+    let r = scenario(config, seed, true)?;
     let poses = poses(&r)?;
     let mut naive = Run::new(&r)?;
     naive.agent_mut().set_learning_frozen(true);
@@ -211,7 +211,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         probe_cycles: 30,
         hungry_level: 0.8,
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let col = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };

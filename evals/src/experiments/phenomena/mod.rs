@@ -26,10 +26,11 @@ use xmmm_core::linking::ThreadingMode;
 use xmmm_core::threading::EcbContent;
 use xmmm_sim::WorldEvent;
 
+use super::Config;
 use crate::error::EvalError;
 use crate::navigation::{NavTrial, Protocol, navigation_trials};
 use crate::run::{CycleView, Run};
-use crate::scenario::{ResolvedScenario, Scenario};
+use crate::scenario::ResolvedScenario;
 
 /// The drives the experimenter sets to zero so that no drive pursues anything (every drive
 /// but pain, bonding, which [`scenario`] switches off, and the derived ones).
@@ -42,15 +43,13 @@ pub const BONDING_OFF_PER_S: f32 = 1e-9;
 /// A pose: x, y (metres) and heading (radians).
 pub type Pose = (f32, f32, f32);
 
-/// The default scenario at `seed`, tutor on or off, with Social Bonding switched off.
+/// The default scenario at `seed` with `config`'s `--set` settings, tutor on or off, with Social Bonding switched off.
 ///
 /// Bonding is not the subject here: left on, it rises to its naturalistic maximum 0.30 (above
 /// θ_act) within minutes and keeps the agent in directed threading toward the feeder. Its
 /// accumulation rate is set to [`BONDING_OFF_PER_S`], so no experiment has to hold it down.
-pub fn scenario(seed: u64, tutor: bool) -> Result<ResolvedScenario, EvalError> {
-    let mut s = Scenario::default_scenario()?;
-    s.seed = seed;
-    let mut r = s.resolve("default")?;
+pub fn scenario(config: &Config, seed: u64, tutor: bool) -> Result<ResolvedScenario, EvalError> {
+    let mut r = config.scenario(seed)?.resolve("default")?;
     r.tutor.enabled = tutor;
     for d in &mut r.spec.drives {
         if let xmmm_core::drive::ControlLaw::SocialBonding { k_dep_per_s, .. } = &mut d.law {

@@ -217,8 +217,8 @@ fn arm(r: &ResolvedScenario, p: &PsychoProtocol, pain_trials: usize) -> Result<A
     Ok(a)
 }
 
-fn run_seed(seed: u64, p: &PsychoProtocol) -> Result<SeedResult, EvalError> {
-    let control = scenario(seed, true)?;
+fn run_seed(config: &Config, seed: u64, p: &PsychoProtocol) -> Result<SeedResult, EvalError> {
+    let control = scenario(config, seed, true)?;
     let mut depression = control.clone();
     depression.scenario.params.kappa_plus = p.depression_kappa_plus;
     let mut anxiety = control.clone();
@@ -254,7 +254,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         anxiety_pain_factor: 3,
         addiction_delta_max: 0.05,
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let arms: [(&str, ArmOf); 4] = [

@@ -194,8 +194,8 @@ fn arm(run: &mut Run, pose: super::Pose, spec: &ArmSpec<'_>, cycles: u64) -> Res
     Ok(a)
 }
 
-fn run_seed(seed: u64, p: &SleepProtocol) -> Result<SeedResult, EvalError> {
-    let r = scenario(seed, true)?;
+fn run_seed(config: &Config, seed: u64, p: &SleepProtocol) -> Result<SeedResult, EvalError> {
+    let r = scenario(config, seed, true)?;
     let floor = f64::from(r.scenario.params.if_retrieval_floor);
     let pose = poses(&r)?.neutral;
     let mut run = Run::new(&r)?;
@@ -278,7 +278,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         rest_fatigue: 0.5,
         pre_awake: 10,
     };
-    let results = over_seeds(config, |s| run_seed(s, &p))?;
+    let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
     let col = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };
