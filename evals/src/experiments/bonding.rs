@@ -86,8 +86,6 @@ pub const SEPARATED: f32 = 0.3;
 /// it, off the pain band, and placed so that when the panel comes into view it is the nearest
 /// coloured object (the world's Approach heads for the nearest coloured object in view).
 pub const BIRTH_START: (f32, f32, f32) = (-0.05, -0.3, 0.0);
-/// Seconds per cycle (the default scenario's).
-const DT: f64 = 0.1;
 
 fn resolved(config: &Config, seed: u64, bonding: Bonding) -> Result<ResolvedScenario, EvalError> {
     let mut s = config.scenario(seed)?;
@@ -396,7 +394,8 @@ fn secure_base(r: &ResolvedScenario, cycles: u64) -> Result<SecureBase, EvalErro
             if let Some((start, far)) = away.take()
                 && n - start >= SORTIE_MIN_CYCLES
             {
-                out.durations_s.push((n - start) as f64 * DT);
+                out.durations_s
+                    .push((n - start) as f64 * f64::from(r.scenario.params.cycle_seconds));
                 out.distances_m.push(f64::from(far));
             }
         } else {
@@ -665,12 +664,13 @@ pub fn run_dominant(info: &ExperimentInfo, config: &Config) -> Result<Report, Ev
     });
     let mut report = Report::new(info, config, p);
     let b = &config.bootstrap;
+    let dt = config.cycle_seconds()?;
     let col = |f: &dyn Fn(&DominantSeed) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };
     let reached = col(&|r| f64::from(u8::from(r.proximity.first_contact.is_some())));
     report.metric("proximity: first contact reached", "", &reached, b);
     let first: Vec<f64> = results
         .iter()
-        .filter_map(|(_, r)| r.proximity.first_contact.map(|c| c as f64 * DT))
+        .filter_map(|(_, r)| r.proximity.first_contact.map(|c| c as f64 * dt))
         .collect();
     if !first.is_empty() {
         report.metric("proximity: time to first contact", "s", &first, b);

@@ -83,11 +83,12 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
+    let dt = config.cycle_seconds()?;
     let focus: Vec<f64> = p.focus.iter().map(|&f| f64::from(f)).collect();
     let mut mean_success = Vec::with_capacity(focus.len());
     for (i, f) in focus.iter().enumerate() {
         let s: Vec<f64> = results.iter().map(|(_, r)| r.tests[i].success()).collect();
-        let t: Vec<f64> = results.iter().map(|(_, r)| r.tests[i].time_to_reward()).collect();
+        let t: Vec<f64> = results.iter().map(|(_, r)| r.tests[i].time_to_reward(dt)).collect();
         report.metric(&format!("success rate at Focus {f:.1}"), "", &s, b);
         report.metric(&format!("time-to-reward at Focus {f:.1}"), "s", &t, b);
         mean_success.push(stats::mean(&s).unwrap_or(0.0));

@@ -81,9 +81,10 @@ impl ArmTest {
         self.trials.iter().filter(|t| t.success).count() as f64 / self.trials.len().max(1) as f64
     }
 
-    /// Mean time-to-reward in simulated seconds (the limit for a failed trial).
-    pub fn time_to_reward(&self) -> f64 {
-        self.trials.iter().map(|t| t.cycles as f64 * 0.1).sum::<f64>() / self.trials.len().max(1) as f64
+    /// Mean time-to-reward in simulated seconds at `cycle_seconds` per cycle (the limit for a
+    /// failed trial).
+    pub fn time_to_reward(&self, cycle_seconds: f64) -> f64 {
+        self.trials.iter().map(|t| t.cycles as f64 * cycle_seconds).sum::<f64>() / self.trials.len().max(1) as f64
     }
 }
 
@@ -198,8 +199,9 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
+    let dt = config.cycle_seconds()?;
     let per = |f: &dyn Fn(&SeedResult) -> f64| -> Vec<f64> { results.iter().map(|(_, r)| f(r)).collect() };
-    let ttr = ArmTest::time_to_reward;
+    let ttr = |a: &ArmTest| a.time_to_reward(dt);
     report.metric(
         "training success rate",
         "",
@@ -300,7 +302,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         let curve = |pick: fn(&SeedResult) -> &ArmTest| -> Vec<Vec<f64>> {
             results
                 .iter()
-                .map(|(_, r)| pick(r).trials.iter().map(|t| t.cycles as f64 * 0.1).collect())
+                .map(|(_, r)| pick(r).trials.iter().map(|t| t.cycles as f64 * dt).collect())
                 .collect()
         };
         figures::lines(

@@ -101,6 +101,12 @@ impl Config {
         Ok(s)
     }
 
+    /// Simulated seconds per cycle in [`Config::scenario`] (`--set cycle_seconds=…` changes it;
+    /// the protocols count cycles, and their figures in seconds use this).
+    pub fn cycle_seconds(&self) -> Result<f64, EvalError> {
+        Ok(f64::from(self.scenario(self.first_seed)?.params.cycle_seconds))
+    }
+
     /// S0's defaults with the `--set` settings (experiments on a synthetic body).
     pub fn params(&self) -> Result<Params, EvalError> {
         Params::default()

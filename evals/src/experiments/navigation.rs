@@ -154,7 +154,7 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     let results = over_seeds(config, |s| run_seed(config, s, &p))?;
     let mut report = Report::new(info, config, serde_json::to_value(&p).unwrap_or_default());
     let b = &config.bootstrap;
-    let dt = 0.1;
+    let dt = config.cycle_seconds()?;
     let ttr: Vec<Vec<f64>> = results
         .iter()
         .map(|(_, r)| r.matched.iter().map(|t| t.cycles as f64 * dt).collect())
