@@ -22,7 +22,7 @@ use crate::association::{
 };
 use crate::bsor::{BsorOutput, BsorSign, BsorState, enhance_deprivation, enhance_satiation};
 use crate::drive::{self, Coupling, DerivedIndex, Drive, DriveClass, DriveSpec, DriveState, Law};
-use crate::emotion::{BodyMap, Emotion, emotion};
+use crate::emotion::{BodyMap, Emotion, perceived_emotion};
 use crate::error::{SpecError, StepError};
 use crate::linking::{self, ThreadingMode};
 use crate::motion::{ActionSource, MotionInputs, arbitrate};
@@ -267,6 +267,9 @@ pub struct Agent {
     names: Vec<String>,
     classes: Vec<DriveClass>,
     complement: Vec<bool>,
+    /// Weight of each sensory channel in an anchor's sensory part (`proprioceptive_weight`
+    /// on proprioceptive channels, 1 elsewhere); `None` when every weight is 1.
+    anchor_weights: Option<Vec<f32>>,
     couplings: Vec<(usize, usize, f32)>,
     reflexes: Vec<(String, Reflex)>,
     derived: DerivedIndex,
@@ -348,6 +351,19 @@ impl Agent {
             .iter()
             .map(|d| matches!(d.law, Law::Bonding { .. }) && params.bonding_satiation == BondingSatiation::Complement)
             .collect();
+        let anchor_weights = (params.proprioceptive_weight != 1.0).then(|| {
+            percept_spec
+                .sensory
+                .iter()
+                .map(|c| {
+                    if c.modality == crate::world::Modality::Proprioceptive {
+                        params.proprioceptive_weight
+                    } else {
+                        1.0
+                    }
+                })
+                .collect()
+        });
         let states: Vec<DriveState> = drives
             .iter()
             .zip(&spec.drives)
@@ -376,6 +392,7 @@ impl Agent {
             drives,
             names,
             complement,
+            anchor_weights,
             couplings,
             reflexes,
             derived,
@@ -387,6 +404,15 @@ impl Agent {
             record: CycleRecord::empty(),
             learning_frozen: false,
         })
+    }
+
+    /// A sensory vector as an anchor's sensory part weighs it (`proprioceptive_weight`, S0
+    /// M5.3; spec-notes): the vector itself when every weight is 1.
+    fn weighted_for_anchor<'a>(&self, sensory: &'a [f32]) -> std::borrow::Cow<'a, [f32]> {
+        match &self.anchor_weights {
+            None => std::borrow::Cow::Borrowed(sensory),
+            Some(w) => std::borrow::Cow::Owned(sensory.iter().zip(w).map(|(v, w)| v * w).collect()),
+        }
     }
 
     /// Reserve room for `additional` more associations (avoids reallocation pauses).
@@ -554,7 +580,8 @@ impl Agent {
             if !ok {
                 continue;
             }
-            build_anchor(self.params.sensory_weight, &s.sensory, &s.drives, &mut anchor);
+            let sensory = self.weighted_for_anchor(&s.sensory);
+            build_anchor(self.params.sensory_weight, &sensory, &s.drives, &mut anchor);
             let snap = Snapshot {
                 anchor: &anchor,
                 action: s.action,
@@ -585,7 +612,7 @@ impl Agent {
         }
         let ws = db.sensory_width();
         let mut anchor = Vec::with_capacity(db.width());
-        push_sensory_part(db.sensory_weight(), stimulus, &mut anchor);
+        push_sensory_part(db.sensory_weight(), &self.weighted_for_anchor(stimulus), &mut anchor);
         anchor.extend_from_slice(&db.anchor(template)[ws..]);
         let emotions = db.emotions(template).to_vec();
         let snap = Snapshot {
@@ -749,13 +776,19 @@ impl Agent {
 
     /// Gut feel (S3.3): non-contextual recall by sensory state alone.
     fn gut_feel_stage(&mut self) -> f32 {
-        let db = &self.state.db;
         self.scratch.sensory_anchor.clear();
-        push_sensory_part(
-            self.params.sensory_weight,
-            &self.scratch.sensory,
-            &mut self.scratch.sensory_anchor,
-        );
+        match &self.anchor_weights {
+            None => push_sensory_part(
+                self.params.sensory_weight,
+                &self.scratch.sensory,
+                &mut self.scratch.sensory_anchor,
+            ),
+            Some(w) => {
+                let weighted: Vec<f32> = self.scratch.sensory.iter().zip(w).map(|(v, w)| v * w).collect();
+                push_sensory_part(self.params.sensory_weight, &weighted, &mut self.scratch.sensory_anchor);
+            }
+        }
+        let db = &self.state.db;
         if db.is_empty() {
             return 0.0;
         }
@@ -804,7 +837,8 @@ impl Agent {
             .zip(self.state.drives.iter_mut())
             .zip(&self.complement)
         {
-            let mut e = emotion(s.es, s.es_prev, s.des_prev, d.es_dot_max, c);
+            let perceptible = self.params.satiation_perceptible_se;
+            let mut e = perceived_emotion(s.es, s.es_prev, s.des_prev, d.es_dot_max, c, perceptible);
             // Eq. 28 with a perceptibility floor: a fall too slow to feel is not an event.
             e.satiation_event &= e.satiation >= self.params.satiation_min_se;
             s.des_prev = e.des;

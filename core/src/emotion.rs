@@ -51,25 +51,40 @@ pub fn is_satiation_event(des: f32, des_prev: f32) -> bool {
 ///
 /// `complement` selects S1.5's SE = 1 − ES (social bonding's alternative reading).
 pub fn emotion(es: f32, es_prev: f32, des_prev: f32, es_dot_max: f32, complement: bool) -> Emotion {
+    perceived_emotion(es, es_prev, des_prev, es_dot_max, complement, 0.0)
+}
+
+/// [`emotion`] where a fall of ES slower than `perceptible` (a fraction of ES_dot_max, the SE
+/// it would give; S0 M3.2: "+0.01 represents the slowest perceptible improvement") leaves
+/// the drive in the deprivation regime: Eq. 8 and Eq. 28 read "dES/dt < 0" as a perceptible
+/// fall. At 0 it is [`emotion`].
+pub fn perceived_emotion(
+    es: f32,
+    es_prev: f32,
+    des_prev: f32,
+    es_dot_max: f32,
+    complement: bool,
+    perceptible: f32,
+) -> Emotion {
     let des = es - es_prev;
+    let falling = -(perceptible * es_dot_max).max(DERIVATIVE_EPSILON);
     let deprivation = deprivation_emotion(es);
-    let satiation = if complement && des < -DERIVATIVE_EPSILON {
+    let satiation = if des >= falling {
+        0.0
+    } else if complement {
         1.0 - es.clamp(0.0, 1.0)
     } else {
         satiation_emotion(des, es_dot_max)
     };
     // S0 Eq. 8: D = DE if dES/dt ≥ 0, SE if dES/dt < 0.
-    let signed = if des < -DERIVATIVE_EPSILON {
-        satiation
-    } else {
-        deprivation
-    };
+    let signed = if des < falling { satiation } else { deprivation };
     Emotion {
         deprivation,
         satiation,
         signed,
         des,
-        satiation_event: is_satiation_event(des, des_prev),
+        // S0 Eq. 28 with the same reading of a fall.
+        satiation_event: des < falling && des_prev >= falling,
     }
 }
 
@@ -201,6 +216,40 @@ mod tests {
         assert!(!e.satiation_event, "second falling cycle is not a new event");
         let e = emotion(0.4, 0.5, 0.0, 0.2, true);
         assert!((e.signed - 0.6).abs() < 1e-6, "S1.5 complement: SE = 1 − ES");
+    }
+
+    #[test]
+    fn an_imperceptible_fall_leaves_the_drive_deprived() {
+        // Hunger at 0.97 whose coupled ES creeps down by 1e-5 a cycle (ES_dot_max 0.025).
+        let creep = emotion(0.96999, 0.97, -1e-5, 0.025, false);
+        assert!(
+            creep.signed > 0.0 && creep.signed < 0.001,
+            "Eq. 8 as written: {creep:?}"
+        );
+        let felt = perceived_emotion(0.96999, 0.97, -1e-5, 0.025, false, 0.01);
+        assert_eq!(felt.signed, felt.deprivation);
+        assert!(!felt.satiation_event && felt.satiation == 0.0);
+        // Eating after the creep: a perceptible fall is a satiation event, which Eq. 28 as
+        // written misses (dES/dt was already negative).
+        let eat = perceived_emotion(0.945, 0.96999, -1e-5, 0.025, false, 0.01);
+        assert!(eat.satiation_event && eat.signed > 0.9, "{eat:?}");
+        assert!(!emotion(0.945, 0.96999, -1e-5, 0.025, false).satiation_event);
+        // At 0 the two are the same function.
+        for (es, prev, dp) in [
+            (0.4, 0.5, 0.0),
+            (0.5, 0.5, 0.1),
+            (0.3, 0.4, -0.1),
+            (0.96999, 0.97, -1e-5),
+        ] {
+            assert_eq!(
+                perceived_emotion(es, prev, dp, 0.2, false, 0.0),
+                emotion(es, prev, dp, 0.2, false)
+            );
+            assert_eq!(
+                perceived_emotion(es, prev, dp, 0.2, true, 0.0),
+                emotion(es, prev, dp, 0.2, true)
+            );
+        }
     }
 
     #[test]

@@ -194,6 +194,9 @@ numeric_params! {
     cs_exact: f32 = 0.90, [0.0, 1.0], "S0 M8.3 mode 4: CS ≥ 0.90";
     /// Weight λ_S of the sensory part of the anchor-state similarity (the drive part has 1 − λ_S).
     sensory_weight: f32 = 0.7, [0.0, 1.0], "S0 M5.3 compound anchor state (weight: spec-notes)";
+    /// Weight of the proprioceptive channels (wheel speeds, heading) in the sensory part of an
+    /// anchor, before it is normalised; 1 takes the percept as delivered (spec-notes).
+    proprioceptive_weight: f32 = 1.0, [0.0, 1.0], "S0 M5.3 compound anchor state (channel weights: spec-notes)";
     /// Similarity above which a new snapshot updates an existing association instead of
     /// being stored anew (same action and prime drive).
     merge_similarity: f32 = 0.98, [0.5, 1.0], "S0 M5: stored or used to update";
@@ -240,6 +243,9 @@ numeric_params! {
     /// Smallest SE at which a satiation event (Eq. 28) counts: "+0.01 represents the slowest
     /// perceptible improvement" (S0 M3.2); below it, jitter of a recall-driven ES is not a reward.
     satiation_min_se: f32 = 0.05, [0.0, 1.0], "S0 Eq. 28, M3.2 (threshold: spec-notes)";
+    /// Smallest SE (as a fraction of ES_dot_max) of a fall of ES that puts a drive in the
+    /// satiation regime of Eq. 8 and counts for Eq. 28; 0 reads "dES/dt < 0" literally.
+    satiation_perceptible_se: f32 = 0.0, [0.0, 1.0], "S0 M3.2: +0.01 the slowest perceptible improvement (spec-notes)";
     /// Smallest SE of an Autonomic Stress satiation event that triggers secondary RBP (when
     /// `secondary_reinforcement` is on): relief from recognising a cue, not recall flicker.
     secondary_min_se: f32 = 0.15, [0.0, 1.0], "S0 M10.2 (threshold: spec-notes)";

@@ -392,3 +392,30 @@ fn a_gut_feel_plane_returning_nan_is_replaced_by_the_serial_sum() {
     assert!(traces[1].iter().all(|line| !line.contains("NaN")));
     assert_eq!(traces[0], traces[1]);
 }
+
+#[test]
+fn proprioceptive_weight_scales_those_channels_in_the_anchor() {
+    // Place 0 of the corridor declared proprioceptive; the agent stands at place 1, so the
+    // percept lights places 0, 1 and 2.
+    let world = LineWorld::new(8, 1, Some(5), Some(0));
+    let mut percepts = world.spec();
+    percepts.sensory[0].modality = xmmm_core::world::Modality::Proprioceptive;
+    let stored_anchor = |w: f32| -> Vec<f32> {
+        let params = Params {
+            proprioceptive_weight: w,
+            ..Params::default()
+        };
+        let mut a = xmmm_core::Agent::new(params, common::spec(0.8, 0.0), percepts.clone(), 1).unwrap();
+        let rec = a
+            .step(&world.percept(), &mut xmmm_core::world::NoTutor)
+            .unwrap()
+            .clone();
+        a.associations().anchor(rec.stored)[..8].to_vec()
+    };
+    let (full, half, none) = (stored_anchor(1.0), stored_anchor(0.5), stored_anchor(0.0));
+    assert!(full[0] > 0.0 && full[1] > 0.0 && full[2] > 0.0, "{full:?}");
+    assert_eq!(none[0], 0.0, "{none:?}");
+    assert!(none[1] > full[1], "the other channels take the norm: {none:?} {full:?}");
+    // Place 0 and place 2 carry the same value in the percept; at 0.5 place 0 carries half.
+    assert!((half[0] - 0.5 * half[2]).abs() < 1e-6 && (full[0] - full[2]).abs() < 1e-6);
+}
