@@ -406,15 +406,6 @@ impl Agent {
         })
     }
 
-    /// A sensory vector as an anchor's sensory part weighs it (`proprioceptive_weight`, S0
-    /// M5.3; spec-notes): the vector itself when every weight is 1.
-    fn weighted_for_anchor<'a>(&self, sensory: &'a [f32]) -> std::borrow::Cow<'a, [f32]> {
-        match &self.anchor_weights {
-            None => std::borrow::Cow::Borrowed(sensory),
-            Some(w) => std::borrow::Cow::Owned(sensory.iter().zip(w).map(|(v, w)| v * w).collect()),
-        }
-    }
-
     /// Reserve room for `additional` more associations (avoids reallocation pauses).
     pub fn reserve_associations(&mut self, additional: usize) {
         self.state.db.reserve(additional);
@@ -580,7 +571,7 @@ impl Agent {
             if !ok {
                 continue;
             }
-            let sensory = self.weighted_for_anchor(&s.sensory);
+            let sensory = weighted_for_anchor(self.anchor_weights.as_deref(), &s.sensory);
             build_anchor(self.params.sensory_weight, &sensory, &s.drives, &mut anchor);
             let snap = Snapshot {
                 anchor: &anchor,
@@ -612,7 +603,8 @@ impl Agent {
         }
         let ws = db.sensory_width();
         let mut anchor = Vec::with_capacity(db.width());
-        push_sensory_part(db.sensory_weight(), &self.weighted_for_anchor(stimulus), &mut anchor);
+        let stimulus = weighted_for_anchor(self.anchor_weights.as_deref(), stimulus);
+        push_sensory_part(db.sensory_weight(), &stimulus, &mut anchor);
         anchor.extend_from_slice(&db.anchor(template)[ws..]);
         let emotions = db.emotions(template).to_vec();
         let snap = Snapshot {
@@ -777,17 +769,8 @@ impl Agent {
     /// Gut feel (S3.3): non-contextual recall by sensory state alone.
     fn gut_feel_stage(&mut self) -> f32 {
         self.scratch.sensory_anchor.clear();
-        match &self.anchor_weights {
-            None => push_sensory_part(
-                self.params.sensory_weight,
-                &self.scratch.sensory,
-                &mut self.scratch.sensory_anchor,
-            ),
-            Some(w) => {
-                let weighted: Vec<f32> = self.scratch.sensory.iter().zip(w).map(|(v, w)| v * w).collect();
-                push_sensory_part(self.params.sensory_weight, &weighted, &mut self.scratch.sensory_anchor);
-            }
-        }
+        let sensory = weighted_for_anchor(self.anchor_weights.as_deref(), &self.scratch.sensory);
+        push_sensory_part(self.params.sensory_weight, &sensory, &mut self.scratch.sensory_anchor);
         let db = &self.state.db;
         if db.is_empty() {
             return 0.0;
@@ -1369,5 +1352,14 @@ impl CycleRecord {
             asleep: false,
             timings: StageTimes::default(),
         }
+    }
+}
+
+/// A sensory vector as an anchor's sensory part weighs it (`proprioceptive_weight`, S0 M5.3;
+/// spec-notes): the vector itself when there are no weights.
+fn weighted_for_anchor<'a>(weights: Option<&[f32]>, sensory: &'a [f32]) -> std::borrow::Cow<'a, [f32]> {
+    match weights {
+        None => std::borrow::Cow::Borrowed(sensory),
+        Some(w) => std::borrow::Cow::Owned(sensory.iter().zip(w).map(|(v, w)| v * w).collect()),
     }
 }

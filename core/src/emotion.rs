@@ -44,7 +44,12 @@ pub fn satiation_emotion(des: f32, es_dot_max: f32) -> f32 {
 
 /// S0 Eq. 28: dES(t)/dt < 0 and dES(t−1)/dt ≥ 0.
 pub fn is_satiation_event(des: f32, des_prev: f32) -> bool {
-    des < -DERIVATIVE_EPSILON && des_prev >= -DERIVATIVE_EPSILON
+    first_fall(des, des_prev, -DERIVATIVE_EPSILON)
+}
+
+/// Eq. 28 with "a fall" meaning dES/dt below `falling` (≤ 0).
+fn first_fall(des: f32, des_prev: f32, falling: f32) -> bool {
+    des < falling && des_prev >= falling
 }
 
 /// S0 Eq. 6–8 and 28 for one drive, from ES(t), ES(t−1) and dES(t−1)/dt.
@@ -84,7 +89,7 @@ pub fn perceived_emotion(
         signed,
         des,
         // S0 Eq. 28 with the same reading of a fall.
-        satiation_event: des < falling && des_prev >= falling,
+        satiation_event: first_fall(des, des_prev, falling),
     }
 }
 

@@ -281,11 +281,6 @@ pub struct ParamSetting {
 }
 
 impl ParamSetting {
-    /// The parameter's key.
-    pub fn key(&self) -> &str {
-        &self.key
-    }
-
     /// Every key a setting may name (the numeric table, then the choices and switches).
     pub fn keys() -> Vec<String> {
         let with_every_key = Params {
