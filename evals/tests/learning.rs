@@ -21,7 +21,8 @@
 //! 3–8 s after the 15 s tutor delay: the agent's own partial matches move it but rarely reach
 //! food unaided, and the tutor finishes the route. RBP credits only the last K_TB = 5 cycles
 //! before eating, so without secondary reinforcement only the final half-second of the route
-//! is learned. (Until 18 Dec 2026 the first third took 39.0 s: pain relief after a bump
+//! is learned, but that window is not the whole cause: K_TB 10, 15 and 25 do not change the
+//! trend on held-out seeds. (Until 18 Dec 2026 the first third took 39.0 s: pain relief after a bump
 //! credited the hunger-driven step into the wall through Autonomic Stress, and a failed
 //! candidate was forgotten as soon as the bump changed the context, so agents looped
 //! forward–bump–withdraw for whole trials; spec-notes §9 and §14.) Variants are tabled in

@@ -255,7 +255,9 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
     ));
     report.notes.push(
         "FIXME(core): see docs/experiments.md — RBP credits only the last K_TB = 5 cycles before eating, \
-         so without secondary reinforcement only the final half-second of a route is learned"
+         so without secondary reinforcement only the final half-second of a route is learned; a longer \
+         K_TB does not change the trend on held-out seeds, and learned associations that pre-empt the \
+         tutor make later trials slower"
             .into(),
     );
     report.set_per_seed(&results);
