@@ -370,21 +370,10 @@ impl Observer for Metrics {
     }
 }
 
-/// Least-squares slope of `ys` against their index (0 when fewer than two points).
+/// Least-squares slope of `ys` against their index (0 when fewer than two points):
+/// [`crate::stats::index_slope`].
 pub fn slope(ys: &[f64]) -> f64 {
-    let n = ys.len() as f64;
-    if ys.len() < 2 {
-        return 0.0;
-    }
-    let mx = (n - 1.0) / 2.0;
-    let my = ys.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, y) in ys.iter().enumerate() {
-        let dx = i as f64 - mx;
-        sxy += dx * (y - my);
-        sxx += dx * dx;
-    }
-    sxy / sxx
+    crate::stats::index_slope(ys).unwrap_or(0.0)
 }
 
 /// Mean of the first and of the last third of `ys` (each at least one value).
