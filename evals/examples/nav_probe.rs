@@ -8,7 +8,8 @@
 //! ```
 //!
 //! `--trial N` also prints every cycle of trial N (0-based) of each seed: pose, prime drive
-//! and its D, threading mode, the action's source and the action, and the world's events.
+//! and its D, hunger's ES and D, threading mode, the action's source and the action, and the
+//! world's events.
 
 use std::collections::BTreeMap;
 
@@ -72,12 +73,14 @@ fn main() -> anyhow::Result<()> {
                     _ => String::new(),
                 };
                 println!(
-                    "seed {seed} trial {trial} cycle {}: ({:+.2}, {:+.2}, {:+4.0}°) PD {prime} D {:+.2} {:?}; {from} {detail} → {:?} {:?}",
+                    "seed {seed} trial {trial} cycle {}: ({:+.2}, {:+.2}, {:+4.0}°) PD {prime} D {:+.2} (hunger ES {:.3} D {:+.3}) {:?}; {from} {detail} → {:?} {:?}",
                     rec.cycle,
                     p.x,
                     p.y,
                     p.heading.to_degrees(),
                     rec.drives[rec.prime_drive].d,
+                    es,
+                    rec.drives[hunger].d,
                     rec.mode,
                     rec.action,
                     v.step.info.events
