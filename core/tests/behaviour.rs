@@ -419,3 +419,49 @@ fn proprioceptive_weight_scales_those_channels_in_the_anchor() {
     // Place 0 and place 2 carry the same value in the percept; at 0.5 place 0 carries half.
     assert!((half[0] - 0.5 * half[2]).abs() < 1e-6 && (full[0] - full[2]).abs() < 1e-6);
 }
+
+#[test]
+fn a_starving_drive_suppressed_by_a_hair_stays_prime_above_the_perceptibility_floor() {
+    // Hunger saturated at 1, thirst rising 0.002 a cycle and suppressing hunger (M2.5-i,
+    // α 0.05): hunger's coupled ES falls by 1e-4 a cycle, SE 0.001 of its maximum rate.
+    let world = LineWorld::new(8, 1, Some(6), Some(7));
+    let mut spec = common::spec(1.0, 0.2);
+    spec.couplings.push(xmmm_core::drive::Coupling {
+        from: "thirst".into(),
+        to: "hunger".into(),
+        alpha: 0.05,
+    });
+    let records = |perceptible: f32| -> Vec<xmmm_core::CycleRecord> {
+        let params = Params {
+            satiation_perceptible_se: perceptible,
+            ..Params::default()
+        };
+        let mut a = xmmm_core::Agent::new(params, spec.clone(), world.spec(), 1).unwrap();
+        let mut w = LineWorld::new(8, 1, Some(6), Some(7));
+        run(&mut a, &mut w, 20, false)
+    };
+    let hunger = 0;
+    let literal = records(0.0);
+    let felt = records(0.01);
+    // Eq. 8 as written: the starving drive reads a satiation and loses the prime drive.
+    assert!(
+        literal[1..]
+            .iter()
+            .all(|r| r.drives[hunger].es > 0.9 && r.drives[hunger].d > 0.0),
+        "{:?}",
+        literal.iter().map(|r| r.drives[hunger].d).collect::<Vec<_>>()
+    );
+    assert!(literal[1..].iter().all(|r| r.prime_drive != hunger));
+    // Read as a perceptible fall: it stays deprived and prime (after the first cycle, where
+    // the coupling's onset lowers hunger by 0.01 at once, a perceptible fall).
+    assert!(
+        felt[1..]
+            .iter()
+            .all(|r| r.drives[hunger].d < -0.9 && r.prime_drive == hunger),
+        "{:?}",
+        felt.iter()
+            .map(|r| (r.drives[hunger].d, r.prime_drive))
+            .collect::<Vec<_>>()
+    );
+    assert!(felt[1..].iter().all(|r| !r.satiation_events.contains(&hunger)));
+}
