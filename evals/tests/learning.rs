@@ -29,9 +29,10 @@
 //! docs/experiments.md (`navigation`): with `cs_default` 0.3 instead of S0's 0.10 the
 //! criterion holds on seeds 1–20 by small margins (21.4 → 20.8 s, 14/20; 4.8 → 4.7 s, 16/20)
 //! but not on 1–8. A sweep of 41 one-parameter variants on seeds 1–8 found five that meet it
-//! there and none that meets it on the held-out seeds 21–60, where the defaults' tutor time
-//! rises with experience (slope 95% CI [0.006, 0.36] s per trial; each row is one
-//! `xmmm experiment navigation --set KEY=VALUE`). The test asserts what holds (every trial runs, every seed reaches food,
+//! there, none of which meets it on the held-out seeds 21–60, where the defaults' tutor time
+//! rises with experience (slope 95% CI [0.006, 0.36] s per trial). Run on 21–60, only
+//! `merge_similarity` 0.95 meets it (both slope CIs below zero), narrowly on 61–100 too, but
+//! not on 1–20 (each row is one `xmmm experiment navigation --set KEY=VALUE`). The test asserts what holds (every trial runs, every seed reaches food,
 //! learned associations supply more actions than the tutor) and pins the unmet criterion,
 //! so that a change that makes it hold fails here and is noticed — then turn the pinned
 //! assertion into the real one.
