@@ -14,28 +14,25 @@
 //!    than half of the seeds;
 //! 2. the same for tutor time (slope at most zero).
 //!
-//! FIXME(core): this implementation does not meet the criterion. Observed (seeds 1–8, 15
-//! trials from three matched starts, printed by `cargo test -p xmmm-evals --test learning --
-//! --nocapture`): mean time-to-reward 22.0 s (first third) → 24.1 s (last third), slope
-//! negative in 4 of 8 seeds; tutor time 4.9 s → 5.3 s, slope ≤ 0 in 4 of 8. Most trials end
-//! 3–8 s after the 15 s tutor delay: the agent's own partial matches move it but rarely reach
-//! food unaided, and the tutor finishes the route. RBP credits only the last K_TB = 5 cycles
-//! before eating, so without secondary reinforcement only the final half-second of the route
-//! is learned, but that window is not the whole cause: K_TB 10, 15 and 25 do not change the
-//! trend on held-out seeds. (Until 18 Dec 2026 the first third took 39.0 s: pain relief after a bump
-//! credited the hunger-driven step into the wall through Autonomic Stress, and a failed
-//! candidate was forgotten as soon as the bump changed the context, so agents looped
-//! forward–bump–withdraw for whole trials; spec-notes §9 and §14.) Variants are tabled in
-//! docs/experiments.md (`navigation`): with `cs_default` 0.3 instead of S0's 0.10 the
-//! criterion holds on seeds 1–20 by small margins (21.4 → 20.8 s, 14/20; 4.8 → 4.7 s, 16/20)
-//! but not on 1–8. A sweep of 41 one-parameter variants on seeds 1–8 found five that meet it
-//! there, none of which meets it on the held-out seeds 21–60, where the defaults' tutor time
-//! rises with experience (slope 95% CI [0.006, 0.36] s per trial). Run on 21–60, only
-//! `merge_similarity` 0.95 meets it (both slope CIs below zero), narrowly on 61–100 too, but
-//! not on 1–20 (each row is one `xmmm experiment navigation --set KEY=VALUE`). The test asserts what holds (every trial runs, every seed reaches food,
-//! learned associations supply more actions than the tutor) and pins the unmet criterion,
-//! so that a change that makes it hold fails here and is noticed — then turn the pinned
-//! assertion into the real one.
+//! Observed (seeds 1–8, 15 trials from three matched starts, printed by `cargo test -p
+//! xmmm-evals --test learning -- --nocapture`): mean time-to-reward 21.9 s (first third) →
+//! 19.7 s (last third), slope negative in 6 of 8 seeds; tutor time 4.7 s → 3.5 s, slope ≤ 0 in
+//! 7 of 8. The criterion is met by two seeds' margin on time-to-reward and three on tutor
+//! time; on eight seeds that is close to the noise, so docs/experiments.md gives the same
+//! protocol on held-out seeds (`xmmm experiment navigation --seeds N --first-seed F`): 1–20,
+//! 61–100 and 101–200 meet it, 21–60 meets it for tutor time but not for time-to-reward (both
+//! thirds fall, 17 of 40 negative slopes).
+//!
+//! History: until 25 Dec 2026 the criterion was pinned here as unmet (22.0 → 24.1 s, 4/8; 4.9
+//! → 5.3 s, 4/8), and on held-out seeds the defaults got *worse* with experience. The cause
+//! was the tutor, not the core: its obstacle escapes grew with every escape and were reset
+//! only when the tutor itself touched the food, so in trials that the agent's own press ended
+//! they never shrank. Later trials then began with the largest escape, a turn of about 290°,
+//! and behind the feeder panel the tutor looped for the rest of the trial
+//! (`sim/tests/tutor.rs`, `earlier_escapes_do_not_trap_the_tutor`). Until 18 Dec 2026 the
+//! first third took 39.0 s: pain relief after a bump credited the hunger-driven step into the
+//! wall through Autonomic Stress, and a failed candidate was forgotten as soon as the bump
+//! changed the context (spec-notes §9 and §14).
 
 use rayon::prelude::*;
 use xmmm_evals::metrics::{slope, thirds};
@@ -105,11 +102,14 @@ fn time_to_reward_and_tutor_time_over_controlled_trials() {
         );
     }
 
-    // The criterion, pinned as not (yet) met — see the FIXME above.
+    // The criterion.
     let half = results.len() / 2;
-    let criterion = ttr_last < ttr_first && ttr_down > half && tutor_last < tutor_first && tutor_down > half;
     assert!(
-        !criterion,
-        "the S1 §5.1 learning criterion now holds: replace this pinned assertion by the real one\n{report}"
+        ttr_last < ttr_first && ttr_down > half,
+        "time-to-reward falls over trials (last third below first, negative slope in more than half the seeds)\n{report}"
+    );
+    assert!(
+        tutor_last < tutor_first && tutor_down > half,
+        "tutor time falls over trials (last third below first, non-positive slope in more than half the seeds)\n{report}"
     );
 }

@@ -6,6 +6,13 @@
 //! toward the target when its bearing is more than `align_deg` off, else drive forward; Press
 //! when touching a solid target; Stop once standing on a target zone. When the robot runs into
 //! something that is not the target it backs off, turns away and drives on for a few cycles.
+//!
+//! Escapes within one *approach* grow (up to [`TutorConfig::max_escape_scale`]) so that a
+//! manoeuvre too short to clear an obstacle is not repeated for ever; the turn grows to at most
+//! twice the configured one, since turning further only points the robot back at what it left.
+//! An approach is the tutor's guidance toward one target: a new one starts when the target
+//! changes, when the robot gets [`PROGRESS_M`] closer to the target than it has been since the
+//! approach began, or when the tutor has not been consulted for [`APPROACH_GAP_CYCLES`].
 
 use serde::{Deserialize, Serialize};
 use xmmm_core::world::{MotorAction, Tutor};
@@ -30,8 +37,9 @@ pub struct TutorConfig {
     pub escape_turn_cycles: u32,
     /// Cycles of driving forward after turning away.
     pub escape_forward_cycles: u32,
-    /// Repeated escapes without reaching the target grow up to this many times the
-    /// configured manoeuvre, alternating sides from the third (1: every escape the same).
+    /// Repeated escapes in one approach grow up to this many times the configured reverse and
+    /// forward legs (the turn to at most twice), alternating sides from the third (1: every
+    /// escape the same).
     pub max_escape_scale: u32,
 }
 
@@ -130,6 +138,21 @@ pub fn target_for(kind: WorldKind, drive: &str, s: &WorldSnapshot) -> Option<Tut
     }
 }
 
+/// Getting this much closer to the target than ever before in an approach starts a new one, m.
+pub const PROGRESS_M: f32 = 0.05;
+
+/// Cycles without being consulted after which the tutor's next guidance is a new approach.
+pub const APPROACH_GAP_CYCLES: u64 = 50;
+
+/// The approach in progress: its target, the robot's closest distance to it so far, and the
+/// cycle the tutor was last consulted.
+#[derive(Clone, Copy, Debug)]
+struct Approach {
+    target: TutorTarget,
+    closest: f32,
+    last_cycle: u64,
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 struct Escape {
     reverse: u32,
@@ -145,9 +168,10 @@ struct TutorCore {
     probe: WorldProbe,
     config: TutorConfig,
     escape: Escape,
-    /// Escapes since the tutor last reached a target: each one lasts longer, so that a
-    /// manoeuvre too short to clear an obstacle is not repeated for ever.
+    /// Escapes in this approach: each one lasts longer, so that a manoeuvre too short to
+    /// clear an obstacle is not repeated for ever.
     attempts: u32,
+    approach: Option<Approach>,
 }
 
 impl TutorCore {
@@ -164,6 +188,7 @@ impl TutorCore {
             config,
             escape: Escape::default(),
             attempts: 0,
+            approach: None,
         })
     }
 
@@ -216,6 +241,32 @@ impl TutorCore {
         }
     }
 
+    /// Start a new approach (forgetting the escapes of the last, and any still in progress) when the target changed, the
+    /// robot got [`PROGRESS_M`] closer to it than ever in this approach, or the tutor was not
+    /// consulted for [`APPROACH_GAP_CYCLES`].
+    fn track_approach(&mut self, target: TutorTarget, distance: f32, cycle: u64) {
+        let same = self.approach.is_some_and(|a| {
+            a.target == target
+                && distance > a.closest - PROGRESS_M
+                && cycle.saturating_sub(a.last_cycle) <= APPROACH_GAP_CYCLES
+        });
+        match &mut self.approach {
+            Some(a) if same => {
+                a.closest = a.closest.min(distance);
+                a.last_cycle = cycle;
+            }
+            _ => {
+                self.attempts = 0;
+                self.escape = Escape::default();
+                self.approach = Some(Approach {
+                    target,
+                    closest: distance,
+                    last_cycle: cycle,
+                });
+            }
+        }
+    }
+
     fn guide(&mut self, drive: &str, urgency: f32) -> Option<MotorAction> {
         if !self.config.enabled || !urgency.is_finite() || urgency < self.config.urgency_threshold {
             return None;
@@ -245,6 +296,7 @@ impl TutorCore {
                 (s.layout.objects[i].x, s.layout.objects[i].y, None)
             }
         };
+        self.track_approach(target, (tx - s.pose.x).hypot(ty - s.pose.y), s.cycle);
         // Escape manoeuvre in progress.
         let e = &mut self.escape;
         if e.reverse > 0 {
@@ -272,7 +324,8 @@ impl TutorCore {
         if let Some(b) = blocker
             && action == MotorAction::Forward
         {
-            self.attempts = (self.attempts + 1).min(self.config.max_escape_scale.max(1) + 2);
+            // Not clamped: the side keeps alternating once the manoeuvre has stopped growing.
+            self.attempts = self.attempts.saturating_add(1);
             // The first two escapes are the configured manoeuvre; later ones grow.
             let k = self
                 .attempts
@@ -281,7 +334,7 @@ impl TutorCore {
             let alternate = self.config.max_escape_scale > 1 && self.attempts >= 3 && self.attempts % 2 == 1;
             self.escape = Escape {
                 reverse: (k * self.config.escape_reverse_cycles).saturating_sub(1),
-                turn: k * self.config.escape_turn_cycles,
+                turn: k.min(2) * self.config.escape_turn_cycles,
                 forward: k * self.config.escape_forward_cycles,
                 // After two attempts on the same side, alternate: that side may be a dead end.
                 turn_left: (b.bearing < 0.0) ^ alternate,

@@ -137,3 +137,53 @@ fn troopy_tutor_reaches_food_in_most_generated_arenas() {
     }
     assert!(reached >= 16, "reached food in {reached}/20 generated arenas");
 }
+
+/// Seed 102 of the navigation protocol, trial 11 (docs/experiments.md): escapes in earlier
+/// trials had grown the tutor's manoeuvre to its largest, a 30-cycle turn of about 290°, and
+/// it never shrank again, because the agent's own press, not the tutor's, ended those trials.
+/// From beside the feeder panel each escape then ended pointing back into the panel or the
+/// wall, and the tutor did not reach the food in 1,340 cycles. Once saturated, the turn also
+/// stopped alternating sides. Here the tutor is blocked at the water source eight times, the
+/// agent acts on its own for 60 cycles (as in a trial before the tutor is allowed in), and the
+/// robot is placed anywhere in the arena: the tutor must reach the food from every pose.
+#[test]
+fn earlier_escapes_do_not_trap_the_tutor() {
+    let mut w = SimWorld::troopy();
+    let config = TutorConfig {
+        max_escape_scale: 6,
+        ..TutorConfig::default()
+    };
+    let (mut starts, mut slow) = (0, Vec::new());
+    for ix in -7..=7 {
+        for iy in -7..=7 {
+            let (x, y) = (ix as f32 * 0.06, iy as f32 * 0.06);
+            for h in 0..8 {
+                w.reset(0);
+                let mut t = TroopyTutor::new(&w, config.clone()).unwrap();
+                // East of the water source, facing the food beyond it.
+                for _ in 0..8 {
+                    w.place_robot(0.5, 0.2, std::f32::consts::PI);
+                    follow(&mut w, &mut t, "hunger", "body.intake.food", 40);
+                }
+                for _ in 0..60 {
+                    w.step(&MotorAction::Stop.command());
+                }
+                w.place_robot(x, y, h as f32 * std::f32::consts::FRAC_PI_4);
+                if x.hypot(y) > 0.42 || !w.contacts().is_empty() || w.body_value("body.intake.food") == Some(1.0) {
+                    continue;
+                }
+                starts += 1;
+                let reached = follow(&mut w, &mut t, "hunger", "body.intake.food", 300);
+                if reached.is_none() {
+                    slow.push((x, y, h * 45));
+                }
+            }
+        }
+    }
+    assert!(starts > 1000, "{starts} start poses");
+    assert!(
+        slow.is_empty(),
+        "{} of {starts} starts (x, y, heading°) took over 300 cycles: {slow:?}",
+        slow.len()
+    );
+}
