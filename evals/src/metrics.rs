@@ -1,7 +1,8 @@
 //! Trials and run metrics (S1 §5.1: time-to-reward and tutor time fall as the agent learns).
 //!
-//! A **trial** of a drive starts on the first cycle that drive is the Prime Drive in a
-//! directed threading mode (anything but undirected: the agent is pursuing it) and ends at
+//! A **trial** of a drive starts on the first cycle that drive is the Prime Drive in
+//! deprivation (D < 0) in a directed threading mode (anything but undirected: the agent is
+//! pursuing it; a drive prime in satiation is being consumed, not pursued) and ends at
 //! that drive's next satiation event (S0 Eq. 28, `DriveRecord::satiation_event`, or an RBP
 //! pass triggered by it). Per trial: time-to-reward in cycles and seconds, the path length
 //! driven (sum of pose displacements), the cycles the tutor supplied the action, and the
@@ -268,7 +269,10 @@ impl Metrics {
         *self.modes.entry(rec.mode.name().to_string()).or_default() += 1;
         // Trials of the trial drive.
         let k = self.trial_drive;
-        if self.open.is_none() && rec.prime_drive == k && rec.mode != ThreadingMode::Undirected {
+        let pursued = rec.prime_drive == k
+            && rec.mode != ThreadingMode::Undirected
+            && rec.drives.get(k).is_some_and(|d| d.d < 0.0);
+        if self.open.is_none() && pursued {
             self.open = Some(OpenTrial {
                 start_cycle: rec.cycle,
                 path_length: 0.0,

@@ -66,13 +66,12 @@ fn rbp_delay_is_a_step_not_an_exponential() {
 #[test]
 fn navigation_trends_and_if_gradient() {
     let r = quick("navigation", 3);
-    // FIXME(core): over three seeds the matched time-to-reward and tutor-time slopes and the
-    // IF gradient hold, but path length and the free-running arm's hunger trials show no
-    // trend: RBP credits only the last K_TB = 5 cycles before eating (no secondary
-    // reinforcement by default), so the agent's own partial matches rarely carry it to food
-    // unaided and the tutor finishes most routes (see evals/tests/learning.rs and
-    // docs/experiments.md, where the full-size verdicts differ).
-    pin(&r, &[true, false, true, false, false, true]);
+    // FIXME(core): over three seeds the matched time-to-reward and tutor-time slopes, the free
+    // arm's tutor time and the IF gradient hold, but path length and the free-running arm's
+    // time-to-reward show no falling trend; at full size (docs/experiments.md) both tutor-time
+    // trends hold, the matched time-to-reward and path-length slope CIs reach above zero, and
+    // in the free arm later hunger trials take longer.
+    pin(&r, &[true, false, true, false, true, true]);
 }
 
 #[test]

@@ -71,6 +71,34 @@ fn short_run_writes_every_file_and_one_trace_line_per_cycle() {
     assert_eq!(again.seed, 3);
 }
 
+/// A hunger trial is a pursuit: it opens on a cycle where hunger is the prime drive in
+/// deprivation. Until 25 Dec 2026 it opened on the cycle after the satiation event, with hunger
+/// prime in satiation, so every trial after the first counted the meal, the gustatory delay
+/// and hunger's rise back to urgency (seed 1: 1,124 cycles against the first trial's 28).
+#[test]
+fn hunger_trials_open_in_deprivation() {
+    let dir = temp_dir("trials");
+    let summary = run_into(&dir, 4000, 1, false, false);
+    assert!(summary.trials.len() >= 2, "{:?}", summary.trials);
+    let hunger = summary.drive_names.iter().position(|n| n == "hunger").unwrap();
+    let starts: Vec<u64> = summary.trials.iter().map(|t| t.start_cycle).collect();
+    let mut seen = Vec::new();
+    read_trace(&dir.join(TRACE_PLAIN), |l| {
+        if starts.contains(&l.record.cycle) {
+            seen.push((l.record.cycle, l.record.prime_drive, l.record.drives[hunger].d));
+        }
+        true
+    })
+    .unwrap();
+    assert_eq!(seen.len(), starts.len());
+    for (cycle, prime, d) in seen {
+        assert!(
+            prime == hunger && d < 0.0,
+            "trial opening at cycle {cycle}: prime drive {prime}, hunger D {d}"
+        );
+    }
+}
+
 #[test]
 fn same_seed_gives_a_byte_identical_trace() {
     let (a, b) = (temp_dir("det-a"), temp_dir("det-b"));

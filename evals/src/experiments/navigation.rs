@@ -254,10 +254,10 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         tutor_slopes.len(),
     ));
     report.notes.push(
-        "FIXME(core): see docs/experiments.md — RBP credits only the last K_TB = 5 cycles before eating, \
-         so without secondary reinforcement only the final half-second of a route is learned; a longer \
-         K_TB does not change the trend on held-out seeds, and learned associations that pre-empt the \
-         tutor make later trials slower"
+        "FIXME(core): see docs/experiments.md — matched trials get shorter and need less tutoring, but over \
+         20 seeds the time-to-reward and path-length slope CIs still reach above zero; in the free arm \
+         later hunger trials take longer (one cause seen in seed 1: a fatigue superstition loop at the red \
+         button, a single idle cycle being a full satiation by S0 Eq. 7)"
             .into(),
     );
     report.set_per_seed(&results);
