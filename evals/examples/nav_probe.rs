@@ -8,8 +8,8 @@
 //! ```
 //!
 //! `--trial N` also prints every cycle of trial N (0-based) of each seed: pose, prime drive
-//! and its D, hunger's ES and D, threading mode, the action's source and the action, and the
-//! world's events.
+//! and its D, hunger's ES and D, the BSOR override in force, threading mode, the action's
+//! source and the action, and the world's events.
 
 use std::collections::BTreeMap;
 
@@ -72,8 +72,12 @@ fn main() -> anyhow::Result<()> {
                     ActionSource::Learned { association, score } => format!("#{} IF·sim {score:.2}", association.0),
                     _ => String::new(),
                 };
+                let bsor = match rec.bsor.in_force {
+                    Some((m, sign)) => format!(" BSOR {sign:?} {m:.2}"),
+                    None => String::new(),
+                };
                 println!(
-                    "seed {seed} trial {trial} cycle {}: ({:+.2}, {:+.2}, {:+4.0}°) PD {prime} D {:+.2} (hunger ES {:.3} D {:+.3}) {:?}; {from} {detail} → {:?} {:?}",
+                    "seed {seed} trial {trial} cycle {}: ({:+.2}, {:+.2}, {:+4.0}°) PD {prime} D {:+.2} (hunger ES {:.3} D {:+.3}){bsor} {:?}; {from} {detail} → {:?} {:?}",
                     rec.cycle,
                     p.x,
                     p.y,
