@@ -241,9 +241,9 @@ impl TutorCore {
         }
     }
 
-    /// Start a new approach (forgetting the escapes of the last, and any still in progress) when the target changed, the
-    /// robot got [`PROGRESS_M`] closer to it than ever in this approach, or the tutor was not
-    /// consulted for [`APPROACH_GAP_CYCLES`].
+    /// Start a new approach, forgetting the escapes of the last and any still in progress, when
+    /// the target changed, the robot got [`PROGRESS_M`] closer to it than ever in this
+    /// approach, or the tutor was not consulted for [`APPROACH_GAP_CYCLES`].
     fn track_approach(&mut self, target: TutorTarget, distance: f32, cycle: u64) {
         let same = self.approach.is_some_and(|a| {
             a.target == target
