@@ -157,6 +157,9 @@ fn earlier_escapes_do_not_trap_the_tutor() {
     for ix in -7..=7 {
         for iy in -7..=7 {
             let (x, y) = (ix as f32 * 0.06, iy as f32 * 0.06);
+            if x.hypot(y) > 0.42 {
+                continue;
+            }
             for h in 0..8 {
                 w.reset(0);
                 let mut t = TroopyTutor::new(&w, config.clone()).unwrap();
@@ -169,7 +172,7 @@ fn earlier_escapes_do_not_trap_the_tutor() {
                     w.step(&MotorAction::Stop.command());
                 }
                 w.place_robot(x, y, h as f32 * std::f32::consts::FRAC_PI_4);
-                if x.hypot(y) > 0.42 || !w.contacts().is_empty() || w.body_value("body.intake.food") == Some(1.0) {
+                if !w.contacts().is_empty() || w.body_value("body.intake.food") == Some(1.0) {
                     continue;
                 }
                 starts += 1;
