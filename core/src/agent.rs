@@ -26,7 +26,7 @@ use crate::emotion::{BodyMap, Emotion, perceived_emotion};
 use crate::error::{SpecError, StepError};
 use crate::linking::{self, ThreadingMode};
 use crate::motion::{ActionSource, MotionInputs, arbitrate};
-use crate::params::{BondingSatiation, Params};
+use crate::params::{BondingSatiation, Params, RbpExecutedCredit};
 use crate::rbp::{TemporalBuffer, rbp_increment};
 use crate::reflex::{Reflex, ReflexSpec};
 use crate::seams::{AssociationView, CandidateRetrieval, ContextQuery, GutFeel, Recall, SerialScan, Threading};
@@ -644,7 +644,11 @@ impl Agent {
         self.record.if_updates.clear();
         self.record.cs_updates.clear();
         let (events, rbp) = self.satiation_stage(&bsor);
-        let (stored, stored_new) = self.store_stage(pd, action);
+        let executed = match source {
+            ActionSource::Learned { association, .. } => Some(association),
+            _ => None,
+        };
+        let (stored, stored_new) = self.store_stage(pd, action, executed);
         let t5 = Instant::now();
 
         let p = &self.params;
@@ -1259,8 +1263,15 @@ impl Agent {
     }
 
     /// Store or update A(t) (S0 Eq. 13, step 8), apply Eq. 14 while the prime drive is in
-    /// its satiation regime (BSOR-enhanced SE), and push A(t) into the temporal buffer.
-    fn store_stage(&mut self, pd: usize, action: MotorAction) -> (AssociationId, bool) {
+    /// its satiation regime (BSOR-enhanced SE), and push A(t) into the temporal buffer, with
+    /// the association `executed` this cycle's action came from when `rbp_credit_executed`
+    /// admits it (S4 (i); spec-notes §22).
+    fn store_stage(
+        &mut self,
+        pd: usize,
+        action: MotorAction,
+        executed: Option<AssociationId>,
+    ) -> (AssociationId, bool) {
         if self.learning_frozen {
             return (AssociationId(u32::MAX), false);
         }
@@ -1317,6 +1328,16 @@ impl Agent {
             }
         }
         self.state.temporal_buffer.push(id, cycle);
+        if let Some(association) = executed
+            && association != id
+            && match self.params.rbp_credit_executed {
+                RbpExecutedCredit::None => false,
+                RbpExecutedCredit::Seeds => self.state.db.origin(association) == Origin::Seed,
+                RbpExecutedCredit::All => true,
+            }
+        {
+            self.state.temporal_buffer.push_executed(association, cycle);
+        }
         (id, new)
     }
 }

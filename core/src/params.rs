@@ -69,6 +69,20 @@ pub enum BondingSatiation {
     Complement,
 }
 
+/// Which association RBP credits for a cycle whose action came from a recalled association
+/// that is not the cycle's stored snapshot (S4 Plane 4 (i) against S0 Eq. 17; spec-notes §22).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RbpExecutedCredit {
+    /// S0 Eq. 17 read strictly: only the stored (or merged) snapshot is in the buffer.
+    None,
+    /// The executed association too, when it is an FM seed: S4 (i) confirms a seed that is
+    /// acted on and followed by satiation "through standard RBP".
+    Seeds,
+    /// The executed association too, whatever its origin.
+    All,
+}
+
 macro_rules! numeric_params {
     ($( $(#[doc = $doc:literal])* $name:ident : $ty:ty = $default:expr, [$min:expr, $max:expr], $src:literal; )*) => {
         /// All parameters of the XMMM logic loop (see the module docs).
@@ -86,6 +100,9 @@ macro_rules! numeric_params {
             pub focus_clamp: Option<f32>,
             /// RBP credits only buffered snapshots stored under the satiated drive (spec-notes).
             pub rbp_prime_drive_only: bool,
+            /// Whether RBP also credits the association a cycle's action came from, when it is
+            /// not that cycle's snapshot (S4 (i); spec-notes §22).
+            pub rbp_credit_executed: RbpExecutedCredit,
             /// RBP also runs on satiation events of Autonomic Stress (S0 M10.2 secondary
             /// reinforcement through the buffer; spec-notes).
             pub secondary_reinforcement: bool,
@@ -100,6 +117,7 @@ macro_rules! numeric_params {
                     threading_enabled: true,
                     focus_clamp: None,
                     rbp_prime_drive_only: true,
+                    rbp_credit_executed: RbpExecutedCredit::Seeds,
                     secondary_reinforcement: false,
                 }
             }

@@ -304,13 +304,20 @@ fn print_params() {
         );
         println!("{:w$}  {}", "", r.doc.trim());
     }
-    let d = Params::default();
+    // The choices and switches, as a parameter file writes them (unset options show as unset).
+    let numeric: Vec<&str> = Params::table().iter().map(|r| r.key).collect();
+    let table = toml::Table::try_from(Params::default()).expect("Params serialise to a TOML table");
+    let choices: Vec<String> = xmmm_core::ParamSetting::keys()
+        .into_iter()
+        .filter(|k| !numeric.contains(&k.as_str()))
+        .map(|k| match table.get(&k) {
+            Some(v) => format!("{k} = {v}"),
+            None => format!("{k} unset"),
+        })
+        .collect();
     println!();
     println!("choices (not numeric):");
-    println!(
-        "  stress_coupling = {:?}, bonding_satiation = {:?}, threading_enabled = {}, focus_clamp = {:?}, rbp_prime_drive_only = {}",
-        d.stress_coupling, d.bonding_satiation, d.threading_enabled, d.focus_clamp, d.rbp_prime_drive_only
-    );
+    println!("  {}", choices.join(", "));
 }
 
 fn fmt_num(v: f64) -> String {

@@ -17,6 +17,7 @@ use std::collections::BTreeMap;
 use xmmm_core::agent::IfCause;
 use xmmm_core::association::{AssociationId, Origin};
 use xmmm_core::motion::ActionSource;
+use xmmm_core::params::{Params, RbpExecutedCredit};
 use xmmm_evals::navigation::{NavTrial, Protocol, navigation_trials_observed};
 use xmmm_evals::run::CycleView;
 use xmmm_evals::seed::{ground_all, world_agent};
@@ -71,11 +72,17 @@ fn seeds_for(drive: &str, colour: &str, action: &str, confidence: f32) -> Vec<Se
 }
 
 fn run_for(seed: u64, merge_similarity: Option<f32>) -> Run {
+    run_with(seed, |p| {
+        if let Some(m) = merge_similarity {
+            p.merge_similarity = m;
+        }
+    })
+}
+
+fn run_with(seed: u64, params: impl FnOnce(&mut Params)) -> Run {
     let mut s = Scenario::default_scenario().expect("default");
     s.seed = seed;
-    if let Some(m) = merge_similarity {
-        s.params.merge_similarity = m;
-    }
+    params(&mut s.params);
     let r = s.resolve("seeding").expect("resolves");
     Run::new(&r).expect("builds")
 }
@@ -103,15 +110,20 @@ const K_TB: usize = 5;
 /// Run `n` trials of the controlled navigation protocol; returns each trial and each
 /// association's fate.
 fn trials(run: &mut Run, n: usize) -> (Vec<NavTrial>, BTreeMap<u32, Fate>) {
-    let mut fates: BTreeMap<u32, Fate> = BTreeMap::new();
     let protocol = Protocol {
         trials: n,
         ..Protocol::default()
     };
     assert_eq!(protocol.timeout_cycles, TIMEOUT);
+    trials_with(run, &protocol)
+}
+
+/// [`trials`] under any protocol.
+fn trials_with(run: &mut Run, protocol: &Protocol) -> (Vec<NavTrial>, BTreeMap<u32, Fate>) {
+    let mut fates: BTreeMap<u32, Fate> = BTreeMap::new();
     let hunger = run.agent().drive_index("hunger").expect("hunger");
     let mut recent: std::collections::VecDeque<u32> = Default::default();
-    let out = navigation_trials_observed(run, &protocol, &mut |v: &CycleView<'_>| {
+    let out = navigation_trials_observed(run, protocol, &mut |v: &CycleView<'_>| {
         recent.push_back(u32::MAX);
         if let ActionSource::Learned { association, score } = v.record.source {
             let f = fates.entry(association.0).or_default();
@@ -188,19 +200,18 @@ fn bootstrap_ci(v: &[f64], reps: usize) -> (f64, f64) {
 /// causes nausea and it is kept quiet, so its context never arises; thirst, used until 18 Dec
 /// 2026, rises during a trial and became prime during meals once the agent stopped looping).
 ///
-/// FIXME(core/seeding): outcome (i) is not met. Observed (scenario seed 3, 6 trials,
-/// `merge_similarity` 0.6): every trial reaches food, in 180–322 cycles, the tutor finishing
-/// the route after its 150-cycle delay; the 7 correct seeds are executed 38–49 cycles each but
-/// always at anchor similarity exactly 0.30 — the drive part of the anchor (weight 0.3) and
-/// none of the sensory part: in this run a seed won recall only where its own camera channel
-/// was not lit (where it is lit, experiential associations of that context outrank a seed's
-/// IF ≤ 0.2), and `approach` then steers toward whatever non-wall object is nearest in view.
-/// No snapshot ever merges into a seed (it would need similarity ≥ `merge_similarity`), no
-/// seed is executed in the K_TB = 5 cycles
-/// before a reward, so RBP never credits one (max credited 0; IF 0.185 → 0.174 by passive
-/// decay). (ii) and (iii) hold. Confirming a seed needs either a seed anchor that a real
-/// percept can come near (a text-grounded anchor lights 1 of the percept's channels) or RBP
-/// crediting the association whose action was executed and not only the one stored.
+/// FIXME(protocol): outcome (i) is not met in this protocol (it is in the encounter protocol,
+/// `a_correct_seed_acted_on_before_satiation_is_confirmed`). Observed (scenario seed 3, 6
+/// trials, `merge_similarity` 0.6): every trial reaches food, in 180–322 cycles, the tutor
+/// finishing the route after its 150-cycle delay; the 7 correct seeds are executed 29–52
+/// cycles each but always at anchor similarity exactly 0.30 — the drive part of the anchor
+/// (weight 0.3) and none of the sensory part: a seed won recall only where its own camera
+/// channel was not lit (where it is lit, experiential associations of that context outrank a
+/// seed's IF ≤ 0.2), and `approach` then steers toward whatever non-wall object is nearest in
+/// view. The core credits an executed seed (`rbp_credit_executed`, spec-notes §22), but no
+/// seed is executed in the K_TB = 5 cycles before a reward — the tutor (answering the distress
+/// call) or experience reinforced under it ends every route — so RBP never credits one (max
+/// credited 0; IF 0.185 → 0.174 by passive decay). (ii) and (iii) hold.
 #[test]
 fn three_outcomes_confirmed_discarded_untested() {
     let mut run = run_for(3, Some(MERGE_FOR_CONFIRMATION));
@@ -250,10 +261,9 @@ fn three_outcomes_confirmed_discarded_untested() {
     );
     println!("{report}");
     // (i) confirmed: some correct seed was credited by RBP and rose into the experiential
-    // range. Pinned as not (yet) met — see the FIXME on the test. What holds: the correct
-    // seeds guide behaviour (they are executed), but only ever at anchor similarity 0.30 (the
-    // drive part alone), so no snapshot merges into them and none is in the temporal buffer
-    // when food is reached.
+    // range. Pinned as not met in this protocol — see the FIXME on the test. What holds: the
+    // correct seeds guide behaviour (they are executed), but never in the K_TB cycles before
+    // food.
     assert!(
         correct
             .iter()
@@ -303,8 +313,76 @@ fn three_outcomes_confirmed_discarded_untested() {
     }
 }
 
-/// See docs/seeding.md: with the default `merge_similarity` (0.98) a text-grounded seed's
-/// anchor never merges with a percept, so the seed itself never enters the temporal buffer.
+/// S4 (i) as S4 words it: "the agent encounters the context described by anchor_FM, executes
+/// the recommended action EM_FM, achieves satiation, and IF_j increases toward the experiential
+/// range through standard RBP". The encounter protocol puts the agent in that context: each
+/// trial starts fasted 0.25 m from the food and facing it (brown straight ahead), with the
+/// tutor off, so every action comes from the agent itself; default parameters otherwise.
+fn encounter(trials: usize) -> Protocol {
+    Protocol {
+        trials,
+        starts: vec![(-0.10, 0.20, std::f32::consts::PI)],
+        tutor_delay_cycles: TIMEOUT,
+        ..Protocol::default()
+    }
+}
+
+/// (i) in the encounter protocol: a correct seed ("hungry, brown seen → approach") acted on
+/// in the K_TB cycles before satiation is credited by RBP and rises to the experiential range
+/// (IF ≥ 0.5, H2.8) — with the default `rbp_credit_executed` (`seeds`). The control, the same
+/// run with `rbp_credit_executed` = `none` (Eq. 17 read strictly: only the stored snapshot is
+/// buffered), credits no seed: the confirmation is the executed seed's credit, not a merge.
+#[test]
+fn a_correct_seed_acted_on_before_satiation_is_confirmed() {
+    let mut report = String::new();
+    let mut confirmed = Vec::new();
+    for credit in [RbpExecutedCredit::Seeds, RbpExecutedCredit::None] {
+        let mut run = run_with(3, |p| p.rbp_credit_executed = credit);
+        let correct = seed_agent(&mut run, seeds_for("hunger", "brown", "approach", 0.9));
+        let seed_if = run.agent().view().impact(correct[0]);
+        let (nav, fates) = trials_with(&mut run, &encounter(3));
+        let view = run.agent().view();
+        let mut best = 0.0f32;
+        let mut credited = 0;
+        report += &format!(
+            "rbp_credit_executed = {credit:?}: seed IF {seed_if:.3}; cycles to satiation {:?}\n",
+            cycles(&nav)
+        );
+        for id in &correct {
+            let f = fates.get(&id.0).cloned().unwrap_or_default();
+            report += &format!(
+                "  #{} IF {:.3} exec {} (max sim {:.2}) near reward {} credited {}\n",
+                id.0,
+                view.impact(*id),
+                f.executed,
+                f.max_sim,
+                f.near_reward,
+                f.credited
+            );
+            best = best.max(view.impact(*id));
+            credited += f.credited;
+        }
+        assert!(
+            nav.iter().all(|t| t.success),
+            "every encounter ends in satiation\n{report}"
+        );
+        confirmed.push((best, credited));
+    }
+    println!("{report}");
+    let (best, credited) = confirmed[0];
+    assert!(
+        credited > 0 && best >= 0.5,
+        "a correct seed is confirmed (IF ≥ 0.5 through RBP)\n{report}"
+    );
+    assert_eq!(
+        confirmed[1].1, 0,
+        "without the executed seed's credit no seed is credited\n{report}"
+    );
+}
+
+/// See docs/seeding.md: the three-outcome protocol was written when a seed could reach the
+/// temporal buffer only by a snapshot merging into it, which a text-grounded anchor never does
+/// at the default `merge_similarity` (0.98). Kept so that its figures stay comparable.
 const MERGE_FOR_CONFIRMATION: f32 = 0.6;
 
 const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
