@@ -110,6 +110,9 @@ impl WorldConfig {
     }
 }
 
+/// For how many cycles after the rear last hurt a withdrawal keeps moving away from it.
+const REAR_PAIN_MEMORY_CYCLES: u32 = 5;
+
 /// A solid touching the robot.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Contact {
@@ -269,6 +272,8 @@ pub struct SimWorld {
     percept: Percept,
     contacts: Vec<Contact>,
     prev_contacts: Vec<Option<usize>>,
+    /// Cycles left in which a withdrawal still moves away from pain felt at the rear only.
+    rear_pain_recent: u32,
     zones: [Vec<usize>; 3],
     probe: WorldProbe,
     events: Vec<WorldEvent>,
@@ -340,6 +345,7 @@ impl SimWorld {
             percept: Percept::default(),
             contacts: Vec::new(),
             prev_contacts: Vec::new(),
+            rear_pain_recent: 0,
             zones: [Vec::new(), Vec::new(), Vec::new()],
             probe: WorldProbe(Arc::new(Mutex::new(snapshot))),
             events: Vec::new(),
@@ -443,6 +449,7 @@ impl SimWorld {
         body.set_angvel(0.0, true);
         self.wheels = (0.0, 0.0);
         self.prev_contacts.clear();
+        self.rear_pain_recent = 0;
         self.sense_and_publish();
     }
 
@@ -564,15 +571,17 @@ impl SimWorld {
                 }
                 None => (m, m),
             },
-            // Away from what hurts: forward and turning when only the rear is in pain (a
-            // withdrawal backward would go deeper), else back off turning away from the
-            // nearest thing seen.
-            MotorAction::Withdraw
-                if self.zone_at(2, ObjectKind::PainBand) && !self.zone_at(1, ObjectKind::PainBand) =>
-            {
-                match self.nearest_seen() {
-                    Some((angle, _)) if angle < 0.0 => (m, 0.4 * m),
-                    _ => (0.4 * m, m),
+            // Away from what hurts: forward when only the rear is in pain, or was within the
+            // last few cycles (a withdrawal backward would go deeper): turning on the spot away
+            // from what touches the front, else turning away from the nearest thing seen.
+            // Otherwise back off, turning away from the nearest thing seen.
+            MotorAction::Withdraw if self.rear_pain_recent > 0 && !self.zone_at(1, ObjectKind::PainBand) => {
+                match (self.contacts.iter().find(|c| c.is_front()), self.nearest_seen()) {
+                    (Some(c), _) if c.bearing >= 0.0 => (m, -m),
+                    (Some(_), _) => (-m, m),
+                    (None, Some((angle, _))) if angle < 0.0 => (0.4 * m, m),
+                    (None, Some(_)) => (m, 0.4 * m),
+                    (None, None) => (0.4 * m, m),
                 }
             }
             MotorAction::Withdraw => match self.nearest_seen() {
@@ -876,6 +885,7 @@ impl World for SimWorld {
         self.toxin = 0.0;
         self.wheels = (0.0, 0.0);
         self.prev_contacts.clear();
+        self.rear_pain_recent = 0;
         self.sense_and_publish();
         self.percept.clone()
     }
@@ -886,6 +896,11 @@ impl World for SimWorld {
 
     fn step(&mut self, cmd: &MotorCommand) -> Step {
         // 1. motor
+        self.rear_pain_recent = if self.zone_at(2, ObjectKind::PainBand) && !self.zone_at(1, ObjectKind::PainBand) {
+            REAR_PAIN_MEMORY_CYCLES
+        } else {
+            self.rear_pain_recent.saturating_sub(1)
+        };
         let (vl, vr) = self.wheels_for(cmd);
         self.wheels = (vl, vr);
         let speed = self.layout.robot.max_wheel_speed;

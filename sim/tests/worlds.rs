@@ -105,6 +105,72 @@ fn only_the_front_half_over_the_pain_band_hurts_the_front() {
     assert_eq!(body(&w, "body.nociception.rear"), 0.0);
 }
 
+/// Seed 1's free arm, cycles 33,110–33,410, and seed 143 of the navigation protocol, trial 7
+/// (docs/experiments.md): the rear over the pain band, the wall in front. Withdraw drove
+/// forward into the wall, which lifted the rear off the band; the next Withdraw, with nothing
+/// hurting, backed onto the band again, and a learned `withdraw` repeated the two for hundreds
+/// of cycles. Now a withdrawal keeps moving away from rear pain for a few cycles after it, and
+/// turns on the spot while something blocks the front.
+#[test]
+fn withdrawing_with_the_rear_in_pain_and_the_wall_in_front_leaves_the_band() {
+    let mut w = SimWorld::troopy();
+    w.place_robot(0.31, -0.39, (-4f32).to_radians());
+    step(&mut w, MotorAction::Stop);
+    assert_eq!(body(&w, "body.nociception.rear"), 1.0);
+    assert_eq!(body(&w, "body.nociception.front"), 0.0);
+    assert!(w.contacts().iter().any(|c| c.is_front()), "the wall touches the front");
+    let off = |w: &SimWorld| body(w, "body.nociception.rear") == 0.0 && body(w, "body.nociception.front") == 0.0;
+    let left = (1..=40).find(|_| {
+        step(&mut w, MotorAction::Withdraw);
+        off(&w)
+    });
+    let stayed = left.is_some()
+        && (0..20).all(|_| {
+            step(&mut w, MotorAction::Withdraw);
+            off(&w)
+        });
+    assert!(
+        left.is_some() && stayed,
+        "left the band at {left:?}, stayed off for 20 cycles: {stayed}; pose {:?}",
+        w.pose()
+    );
+}
+
+/// Only the rear in pain and a solid seen ahead on the right: the withdrawal drives forward
+/// and turns left, away from it. (Its wheel speeds once mirrored the reverse branch's, and a
+/// forward arc with the same wheel ordering turns the other way, toward the object.)
+#[test]
+fn a_forward_withdrawal_turns_away_from_what_it_sees() {
+    let mut w = SimWorld::troopy();
+    let l = w.layout().clone();
+    let band = &l.objects[l.object_index("pain_band").unwrap()];
+    // Just past the band's north-west edge, facing away from it, the rear over it.
+    let n = (band.angle_deg + 90.0).to_radians();
+    let off = band.size.unwrap()[1] / 2.0 + 0.5 * l.robot.radius - 0.01;
+    let (x, y) = (band.x + off * n.cos(), band.y + off * n.sin());
+    // The water source 0.3 m ahead, 20° to the right.
+    let b = n - 20f32.to_radians();
+    w.move_object("water", x + 0.3 * b.cos(), y + 0.3 * b.sin(), 0.0)
+        .unwrap();
+    w.place_robot(x, y, n);
+    step(&mut w, MotorAction::Stop);
+    assert_eq!(body(&w, "body.nociception.rear"), 1.0);
+    assert_eq!(body(&w, "body.nociception.front"), 0.0);
+    assert!(w.contacts().is_empty());
+    let right_rays = (4..7).any(|ray| sensory(&w, &format!("camera.{ray}.white")) > 0.0);
+    assert!(right_rays, "the water is seen on the right");
+    let h0 = w.pose().heading;
+    step(&mut w, MotorAction::Withdraw);
+    let p = w.pose();
+    let turned = (p.heading - h0 + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+    let ahead = (p.x - x) * n.cos() + (p.y - y) * n.sin();
+    assert!(
+        turned > 0.0 && ahead > 0.0,
+        "turned {:.1}° (left is positive), moved {ahead:.3} m ahead",
+        turned.to_degrees()
+    );
+}
+
 #[test]
 fn wheels_move_and_turn_the_body_as_commanded() {
     let mut w = SimWorld::troopy();
