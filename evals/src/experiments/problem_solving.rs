@@ -199,7 +199,11 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         .filter(|(_, r)| r.trained.success)
         .map(|(_, r)| r.trained.cycles as f64)
         .collect();
-    report.metric("trained search cycles, successful seeds", "cycles", &success_cycles, b);
+    // Defined over the seeds that succeeded, so absent when none did (as daydreaming's
+    // episode length is).
+    if !success_cycles.is_empty() {
+        report.metric("trained search cycles, successful seeds", "cycles", &success_cycles, b);
+    }
     report.metric("trained distinct learned candidates executed", "", &tried, b);
     report.metric("trained share of search cycles in directed threading", "", &dshare, b);
     report.metric("trained first press is the old (red) button", "", &first_red, b);
