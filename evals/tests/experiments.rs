@@ -66,12 +66,13 @@ fn rbp_delay_is_a_step_not_an_exponential() {
 #[test]
 fn navigation_trends_and_if_gradient() {
     let r = quick("navigation", 3);
-    // FIXME(core): over three seeds the matched time-to-reward and tutor-time slopes, the free
-    // arm's tutor time and the IF gradient hold, but path length and the free-running arm's
-    // time-to-reward show no falling trend; at full size (docs/experiments.md) both tutor-time
-    // trends hold, the matched time-to-reward and path-length slope CIs reach above zero, and
-    // in the free arm later hunger trials take longer.
-    pin(&r, &[true, false, true, false, true, true]);
+    // FIXME(core): over three seeds the matched time-to-reward and tutor-time slopes and the IF
+    // gradient hold, but the path-length slope's CI reaches above zero, the free arm's later
+    // hunger trials take longer (slope +7.3 [2.0, 12.4] s per trial) and its tutor-time CI
+    // reaches above zero (−0.44 [−1.11, 0.05]); at full size (docs/experiments.md) every
+    // matched criterion, the free tutor time and the IF gradient hold, and the free arm's
+    // time-to-reward still rises (+0.75 [0.23, 1.33]).
+    pin(&r, &[true, false, true, false, false, true]);
 }
 
 #[test]
@@ -107,10 +108,9 @@ fn fear_acquired_phobia_and_extinction() {
     let r = quick("fear", 3);
     // FIXME(core): conditioning leaves pain-tagged associations whose recall does not reach
     // the sight pose (no S-match, AS on sight ≈ 0), so acquired fear shows neither elevated
-    // AS on sight nor avoidance. Phobia seeding fires in every seed, but over three seeds the
-    // AS-after-seeding comparison's CI reaches 0.5 (it passes at full size); the phobia's
-    // resistance to extinction and the acquired fear's IF decay hold.
-    pin(&r, &[false, false, false, true, true]);
+    // AS on sight nor avoidance. Phobia seeding, the phobia's resistance to extinction and the
+    // acquired fear's IF decay hold (as at full size).
+    pin(&r, &[false, false, true, true, true]);
 }
 
 #[test]
@@ -131,9 +131,10 @@ fn lesion_dissociation() {
     // match of a stored anchor state (continuous pose, camera and drive values), so the
     // Linking Algorithm's mode is a partial match and needs threading; S1 §5.5's "previously
     // trained sensory context at high fidelity" does not arise in this world. Over three seeds
-    // the familiar difference's CI happens to reach 0 (a pass), while the changed-condition
-    // difference and the distress-reflex fallback, which hold at full size, do not clear 0.
-    pin(&r, &[true, false, false]);
+    // the familiar difference's CI happens to reach 0 (a pass) and the distress-reflex fallback
+    // holds, while the changed-condition difference, which holds at full size, does not clear
+    // 0 (0.22 [−0.33, 0.67]).
+    pin(&r, &[true, false, true]);
 }
 
 #[test]
@@ -158,12 +159,13 @@ fn cycle_rate_falls_with_database_size() {
 #[test]
 fn generalisation_urgency_rises_with_deprivation() {
     let r = quick("generalisation-urgency", 3);
-    // FIXME(core): with the food moved 0.16 m, the trained agent rarely even sees it from the
-    // training starts (quick, seeds 1–3: 22–44% of test trials) and reaches it in 11–33%, with
-    // no trend over |DE_PD| 0.15/0.50/0.85: the partial matches that CS_eff (S3.1) admits at
-    // higher deprivation are route fragments toward the old place, which the lower CS floor
-    // admits as readily as it admits anything (docs/experiments.md).
-    pin(&r, &[false, false, false]);
+    // FIXME(core): with the food moved 0.16 m, success does not rise with |DE_PD|: over three
+    // seeds the per-level success is 0.44, 0.44, 0.56 at 0.15/0.50/0.85, so the three means
+    // are ordered (Spearman ρ 0.87, the monotonic criterion passes) while both slope CIs
+    // include 0; at full size success falls at the highest level (0.79 at 0.75, 0.32 at 0.90)
+    // and all three criteria fail. The partial matches that CS_eff (S3.1) admits at higher
+    // deprivation are route fragments toward the old place (docs/experiments.md).
+    pin(&r, &[false, false, true]);
 }
 
 #[test]

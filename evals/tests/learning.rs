@@ -15,16 +15,20 @@
 //! 2. the same for tutor time (slope at most zero).
 //!
 //! Observed (seeds 1–8, 15 trials from three matched starts, printed by `cargo test -p
-//! xmmm-evals --test learning -- --nocapture`): mean time-to-reward 21.9 s (first third) →
-//! 19.7 s (last third), slope negative in 6 of 8 seeds; tutor time 4.7 s → 3.5 s, slope ≤ 0 in
-//! 7 of 8. The criterion is met by two seeds' margin on time-to-reward and three on tutor
-//! time; on eight seeds that is close to the noise, so docs/experiments.md gives the same
-//! protocol on held-out seeds (`xmmm experiment navigation --seeds N --first-seed F`): 1–20,
-//! 61–100 and 101–200 meet it, 21–60 meets it for tutor time but not for time-to-reward (both
-//! thirds fall, 17 of 40 negative slopes).
+//! xmmm-evals --test learning -- --nocapture`): mean time-to-reward 21.6 s (first third) →
+//! 15.9 s (last third), slope negative in 7 of 8 seeds; tutor time 5.6 s → 2.5 s, slope ≤ 0 in
+//! 7 of 8. docs/experiments.md gives the same protocol on held-out seeds (`xmmm experiment
+//! navigation --seeds N --first-seed F`): 1–20, 21–60, 61–100 and 101–200 all meet it (the
+//! weakest, 101–200: 21.1 → 19.1 s, 66 of 100 negative slopes), and there the CIs of the mean
+//! slopes lie below zero as well.
 //!
-//! History: until 25 Dec 2026 the criterion was pinned here as unmet (22.0 → 24.1 s, 4/8; 4.9
-//! → 5.3 s, 4/8), and on held-out seeds the defaults got *worse* with experience. The cause
+//! History: these figures are after the world's Withdraw fix of 25 Dec 2026 (`sim/src/sim.rs`:
+//! Withdraw keeps moving away from rear pain for a few cycles and turns away from, not toward,
+//! what it sees; the old one could hold an agent at the pain band's edge). With the tutor fix
+//! below but not that one, seeds 1–8 gave 21.9 → 19.7 s (6/8) and 4.7 → 3.5 s (7/8), and the
+//! held-out set 21–60 missed the criterion (17 of 40 negative slopes). Before that day's tutor
+//! fix the criterion was pinned here as unmet (22.0 → 24.1 s, 4/8; 4.9 → 5.3 s, 4/8), and on
+//! held-out seeds the defaults got *worse* with experience. The cause
 //! was the tutor, not the core: its obstacle escapes grew with every escape and were reset
 //! only when the tutor itself touched the food, so in trials that the agent's own press ended
 //! they never shrank. Later trials then began with the largest escape, a turn of about 290°,

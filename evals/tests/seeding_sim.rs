@@ -202,8 +202,8 @@ fn bootstrap_ci(v: &[f64], reps: usize) -> (f64, f64) {
 ///
 /// FIXME(protocol): outcome (i) is not met in this protocol (it is in the encounter protocol,
 /// `a_correct_seed_acted_on_before_satiation_is_confirmed`). Observed (scenario seed 3, 6
-/// trials, `merge_similarity` 0.6): every trial reaches food, in 180–322 cycles, the tutor
-/// finishing the route after its 150-cycle delay; the 7 correct seeds are executed 29–52
+/// trials, `merge_similarity` 0.6): every trial reaches food, in 88–269 cycles, the tutor
+/// finishing the route after its 150-cycle delay; the 7 correct seeds are executed 6–23
 /// cycles each but always at anchor similarity exactly 0.30 — the drive part of the anchor
 /// (weight 0.3) and none of the sensory part: a seed won recall only where its own camera
 /// channel was not lit (where it is lit, experiential associations of that context outrank a
@@ -390,9 +390,9 @@ const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 /// An agent seeded with correct triples reaches first satiation sooner than an empty one
 /// (criterion: the 95 % bootstrap CI over 8 seeds of seeded − empty lies below 0).
 ///
-/// FIXME(core/seeding): not met. Observed (seeds 1–8, first trial): mean difference −13
-/// cycles, 95 % CI [−60, 29]; the seeded agent is faster in 5 of 8 seeds (by 4–142 cycles)
-/// and slower in 3 (seeds 1, 4, 7: +9, +101, +13). The seeds supply 68–77 cycles of `approach`
+/// FIXME(core/seeding): not met. Observed (seeds 1–8, first trial): mean difference −24
+/// cycles, 95 % CI [−80, 24]; the seeded agent is faster in 6 of 8 seeds (by 2–177 cycles)
+/// and slower in 2 (seeds 1, 4: +9, +101). The seeds supply 68–77 cycles of `approach`
 /// toward whatever non-wall object is nearest in view, recalled on the drive part alone
 /// (similarity 0.30 in every seed), which does
 /// not bring the agent to food before the tutor's 150-cycle delay ends; the tutor then guides
