@@ -254,10 +254,10 @@ pub fn run(info: &ExperimentInfo, config: &Config) -> Result<Report, EvalError> 
         tutor_slopes.len(),
     ));
     report.notes.push(
-        "FIXME(core): see docs/experiments.md — matched trials get shorter and need less tutoring, but over \
-         20 seeds the time-to-reward and path-length slope CIs still reach above zero; in the free arm \
-         later hunger trials take longer (one cause seen in seed 1: a fatigue superstition loop at the red \
-         button, a single idle cycle being a full satiation by S0 Eq. 7)"
+        "FIXME(core): see docs/experiments.md — matched trials get shorter, more direct and need less \
+         tutoring (over 20 seeds every matched slope CI lies below zero), but in the free arm later hunger \
+         trials take longer (one cause seen in seed 1: a fatigue superstition loop at the red button, a \
+         single idle cycle being a full satiation by S0 Eq. 7)"
             .into(),
     );
     report.set_per_seed(&results);
