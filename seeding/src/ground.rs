@@ -106,10 +106,16 @@ impl GroundingConfig {
                 percept_level: 0.7,
                 emotion_scale: 0.2,
             },
+            // Calibrated on 25 Dec 2026 on two sets of paraphrases (18 written with the
+            // descriptions in view, 24 written blind) and off-domain texts, then tested on a
+            // third blind set (docs/seeding.md): the drive and action thresholds lie between the
+            // best off-domain score (0.12 drive, 0.16 action) and the lowest right grounding
+            // (0.22, 0.16). 0.40, used until then, rejected more than half of the blind set's
+            // right drives (their median score was 0.30).
             Matcher::Embedding(_) => Self {
-                drive_threshold: 0.4,
+                drive_threshold: 0.2,
                 percept_threshold: 0.5,
-                action_threshold: 0.4,
+                action_threshold: 0.2,
                 percept_margin: 0.01,
                 outcome_margin: OUTCOME_MARGIN,
                 lexical_weight: 0.3,
@@ -338,13 +344,19 @@ impl Grounder {
     pub fn ground_context(&mut self, context: &str, outcome: &str) -> Result<ContextGrounding, ModelError> {
         let cl = clauses(context);
         let cl_refs: Vec<&str> = cl.iter().map(String::as_str).collect();
+        // The drive is also scored on the whole context: a need spread over clauses
+        // ("Something rammed my tail end and it stings") is clearer whole than in parts.
+        let mut whole = cl_refs.clone();
+        if cl_refs.len() > 1 {
+            whole.push(context.trim());
+        }
         let dep: Vec<String> = self.drives.iter().map(|d| d.deprived.clone()).collect();
         let rel: Vec<String> = self.drives.iter().map(|d| d.relieved.clone()).collect();
         let dep_r: Vec<&str> = dep.iter().map(String::as_str).collect();
         let rel_r: Vec<&str> = rel.iter().map(String::as_str).collect();
         let chan: Vec<String> = self.spec.sensory.iter().map(|c| c.description.clone()).collect();
         let chan_r: Vec<&str> = chan.iter().map(String::as_str).collect();
-        let drive_scores = self.score(&cl_refs, &dep_r)?;
+        let drive_scores = self.score(&whole, &dep_r)?;
         let outcome_scores = self.score(&[outcome], &rel_r)?;
         let channel_scores = self.score(&cl_refs, &chan_r)?;
         // The drive: the best of any clause against the deprived words, or the outcome
