@@ -318,7 +318,19 @@ fn check(arm: Arm) {
         return;
     }
     for (n, queries) in [(10_000, 200), (100_000, 100)] {
-        let q = synthetic(arm, n, queries);
+        // USearch adds a large batch from rayon tasks, so its graph depends on thread timing
+        // (`UsearchParams::parallel_batch`); in a one-thread pool the adds run in order and the
+        // check is deterministic. (With the parallel build the NTA's agreement at 10⁵ was 1.00
+        // alone and 0.93 once under a loaded CI run, 25 Dec 2026.)
+        let q = if matches!(arm, Arm::NaiUsearch | Arm::NaiUsearchI8 | Arm::NtaUsearch) {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .expect("a one-thread pool")
+                .install(|| synthetic(arm, n, queries))
+        } else {
+            synthetic(arm, n, queries)
+        };
         eprintln!("{arm:?}: |A| = {n}: {q:?}");
         assert!(q.recall >= 0.95, "{arm:?} at {n}: recall@10 {}", q.recall);
         assert!(
