@@ -320,8 +320,8 @@ fn check(arm: Arm) {
     for (n, queries) in [(10_000, 200), (100_000, 100)] {
         // USearch adds a large batch from rayon tasks, so its graph depends on thread timing
         // (`UsearchParams::parallel_batch`); in a one-thread pool the adds run in order and the
-        // check is deterministic. (With the parallel build the NTA's agreement at 10⁵ was 1.00
-        // alone and 0.93 once under a loaded CI run, 25 Dec 2026.)
+        // check is deterministic. (With the parallel build the NTA agreed on 15 of 15 queries at 10⁵
+        // alone and on 14 of 15 once under a loaded CI run, 25 Dec 2026.)
         let q = if matches!(arm, Arm::NaiUsearch | Arm::NaiUsearchI8 | Arm::NtaUsearch) {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(1)
