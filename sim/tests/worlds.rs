@@ -91,16 +91,22 @@ fn floor_sensor_reads_the_floor_under_the_robot() {
     assert_eq!(body(&w, "body.contact.bonding"), 0.0);
 }
 
+/// A point just off the pain band's north-west edge (half the robot over it) and the direction
+/// pointing away from the band across that edge.
+fn off_the_band_edge(w: &SimWorld) -> (f32, f32, f32) {
+    let l = w.layout();
+    let band = &l.objects[l.object_index("pain_band").unwrap()];
+    let n = (band.angle_deg + 90.0).to_radians();
+    let off = band.size.unwrap()[1] / 2.0 + 0.5 * l.robot.radius - 0.01;
+    (band.x + off * n.cos(), band.y + off * n.sin(), n)
+}
+
 #[test]
 fn only_the_front_half_over_the_pain_band_hurts_the_front() {
     let mut w = SimWorld::troopy();
-    let l = w.layout().clone();
-    let band = &l.objects[l.object_index("pain_band").unwrap()];
     // Band is rotated 45°; its short axis points at 135°. Stand just off its edge, facing it.
-    let n = (band.angle_deg + 90.0).to_radians();
-    let half = band.size.unwrap()[1] / 2.0;
-    let off = half + 0.5 * l.robot.radius - 0.01;
-    w.place_robot(band.x + off * n.cos(), band.y + off * n.sin(), n + std::f32::consts::PI);
+    let (x, y, n) = off_the_band_edge(&w);
+    w.place_robot(x, y, n + std::f32::consts::PI);
     assert_eq!(body(&w, "body.nociception.front"), 1.0);
     assert_eq!(body(&w, "body.nociception.rear"), 0.0);
 }
@@ -142,12 +148,8 @@ fn withdrawing_with_the_rear_in_pain_and_the_wall_in_front_leaves_the_band() {
 #[test]
 fn a_forward_withdrawal_turns_away_from_what_it_sees() {
     let mut w = SimWorld::troopy();
-    let l = w.layout().clone();
-    let band = &l.objects[l.object_index("pain_band").unwrap()];
     // Just past the band's north-west edge, facing away from it, the rear over it.
-    let n = (band.angle_deg + 90.0).to_radians();
-    let off = band.size.unwrap()[1] / 2.0 + 0.5 * l.robot.radius - 0.01;
-    let (x, y) = (band.x + off * n.cos(), band.y + off * n.sin());
+    let (x, y, n) = off_the_band_edge(&w);
     // The water source 0.3 m ahead, 20° to the right.
     let b = n - 20f32.to_radians();
     w.move_object("water", x + 0.3 * b.cos(), y + 0.3 * b.sin(), 0.0)
