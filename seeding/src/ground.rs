@@ -108,10 +108,10 @@ impl GroundingConfig {
             },
             // Calibrated on 25 Dec 2026 on two sets of paraphrases (18 written with the
             // descriptions in view, 24 written blind) and off-domain texts, then tested on a
-            // third blind set (docs/seeding.md): the drive and action thresholds lie between the
-            // best off-domain score (0.12 drive, 0.16 action) and the lowest right grounding
-            // (0.22, 0.16). 0.40, used until then, rejected more than half of the blind set's
-            // right drives (their median score was 0.30).
+            // third blind set (docs/seeding.md): the drive threshold lies between the best
+            // off-domain score (0.12) and the lowest right grounding (0.22); for actions the two
+            // coincide (0.16) and the action threshold is the drive's. 0.40, used until then,
+            // rejected more than half of the blind set's right drives (median score 0.30).
             Matcher::Embedding(_) => Self {
                 drive_threshold: 0.2,
                 percept_threshold: 0.5,
