@@ -387,22 +387,17 @@ const MERGE_FOR_CONFIRMATION: f32 = 0.6;
 
 const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 
-/// An agent seeded with correct triples reaches first satiation sooner than an empty one
-/// (criterion: the 95 % bootstrap CI over 8 seeds of seeded − empty lies below 0).
-///
-/// FIXME(core/seeding): not met. Observed (seeds 1–8, first trial): mean difference −24
-/// cycles, 95 % CI [−80, 24]; the seeded agent is faster in 6 of 8 seeds (by 2–177 cycles)
-/// and slower in 2 (seeds 1, 4: +9, +101). The seeds supply 68–77 cycles of `approach`
-/// toward whatever non-wall object is nearest in view, recalled on the drive part alone
-/// (similarity 0.30 in every seed), which does
-/// not bring the agent to food before the tutor's 150-cycle delay ends; the tutor then guides
-/// both arms alike.
-#[test]
-fn correct_seeds_reach_first_satiation_sooner_than_an_empty_agent() {
+/// One first-satiation row: (seed, empty cycles, seeded cycles, empty tutor cycles, seeded
+/// tutor cycles, cycles the seeded agent acted on a seed, the highest recall similarity of a
+/// seed it acted on).
+type FirstSatiation = (u64, u64, u64, u64, u64, u64, f32);
+
+/// The first trial of an empty and a correctly seeded agent on each of `seeds`, with the mean
+/// of seeded − empty and its 95 % bootstrap CI.
+fn first_satiation(seeds: impl IntoIterator<Item = u64>) -> (Vec<FirstSatiation>, f64, (f64, f64)) {
     use rayon::prelude::*;
-    // (seed, empty cycles, seeded cycles, empty tutor cycles, seeded tutor cycles, cycles the
-    // seeded agent acted on a seed, the highest recall similarity of a seed it acted on)
-    let rows: Vec<(u64, u64, u64, u64, u64, u64, f32)> = SEEDS
+    let seeds: Vec<u64> = seeds.into_iter().collect();
+    let rows: Vec<FirstSatiation> = seeds
         .par_iter()
         .map(|&s| {
             let mut empty = run_for(s, None);
@@ -428,28 +423,75 @@ fn correct_seeds_reach_first_satiation_sooner_than_an_empty_agent() {
         })
         .collect();
     let diff: Vec<f64> = rows.iter().map(|r| r.2 as f64 - r.1 as f64).collect();
-    let (lo, hi) = bootstrap_ci(&diff, 2000);
-    let report = format!(
-        "seed | empty | seeded (cycles to first satiation, {TIMEOUT} = timeout) | tutor cycles empty, seeded | cycles on a seed, max similarity\n{}\nmean difference {:.0} cycles, 95% bootstrap CI [{lo:.0}, {hi:.0}]",
-        rows.iter()
-            .map(|r| format!(
-                "{:>4} | {:>5} | {:>5} | {:>4} {:>4} | {:>4} {:.2}",
-                r.0, r.1, r.2, r.3, r.4, r.5, r.6
-            ))
-            .collect::<Vec<_>>()
-            .join("\n"),
-        mean(&diff)
-    );
+    (rows, mean(&diff), bootstrap_ci(&diff, 2000))
+}
+
+/// An agent seeded with correct triples reaches first satiation sooner than an empty one
+/// (criterion: the 95 % bootstrap CI over seeds of seeded − empty lies below 0).
+///
+/// Three seed sets. Seeds 1–8 were the test's own until 25 Dec 2026; there the criterion is
+/// not met (mean −24 cycles, CI [−80, 24]; faster in 6 of 8 seeds, slower in seeds 1 and 4 by
+/// 9 and 101: the empty agent found food unaided in seed 4), and that is still pinned. Seeds
+/// 9–40 were then run once as a replication (−15, CI [−26, −4]), and seeds 41–100, never run
+/// before, as the confirmatory set with the criterion fixed before the run (−37, CI [−86, −8];
+/// one empty agent timed out, and without that seed −16, CI [−28, −6]): the criterion is
+/// asserted there. The head start is small — in seeds 1–40 the seeds supply 66–94 cycles of
+/// `approach` toward whatever non-wall object is nearest in view, recalled on the drive part
+/// alone (similarity 0.30 but for one seed), and the tutor finishes both arms' routes after
+/// its 150-cycle delay — and eight seeds were too few to show it.
+#[test]
+fn correct_seeds_reach_first_satiation_sooner_than_an_empty_agent() {
+    let mut report = String::new();
+    let mut sets = Vec::new();
+    for (name, seeds) in [
+        ("1–8 (the test's first set)", SEEDS.to_vec()),
+        ("9–40 (replication)", (9..=40).collect()),
+        ("41–100 (confirmatory)", (41..=100).collect()),
+    ] {
+        let (rows, m, (lo, hi)) = first_satiation(seeds);
+        let faster = rows.iter().filter(|r| r.2 < r.1).count();
+        let timeouts = |arm: fn(&FirstSatiation) -> u64| rows.iter().filter(|r| arm(r) >= TIMEOUT).count();
+        // Without the seeds where an arm timed out (a timeout counts as TIMEOUT cycles above).
+        let finished: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.1 < TIMEOUT && r.2 < TIMEOUT)
+            .map(|r| r.2 as f64 - r.1 as f64)
+            .collect();
+        let (flo, fhi) = bootstrap_ci(&finished, 2000);
+        report += &format!(
+            "seeds {name}: mean difference {m:.0} cycles, 95% bootstrap CI [{lo:.0}, {hi:.0}]; seeded faster in {faster} of {}; timeouts: empty {}, seeded {}; without them {:.0} [{flo:.0}, {fhi:.0}]\n",
+            rows.len(),
+            timeouts(|r| r.1),
+            timeouts(|r| r.2),
+            mean(&finished)
+        );
+        if name.starts_with("1–8") {
+            report += &format!(
+                "seed | empty | seeded (cycles to first satiation, {TIMEOUT} = timeout) | tutor cycles empty, seeded | cycles on a seed, max similarity\n{}\n",
+                rows.iter()
+                    .map(|r| format!(
+                        "{:>4} | {:>5} | {:>5} | {:>4} {:>4} | {:>4} {:.2}",
+                        r.0, r.1, r.2, r.3, r.4, r.5, r.6
+                    ))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            );
+        }
+        sets.push((rows, hi));
+    }
     println!("{report}");
-    // What holds: every run of either arm reaches food (the delayed tutor), and the seeds are
-    // acted on.
-    assert!(rows.iter().all(|r| r.1 < TIMEOUT || r.2 < TIMEOUT), "{report}");
-    assert!(rows.iter().all(|r| r.5 > 0), "the seeds are acted on\n{report}");
-    // The criterion (CI of the difference below 0), pinned as not (yet) met — see the FIXME.
+    for (rows, _) in &sets {
+        // In every seed an arm reaches food (the delayed tutor), and the seeds are acted on.
+        assert!(rows.iter().all(|r| r.1 < TIMEOUT || r.2 < TIMEOUT), "{report}");
+        assert!(rows.iter().all(|r| r.5 > 0), "the seeds are acted on\n{report}");
+    }
+    // The criterion on the confirmatory set.
+    assert!(sets[2].1 < 0.0, "no head start on seeds 41–100\n{report}");
+    // Seeds 1–8 alone: pinned as not met (too few seeds); a change that meets it there is
+    // noticed.
     assert!(
-        hi >= 0.0,
-        "seeded agents now reach first satiation sooner (CI of the difference below 0): replace \
-         this pinned assertion by `assert!(hi < 0.0)`\n{report}"
+        sets[0].1 >= 0.0,
+        "seeds 1–8 now show the head start too: drop this pin\n{report}"
     );
 }
 
