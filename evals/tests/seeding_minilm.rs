@@ -505,8 +505,6 @@ const OFF_DOMAIN_ACTIONS: &[&str] = &[
 
 struct Score {
     drive: usize,
-    /// The contexts whose drive was not grounded (wrong, or right but under the threshold).
-    drive_misses: Vec<&'static str>,
     percepts: usize,
     action: usize,
     n: usize,
@@ -518,7 +516,6 @@ fn grade(world: WorldKind, cases: &[Case], matcher: Matcher) -> Score {
     let mut g = Grounder::new("w", agent.percept_spec(), agent.drive_names(), None, matcher);
     let mut s = Score {
         drive: 0,
-        drive_misses: Vec::new(),
         percepts: 0,
         action: 0,
         n: cases.len(),
@@ -539,9 +536,6 @@ fn grade(world: WorldKind, cases: &[Case], matcher: Matcher) -> Score {
         let ok_p = got_p == want_p;
         let ok_a = a == action && a_score >= g.config().action_threshold;
         s.drive += usize::from(ok_d);
-        if !ok_d {
-            s.drive_misses.push(context);
-        }
         s.percepts += usize::from(ok_p);
         s.action += usize::from(ok_a);
         s.table.push_str(&format!(
