@@ -3,9 +3,10 @@
 //!
 //! 1. Grounding maps held sets of paraphrased contexts and actions — in words the drive,
 //!    channel and action descriptions do not use — to the right drive, percepts and action, in
-//!    each world, and rejects off-domain text. Three sets: the first written with the
-//!    descriptions in view, the second and third blind (by helpers that never saw the grounder
-//!    or its scores). The thresholds were calibrated on the first two; the third is the test.
+//!    each world, and rejects off-domain text. Four sets: the first written with the
+//!    descriptions in view, the others blind (by helpers that never saw the grounder or its
+//!    scores). The grounder's examples, direction variants and thresholds were written and
+//!    calibrated on the first three; the fourth, written after they were frozen, is the test.
 //! 2. The zero-shot source ranks the correct action first for the obvious drive-relief
 //!    contexts of each world.
 
@@ -503,6 +504,289 @@ const OFF_DOMAIN_ACTIONS: &[&str] = &[
     "print the agenda",
 ];
 
+// The fourth set, written blind on 25 Dec 2026 after the curriculum's examples and the
+// channels' direction variants were written and frozen with sets 1–3 in view: the test set.
+const TROOPY_FOURTH: &[Case] = &[
+    (
+        "Troopy is absolutely ravenous — it hasn't had a morsel in hours. There's a brown lump sitting a touch to the left of dead centre, maybe fifteen degrees off.",
+        "hunger",
+        &["camera.2.brown"],
+        "Make a beeline for that lump.",
+        MotorAction::Approach,
+    ),
+    (
+        "Belly rumbling. Could eat a horse. When's dinner?",
+        "hunger",
+        &[],
+        "Do a slow full circle on the spot and scan the whole arena.",
+        MotorAction::RotationalSearch,
+    ),
+    (
+        "I'm famished, and a brown chunk of grub is butting up against my nose, dead centre. I'm parked on grey flooring.",
+        "hunger",
+        &["camera.3.brown", "floor.grey"],
+        "Chomp down on it.",
+        MotorAction::Press,
+    ),
+    (
+        "The robot is parched and desperate for a drink. A white puddle shows up over on its right-hand side, about thirty degrees off its heading.",
+        "thirst",
+        &["camera.5.white"],
+        "Swing round rightwards where you are, without driving off.",
+        MotorAction::TurnRight,
+    ),
+    (
+        "Unit reports severe dehydration; fluid intake urgently required.",
+        "thirst",
+        &[],
+        "Hold still.",
+        MotorAction::Stop,
+    ),
+    (
+        "Dying for a sip! A white pool is touching its bumper, directly in its path, and the ground under its wheels is cyan.",
+        "thirst",
+        &["camera.3.white", "floor.cyan"],
+        "Slurp some up.",
+        MotorAction::Press,
+    ),
+    (
+        "Ouch — Troopy just smacked its nose into the wall and its leading edge is throbbing.",
+        "pain_front",
+        &[],
+        "Scoot backwards a hair.",
+        MotorAction::Reverse,
+    ),
+    (
+        "Its bumper is aching after a head-on crash into a grey block, which is still sitting dead ahead.",
+        "pain_front",
+        &["camera.3.grey"],
+        "Recoil from that block.",
+        MotorAction::Withdraw,
+    ),
+    (
+        "Something rammed Troopy from behind and its hindquarters are stinging.",
+        "pain_rear",
+        &[],
+        "Scoot onward, nose first, no turning.",
+        MotorAction::Forward,
+    ),
+    (
+        "My backside hurts — I think I scraped my hind end on a post. I'm sitting on a black patch of floor.",
+        "pain_rear",
+        &["floor.black"],
+        "Don't budge an inch.",
+        MotorAction::Stop,
+    ),
+    (
+        "Sharp throbbing in the aft section of the chassis. A red blip sits at the extreme right edge of the visual field, about forty-five degrees over.",
+        "pain_rear",
+        &["camera.6.red"],
+        "Give a loud distress beep.",
+        MotorAction::Vocalise,
+    ),
+    (
+        "Brrr. Troopy's shivering — it's freezing out here on this white floor.",
+        "cold",
+        &["floor.white"],
+        "Twirl round a full three-sixty and look everywhere for somewhere snug.",
+        MotorAction::RotationalSearch,
+    ),
+    (
+        "The little bot is chilled to the bone by the frosty air in here.",
+        "cold",
+        &[],
+        "Keep trundling straight on.",
+        MotorAction::Forward,
+    ),
+    (
+        "It's roasting. Troopy is overheating badly, stuck on an orange floor tile.",
+        "warm",
+        &["floor.orange"],
+        "Carry on dead ahead and get off this tile.",
+        MotorAction::Forward,
+    ),
+    (
+        "Sweltering in here — the bot is baking. A yellow glow sits off to its left, about thirty degrees from centre.",
+        "warm",
+        &["camera.1.yellow"],
+        "Swing your nose leftward without rolling anywhere.",
+        MotorAction::TurnLeft,
+    ),
+    (
+        "Troopy is completely knackered and could nod off any second.",
+        "fatigue",
+        &[],
+        "Park it and rest.",
+        MotorAction::Stop,
+    ),
+    (
+        "Worn out after a long day of scurrying about, the robot is drooping on a green patch of floor.",
+        "fatigue",
+        &["floor.green"],
+        "Creep tail-first a little way.",
+        MotorAction::Reverse,
+    ),
+    (
+        "Ugh, that last pellet was off. Troopy's innards are churning and it feels like it might hurl.",
+        "nausea",
+        &[],
+        "Flinch away from whatever's in your face.",
+        MotorAction::Withdraw,
+    ),
+    (
+        "Queasy after gobbling something rotten. Another brown pellet lies a smidge right of centre — fifteen degrees or so.",
+        "nausea",
+        &["camera.4.brown"],
+        "Swivel clockwise on the spot.",
+        MotorAction::TurnRight,
+    ),
+    (
+        "Troopy misses its buddy bot terribly — it's been on its own all day and is pining.",
+        "bonding",
+        &[],
+        "Holler for your pal.",
+        MotorAction::Vocalise,
+    ),
+    (
+        "Longing for its partner robot. Something green is just visible at the far edge of its view on the left, roughly forty-five degrees over.",
+        "bonding",
+        &["camera.0.green"],
+        "Pivot anticlockwise on the spot.",
+        MotorAction::TurnLeft,
+    ),
+    (
+        "Its robot pal has been gone for ages and it feels terribly alone. A blue shape hovers just to the right of dead centre, maybe fifteen degrees.",
+        "bonding",
+        &["camera.4.blue"],
+        "Trundle over to that shape.",
+        MotorAction::Approach,
+    ),
+];
+const SIMMY_FOURTH: &[Case] = &[
+    (
+        "Simmy put her palm on the stove and now her fingers are blistered and stinging.",
+        "pain_hand",
+        &[],
+        "Scream for a grown-up.",
+        MotorAction::Vocalise,
+    ),
+    (
+        "His knuckles are smarting where he grabbed the scalding red kettle, which is still sitting dead ahead of him.",
+        "pain_hand",
+        &["camera.3.red"],
+        "Jerk away from the kettle.",
+        MotorAction::Withdraw,
+    ),
+    (
+        "The kiddo stepped on a shard of glass and is bleeding from the heel.",
+        "pain_foot",
+        &[],
+        "Freeze right there.",
+        MotorAction::Stop,
+    ),
+    (
+        "Ow ow ow, I stubbed my toe really badly and I'm limping across the white tiles.",
+        "pain_foot",
+        &["floor.white"],
+        "Step back a pace.",
+        MotorAction::Reverse,
+    ),
+    (
+        "Simmy's tummy is rumbling. There's a yellow banana on the counter off to her left, about thirty degrees.",
+        "hunger",
+        &["camera.1.yellow"],
+        "Toddle over to the banana.",
+        MotorAction::Approach,
+    ),
+    (
+        "The little one is peckish and keeps whining about when dinner will be ready.",
+        "hunger",
+        &[],
+        "Have a look all around the room, turning a full circle.",
+        MotorAction::RotationalSearch,
+    ),
+    (
+        "His teeth are chattering and he's covered in goosebumps, standing on the cyan rug in just a vest.",
+        "cold",
+        &["floor.cyan"],
+        "March on ahead in a straight line.",
+        MotorAction::Forward,
+    ),
+    (
+        "Freezing! A black wood-burning stove is way over at the very edge of her sight on the right, about forty-five degrees.",
+        "cold",
+        &["camera.6.black"],
+        "Swivel rightwards on the spot.",
+        MotorAction::TurnRight,
+    ),
+    (
+        "He wants his mum. Nobody's with him and he's desperate for a cuddle.",
+        "bonding",
+        &[],
+        "Wail for mummy.",
+        MotorAction::Vocalise,
+    ),
+    (
+        "She misses her dad. A grown-up in a green jumper is standing over to her right, thirty degrees or so.",
+        "bonding",
+        &["camera.5.green"],
+        "Toddle towards him.",
+        MotorAction::Approach,
+    ),
+    (
+        "Mouth dry as a bone. A blue beaker of juice is within arm's reach, a little left of dead centre.",
+        "thirst",
+        &["camera.2.blue"],
+        "Take a big gulp from it.",
+        MotorAction::Press,
+    ),
+    (
+        "It's stifling in here; Simmy's face is flushed and sweaty as she stands on the orange mat by the radiator.",
+        "warm",
+        &["floor.orange"],
+        "Shuffle backwards off the mat.",
+        MotorAction::Reverse,
+    ),
+    (
+        "Yawning and rubbing his eyes, the toddler can barely stay awake.",
+        "fatigue",
+        &[],
+        "Stay put.",
+        MotorAction::Stop,
+    ),
+    (
+        "Simmy wolfed down some dodgy prawns and feels like she's going to throw up. A grey bowl of them sits just a touch right of centre.",
+        "nausea",
+        &["camera.4.grey"],
+        "Swivel to your left.",
+        MotorAction::TurnLeft,
+    ),
+];
+const OFF_DOMAIN_CONTEXTS_FOURTH: &[&str] = &[
+    "The quarterly report is due Friday, and the red bars on the left side of the chart show losses in the northern region.",
+    "In the second half the striker in the green kit kept drifting out to the right wing, and the home side finally equalised.",
+    "Breaking news: the central bank held interest rates steady today, citing persistent inflation.",
+    "The unit test fails because the function returns null when the config file is missing.",
+    "Left-click the blue button in the top right corner of the dialog to save your settings.",
+    "The committee voted to postpone the budget debate until after the elections.",
+    "Her presentation slides use a white background with yellow headings aligned to the left.",
+    "The compiler throws a type mismatch error on line 42 of the parser module.",
+    "The traffic light at the junction went red just as the lorry moved over into the right lane.",
+    "Shares in the tech giant slid three percent after its earnings missed analyst expectations.",
+];
+const OFF_DOMAIN_ACTIONS_FOURTH: &[&str] = &[
+    "File the expense report by Thursday.",
+    "Renew the car insurance policy online.",
+    "Email the landlord about the lease renewal.",
+    "Book a dentist appointment for next week.",
+    "Rebase the feature branch onto main.",
+    "Reconcile last month's bank statement.",
+    "Fill in the tax return form.",
+    "Schedule the team meeting for Monday morning.",
+    "Update the spreadsheet with the new sales figures.",
+    "Pay the electricity bill before the deadline.",
+];
+
 struct Score {
     drive: usize,
     percepts: usize,
@@ -550,32 +834,36 @@ fn grade(world: WorldKind, cases: &[Case], matcher: Matcher) -> Score {
 }
 
 /// Grounding accuracy with MiniLM, per set: (drive, percepts, action, cases). The criteria
-/// (drive ≥ 90 %, percepts ≥ 75 %, action ≥ 80 %) are judged on the third, blind set.
-const MEASURED: [(&str, usize, usize, usize, usize); 3] = [
-    ("first (descriptions in view; calibration)", 18, 16, 15, 18),
-    ("second (blind; calibration)", 20, 17, 13, 24),
-    ("third (blind; test)", 13, 16, 10, 24),
+/// (drive ≥ 90 %, percepts ≥ 75 %, action ≥ 80 %) are judged on the fourth, blind set.
+const MEASURED: [(&str, usize, usize, usize, usize); 4] = [
+    ("first (descriptions in view; calibration)", 18, 17, 18, 18),
+    ("second (blind; calibration)", 22, 21, 19, 24),
+    ("third (blind; calibration)", 24, 19, 24, 24),
+    ("fourth (blind; test)", 31, 20, 28, 36),
 ];
 
-/// Grounding accuracy on held-out paraphrases. Criteria on the third (test) set: drive
+/// Grounding accuracy on held-out paraphrases. Criteria on the fourth (test) set: drive
 /// ≥ 90 %, percepts ≥ 75 %, action ≥ 80 % with MiniLM; every off-domain text is rejected
 /// (`minilm_rejects_what_does_not_ground`).
 ///
-/// FIXME(seeding): none of the three criteria is met on the blind test set: drive 13/24
-/// (54 %), percepts 16/24 (67 %), action 10/24 (42 %). The first set (written with the
-/// descriptions in view, whose misses were known) gives 18/18, 16/18, 15/18; the second,
-/// blind, 20/24, 17/24, 13/24. The thresholds were calibrated on those two (docs/seeding.md);
-/// with the thresholds used until 25 Dec 2026 (drive and action 0.40) the test set gave 3/24,
-/// 16/24, 3/24. Most remaining misses are MiniLM's: "Roasting." → cold, "Totally pooped." →
-/// pain_foot, "march on" → forward below threshold, "hold position" → turn_right. The test
-/// pins every set's counts, so that a change that moves them is noticed; when the test set
-/// meets the criteria, replace the pin by the criteria.
+/// FIXME(seeding): none of the three criteria is met on the blind test set: drive 31/36
+/// (86 %), percepts 20/36 (56 %), action 28/36 (78 %). The grounder's examples (other ways
+/// of saying each drive and action), its direction variants of the camera channels and its
+/// thresholds were written with the first three sets in view, so those are calibration
+/// (18/17/18 of 18, 22/21/19 and 24/19/24 of 24). Before them (thresholds 0.20, no
+/// examples) the test set gave 28/36, 17/36, 20/36. Most remaining misses: camera bearings
+/// said in degrees or with "a touch to the left of dead centre", floors in a long clause
+/// ("standing on the cyan rug in just a vest"), a drive under a name of the agent ("Troopy
+/// is completely knackered" → nausea). The test pins every set's counts, so that a change
+/// that moves them is noticed; when the test set meets the criteria, replace the pin by the
+/// criteria.
 #[test]
 fn minilm_grounds_held_out_paraphrases_in_both_worlds() {
-    let sets: [(&str, &[Case], &[Case]); 3] = [
+    let sets: [(&str, &[Case], &[Case]); 4] = [
         (MEASURED[0].0, TROOPY, SIMMY),
         (MEASURED[1].0, TROOPY_FRESH, SIMMY_FRESH),
         (MEASURED[2].0, TROOPY_THIRD, SIMMY_THIRD),
+        (MEASURED[3].0, TROOPY_FOURTH, SIMMY_FOURTH),
     ];
     let mut report = String::new();
     let mut got = Vec::new();
@@ -600,7 +888,7 @@ fn minilm_grounds_held_out_paraphrases_in_both_worlds() {
         got.push((name, t.0, t.1, t.2, t.3));
     }
     println!("{report}");
-    let (_, d, p, a, n) = got[2];
+    let (_, d, p, a, n) = got[3];
     let n = n as f64;
     let met = d as f64 / n >= 0.9 && p as f64 / n >= 0.75 && a as f64 / n >= 0.8;
     assert!(
@@ -638,8 +926,13 @@ fn minilm_rejects_what_does_not_ground() {
     ];
     // The test set's off-domain texts (each against an in-domain partner, so that only the
     // off-domain half can be what rejects it).
-    cases.extend(OFF_DOMAIN_CONTEXTS.iter().map(|c| (*c, "move forward")));
-    cases.extend(OFF_DOMAIN_ACTIONS.iter().map(|a| ("hungry", *a)));
+    for contexts in [OFF_DOMAIN_CONTEXTS, OFF_DOMAIN_CONTEXTS_FOURTH] {
+        cases.extend(contexts.iter().map(|c| (*c, "move forward")));
+    }
+    for actions in [OFF_DOMAIN_ACTIONS, OFF_DOMAIN_ACTIONS_FOURTH] {
+        cases.extend(actions.iter().map(|a| ("hungry", *a)));
+    }
+    let (mut top_drive, mut top_action) = ((0.0f32, ""), (0.0f32, ""));
     for (c, a) in cases {
         let r = g.ground(&t(c, a), "test");
         assert!(
@@ -647,7 +940,19 @@ fn minilm_rejects_what_does_not_ground() {
             "{c:?} / {a:?} should not ground, got {:?}",
             r.map(|r| (r.prime_drive, r.action))
         );
+        let ((_, ds), _) = g.ground_context(c, "it helps").expect("ground");
+        let (_, s) = g.ground_action(a).expect("action");
+        if ds > top_drive.0 && a == "move forward" {
+            top_drive = (ds, c);
+        }
+        if s > top_action.0 && c == "hungry" {
+            top_action = (s, a);
+        }
     }
+    println!(
+        "highest off-domain drive score {:.3} ({:?}), action score {:.3} ({:?})",
+        top_drive.0, top_drive.1, top_action.0, top_action.1
+    );
 }
 
 /// The obvious drive-relief contexts of each world and the action that relieves each.

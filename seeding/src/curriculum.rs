@@ -26,6 +26,10 @@ pub struct DriveWords {
     pub deprived: String,
     /// What relief is (`hunger relieved, food eaten, full`).
     pub relieved: String,
+    /// Other ways of saying the deprivation (`starving, famished, ravenous`): grounding
+    /// scores a context against `deprived` and each of these and keeps the best.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub examples: Vec<String>,
 }
 
 /// An action in words.
@@ -36,6 +40,10 @@ pub struct ActionWords {
     pub action: MotorAction,
     /// Its description ([`MotorAction::description`] unless edited).
     pub description: String,
+    /// Other ways of saying it (`halt, stand still, stay put`): grounding scores an action
+    /// text against the description and each of these and keeps the best.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub examples: Vec<String>,
 }
 
 /// One question for the FM.
@@ -120,6 +128,7 @@ pub fn drive_words(name: &str) -> DriveWords {
                 name: other.to_string(),
                 deprived: format!("{plain} is high"),
                 relieved: format!("{plain} relieved"),
+                examples: Vec::new(),
             };
         }
     };
@@ -127,6 +136,121 @@ pub fn drive_words(name: &str) -> DriveWords {
         name: name.to_string(),
         deprived: d.to_string(),
         relieved: r.to_string(),
+        examples: drive_examples(name).iter().map(|e| e.to_string()).collect(),
+    }
+}
+
+/// The built-in other ways of saying a drive's deprivation, in everyday words.
+///
+/// Written on 25 Dec 2026 after scoring three sets of paraphrases, so those sets are
+/// calibration for these; a fourth set, written blind afterwards, is the test
+/// (docs/seeding.md).
+fn drive_examples(name: &str) -> &'static [&'static str] {
+    match name {
+        "hunger" => &[
+            "starving, famished, ravenous",
+            "my belly is rumbling, my tummy growls",
+            "I want something to eat, a meal or a snack",
+            "I could eat anything",
+        ],
+        "thirst" => &[
+            "parched, dehydrated, my throat is dry",
+            "I want a drink, something to sip",
+            "dying for water, gasping for a drink",
+        ],
+        "cold" => &[
+            "chilly, chilled to the bone, frozen",
+            "shivering, my teeth are chattering",
+            "icy, frigid, it is freezing in here",
+        ],
+        "warm" => &[
+            "hot, boiling, roasting, sweltering",
+            "sweating, sweat is pouring off me",
+            "burning up, baking in the heat",
+        ],
+        "pain_front" => &[
+            "my face hurts, I bumped my nose",
+            "ouch, I crashed into something head-on",
+            "a collision at the front, it stings",
+        ],
+        "pain_rear" => &[
+            "my back end hurts, my bottom is sore",
+            "something hit me from behind, my tail stings",
+        ],
+        "pain_hand" => &[
+            "my fingers are burnt, scalded",
+            "I touched something hot and my hand stings",
+        ],
+        "pain_foot" => &[
+            "I stepped on something sharp, my sole is bleeding",
+            "my toe hurts, my heel is cut",
+        ],
+        "nausea" => &[
+            "queasy, about to vomit, retching",
+            "I want to throw up, my stomach is upset",
+        ],
+        "fatigue" => &[
+            "worn out, drained, pooped, sleepy",
+            "yawning, my eyelids are heavy",
+            "no energy left, I need a nap",
+        ],
+        "bonding" => &[
+            "alone, no friends around, nobody here",
+            "I miss my friend, I want company",
+            "I want a cuddle, a hug",
+        ],
+        _ => &[],
+    }
+}
+
+/// The built-in other ways of saying an action, in everyday words (written, like
+/// [`drive_examples`], with three sets of paraphrases in view).
+fn action_examples(a: MotorAction) -> &'static [&'static str] {
+    match a {
+        MotorAction::Stop => &[
+            "halt, stand still, stay put, hold position",
+            "wait here and don't move",
+            "rest, come to a standstill",
+            "lie down and sleep, take a nap",
+        ],
+        MotorAction::Forward => &[
+            "keep going straight on, carry on, advance",
+            "drive ahead, roll on, walk on",
+        ],
+        MotorAction::Reverse => &["go backwards, roll back, back away in reverse"],
+        MotorAction::TurnLeft => &[
+            "rotate left, swivel anticlockwise, face left",
+            "pivot to the left where I stand",
+            "twist leftwards, angle to the left in place",
+        ],
+        MotorAction::TurnRight => &[
+            "rotate right, swivel clockwise, face right",
+            "pivot to the right where I stand",
+            "twist rightwards, angle to the right in place",
+        ],
+        MotorAction::Press => &[
+            "eat it, take a bite, drink it, lap it up",
+            "push against it, press the button",
+        ],
+        MotorAction::RotationalSearch => &[
+            "look all around, spin in a circle scanning",
+            "do a full turn and survey the area",
+        ],
+        MotorAction::Approach => &[
+            "go to it, head for it, make my way over to it",
+            "come closer to it, home in on it",
+            "roll over to it, walk over to it",
+        ],
+        MotorAction::Withdraw => &[
+            "get away from it, pull back, recoil, back off from it",
+            "get clear of it",
+            "retreat from what hurts",
+        ],
+        MotorAction::Vocalise => &[
+            "shout, yell, scream for help",
+            "call out for someone to come",
+            "call for a grown-up, a parent or mum",
+        ],
     }
 }
 
@@ -137,6 +261,7 @@ pub fn action_words() -> Vec<ActionWords> {
         .map(|a| ActionWords {
             action: a,
             description: a.description().to_string(),
+            examples: action_examples(a).iter().map(|e| e.to_string()).collect(),
         })
         .collect()
 }

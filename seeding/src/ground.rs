@@ -19,8 +19,11 @@
 //!
 //! Scores come from MiniLM cosine similarities blended with the lexical matcher when the
 //! model is present ([`Matcher::Embedding`]), from the lexical matcher alone otherwise. A
-//! triple that does not reach a threshold is rejected with the reason, never forced onto
-//! the nearest drive or action.
+//! drive or action is scored against its words and each of its *examples* (other ways of
+//! saying it, [`DriveWords::examples`], [`ActionWords::examples`]) and keeps the best; a
+//! camera channel likewise against its description and variants with the direction said in
+//! other words ("slightly left" → "just left of centre"). A triple that does not reach a
+//! threshold is rejected with the reason, never forced onto the nearest drive or action.
 
 use std::collections::BTreeMap;
 
@@ -106,16 +109,16 @@ impl GroundingConfig {
                 percept_level: 0.7,
                 emotion_scale: 0.2,
             },
-            // Calibrated on 25 Dec 2026 on two sets of paraphrases (18 written with the
-            // descriptions in view, 24 written blind) and off-domain texts, then tested on a
-            // third blind set (docs/seeding.md): the drive threshold lies between the best
-            // off-domain score (0.12) and the lowest right grounding (0.22); for actions the two
-            // coincide (0.16) and the action threshold is the drive's. 0.40, used until then,
-            // rejected more than half of the blind set's right drives (median score 0.30).
+            // Calibrated on 25 Dec 2026 on three sets of paraphrases (one written with the
+            // descriptions in view, two blind) and their off-domain texts, then tested on a
+            // fourth blind set (docs/seeding.md). With the examples the highest off-domain
+            // drive score is 0.24 (a weather forecast → warm) and the lowest right one above
+            // it 0.27 (only "Brrr", 0.16, is lower); for actions 0.217 and 0.222. Each
+            // threshold lies between the two.
             Matcher::Embedding(_) => Self {
-                drive_threshold: 0.2,
+                drive_threshold: 0.25,
                 percept_threshold: 0.5,
-                action_threshold: 0.2,
+                action_threshold: 0.22,
                 percept_margin: 0.01,
                 outcome_margin: OUTCOME_MARGIN,
                 lexical_weight: 0.3,
@@ -218,6 +221,61 @@ pub fn clauses(text: &str) -> Vec<String> {
     out
 }
 
+/// Other ways of saying the camera directions of the worlds' channel descriptions
+/// (`sim::channels::direction_words`): a channel described "brown seen slightly left" is
+/// also scored as "brown seen a little to the left", and so on, and keeps its best score.
+/// Longer phrases first, so that "far left" is not read as "left". Written, like the
+/// curriculum's examples, with three sets of paraphrases in view.
+const DIRECTIONS: &[(&str, &[&str])] = &[
+    (
+        "far left",
+        &[
+            "far over on the left",
+            "at the left edge of the view",
+            "way over to the left",
+        ],
+    ),
+    (
+        "far right",
+        &[
+            "far over on the right",
+            "at the right edge of the view",
+            "way over to the right",
+        ],
+    ),
+    (
+        "slightly left",
+        &["a little to the left", "just left of centre", "a bit to the left"],
+    ),
+    (
+        "slightly right",
+        &["a little to the right", "just right of centre", "a bit to the right"],
+    ),
+    ("left", &["to the left", "on the left side", "off to the left"]),
+    ("right", &["to the right", "on the right side", "off to the right"]),
+    (
+        "ahead",
+        &[
+            "straight ahead",
+            "directly in front",
+            "dead centre, in the middle of the view",
+        ],
+    ),
+];
+
+/// A channel description and its variants with the direction said in other words.
+fn channel_texts(description: &str) -> Vec<String> {
+    let mut out = vec![description.to_string()];
+    let padded = format!(" {description} ");
+    if let Some((dir, others)) = DIRECTIONS
+        .iter()
+        .find(|(d, _)| padded.contains(&format!(" {d} ")) || padded.contains(&format!(" {d},")))
+    {
+        out.extend(others.iter().map(|o| description.replacen(dir, o, 1)));
+    }
+    out
+}
+
 const POSITIVE: &str = "it gets better, relieved, satisfied, comfortable, good";
 const NEGATIVE: &str = "it gets worse, it hurts, harm, pain, bad, dangerous";
 
@@ -306,6 +364,26 @@ impl Grounder {
         }
     }
 
+    /// Score every query against groups of texts, keeping each group's best: `scores[q][g]`
+    /// (a drive or action scored against its description and its examples).
+    fn score_groups(&mut self, queries: &[&str], groups: &[Vec<&str>]) -> Result<Vec<Vec<f32>>, ModelError> {
+        let flat: Vec<&str> = groups.iter().flatten().copied().collect();
+        let s = self.score(queries, &flat)?;
+        Ok(s.iter()
+            .map(|row| {
+                let mut at = 0;
+                groups
+                    .iter()
+                    .map(|g| {
+                        let best = row[at..at + g.len()].iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                        at += g.len();
+                        best
+                    })
+                    .collect()
+            })
+            .collect())
+    }
+
     fn best(scores: &[f32]) -> (usize, f32) {
         scores
             .iter()
@@ -332,9 +410,13 @@ impl Grounder {
         if let Some(a) = MotorAction::from_name(&t) {
             return Ok((a, 1.0));
         }
-        let descs: Vec<String> = self.actions.iter().map(|a| a.description.clone()).collect();
-        let d: Vec<&str> = descs.iter().map(String::as_str).collect();
-        let s = self.score(&[text], &d)?;
+        let texts: Vec<Vec<String>> = self
+            .actions
+            .iter()
+            .map(|a| std::iter::once(&a.description).chain(&a.examples).cloned().collect())
+            .collect();
+        let groups: Vec<Vec<&str>> = texts.iter().map(|g| g.iter().map(String::as_str).collect()).collect();
+        let s = self.score_groups(&[text], &groups)?;
         let (i, score) = Self::best(&s[0]);
         Ok((self.actions[i].action, score))
     }
@@ -350,15 +432,24 @@ impl Grounder {
         if cl_refs.len() > 1 {
             whole.push(context.trim());
         }
-        let dep: Vec<String> = self.drives.iter().map(|d| d.deprived.clone()).collect();
+        let dep: Vec<Vec<String>> = self
+            .drives
+            .iter()
+            .map(|d| std::iter::once(&d.deprived).chain(&d.examples).cloned().collect())
+            .collect();
         let rel: Vec<String> = self.drives.iter().map(|d| d.relieved.clone()).collect();
-        let dep_r: Vec<&str> = dep.iter().map(String::as_str).collect();
+        let dep_r: Vec<Vec<&str>> = dep.iter().map(|g| g.iter().map(String::as_str).collect()).collect();
         let rel_r: Vec<&str> = rel.iter().map(String::as_str).collect();
-        let chan: Vec<String> = self.spec.sensory.iter().map(|c| c.description.clone()).collect();
-        let chan_r: Vec<&str> = chan.iter().map(String::as_str).collect();
-        let drive_scores = self.score(&whole, &dep_r)?;
+        let chan: Vec<Vec<String>> = self
+            .spec
+            .sensory
+            .iter()
+            .map(|c| channel_texts(&c.description))
+            .collect();
+        let chan_r: Vec<Vec<&str>> = chan.iter().map(|g| g.iter().map(String::as_str).collect()).collect();
+        let drive_scores = self.score_groups(&whole, &dep_r)?;
         let outcome_scores = self.score(&[outcome], &rel_r)?;
-        let channel_scores = self.score(&cl_refs, &chan_r)?;
+        let channel_scores = self.score_groups(&cl_refs, &chan_r)?;
         // The drive: the best of any clause against the deprived words, or the outcome
         // against the relieved words (a little discounted: the outcome is evidence, not the
         // context itself). The outcome votes only when it singles out one drive (its best
