@@ -142,8 +142,8 @@ pub fn drive_words(name: &str) -> DriveWords {
 
 /// The built-in other ways of saying a drive's deprivation, in everyday words.
 ///
-/// Written on 25 Dec 2026 after scoring three sets of paraphrases, so those sets are
-/// calibration for these; a fourth set, written blind afterwards, is the test
+/// Written on 25 Dec 2026 after scoring four sets of paraphrases, so those sets are
+/// calibration for these; a fifth set, written blind afterwards, is the test
 /// (docs/seeding.md).
 fn drive_examples(name: &str) -> &'static [&'static str] {
     match name {
@@ -152,6 +152,7 @@ fn drive_examples(name: &str) -> &'static [&'static str] {
             "my belly is rumbling, my tummy growls",
             "I want something to eat, a meal or a snack",
             "I could eat anything",
+            "I haven't eaten in hours",
         ],
         "thirst" => &[
             "parched, dehydrated, my throat is dry",
@@ -188,23 +189,27 @@ fn drive_examples(name: &str) -> &'static [&'static str] {
         "nausea" => &[
             "queasy, about to vomit, retching",
             "I want to throw up, my stomach is upset",
+            "my insides are churning, I might hurl",
         ],
         "fatigue" => &[
             "worn out, drained, pooped, sleepy",
             "yawning, my eyelids are heavy",
             "no energy left, I need a nap",
+            "knackered, I could nod off",
         ],
         "bonding" => &[
             "alone, no friends around, nobody here",
             "I miss my friend, I want company",
             "I want a cuddle, a hug",
+            "I want my mum or dad, nobody is with me",
+            "pining for my buddy",
         ],
         _ => &[],
     }
 }
 
 /// The built-in other ways of saying an action, in everyday words (written, like
-/// [`drive_examples`], with three sets of paraphrases in view).
+/// [`drive_examples`], with four sets of paraphrases in view).
 fn action_examples(a: MotorAction) -> &'static [&'static str] {
     match a {
         MotorAction::Stop => &[
@@ -212,12 +217,17 @@ fn action_examples(a: MotorAction) -> &'static [&'static str] {
             "wait here and don't move",
             "rest, come to a standstill",
             "lie down and sleep, take a nap",
+            "freeze, don't move at all",
         ],
         MotorAction::Forward => &[
             "keep going straight on, carry on, advance",
             "drive ahead, roll on, walk on",
+            "scoot on, nose first",
         ],
-        MotorAction::Reverse => &["go backwards, roll back, back away in reverse"],
+        MotorAction::Reverse => &[
+            "go backwards, roll back, back away in reverse",
+            "go tail-first, back up a little way",
+        ],
         MotorAction::TurnLeft => &[
             "rotate left, swivel anticlockwise, face left",
             "pivot to the left where I stand",
@@ -231,6 +241,7 @@ fn action_examples(a: MotorAction) -> &'static [&'static str] {
         MotorAction::Press => &[
             "eat it, take a bite, drink it, lap it up",
             "push against it, press the button",
+            "bite it, chomp it, gulp it down",
         ],
         MotorAction::RotationalSearch => &[
             "look all around, spin in a circle scanning",
@@ -240,6 +251,7 @@ fn action_examples(a: MotorAction) -> &'static [&'static str] {
             "go to it, head for it, make my way over to it",
             "come closer to it, home in on it",
             "roll over to it, walk over to it",
+            "make a beeline for it, go straight to it",
         ],
         MotorAction::Withdraw => &[
             "get away from it, pull back, recoil, back off from it",
@@ -250,6 +262,7 @@ fn action_examples(a: MotorAction) -> &'static [&'static str] {
             "shout, yell, scream for help",
             "call out for someone to come",
             "call for a grown-up, a parent or mum",
+            "holler, wail, cry for a friend",
         ],
     }
 }

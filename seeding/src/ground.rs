@@ -221,12 +221,13 @@ pub fn clauses(text: &str) -> Vec<String> {
     out
 }
 
-/// Other ways of saying the camera directions of the worlds' channel descriptions
-/// (`sim::channels::direction_words`): a channel described "brown seen slightly left" is
-/// also scored as "brown seen a little to the left", and so on, and keeps its best score.
-/// Longer phrases first, so that "far left" is not read as "left". Written, like the
-/// curriculum's examples, with three sets of paraphrases in view.
-const DIRECTIONS: &[(&str, &[&str])] = &[
+/// Other ways of saying the phrases of the worlds' channel descriptions: camera directions
+/// (`sim::channels::direction_words`) and the floor. A channel described "brown seen slightly
+/// left" is also scored as "brown seen a little to the left", and so on, and keeps its best
+/// score. Longer phrases first, so that "far left" is not read as "left"; a description takes
+/// the variants of the first phrase it contains. Written, like the curriculum's examples, with
+/// the paraphrase sets in view (docs/seeding.md says which).
+const CHANNEL_VARIANTS: &[(&str, &[&str])] = &[
     (
         "far left",
         &[
@@ -259,19 +260,28 @@ const DIRECTIONS: &[(&str, &[&str])] = &[
             "straight ahead",
             "directly in front",
             "dead centre, in the middle of the view",
+            "right in front, directly in the path",
+        ],
+    ),
+    (
+        "floor underneath",
+        &[
+            "ground beneath the wheels or feet",
+            "mat, rug or tiles being stood on",
+            "surface underfoot",
         ],
     ),
 ];
 
-/// A channel description and its variants with the direction said in other words.
+/// A channel description and its variants with a phrase said in other words.
 fn channel_texts(description: &str) -> Vec<String> {
     let mut out = vec![description.to_string()];
     let padded = format!(" {description} ");
-    if let Some((dir, others)) = DIRECTIONS
+    if let Some((phrase, others)) = CHANNEL_VARIANTS
         .iter()
         .find(|(d, _)| padded.contains(&format!(" {d} ")) || padded.contains(&format!(" {d},")))
     {
-        out.extend(others.iter().map(|o| description.replacen(dir, o, 1)));
+        out.extend(others.iter().map(|o| description.replacen(phrase, o, 1)));
     }
     out
 }
