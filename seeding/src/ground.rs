@@ -21,8 +21,8 @@
 //! model is present ([`Matcher::Embedding`]), from the lexical matcher alone otherwise. A
 //! drive or action is scored against its words and each of its *examples* (other ways of
 //! saying it, [`DriveWords::examples`], [`ActionWords::examples`]) and keeps the best; a
-//! camera channel likewise against its description and variants with the direction said in
-//! other words ("slightly left" → "just left of centre"). A triple that does not reach a
+//! camera or floor channel likewise against its description and variants with the direction
+//! or the floor said in other words ("slightly left" → "just left of centre"). A triple that does not reach a
 //! threshold is rejected with the reason, never forced onto the nearest drive or action.
 
 use std::collections::BTreeMap;
@@ -109,11 +109,11 @@ impl GroundingConfig {
                 percept_level: 0.7,
                 emotion_scale: 0.2,
             },
-            // Calibrated on 25 Dec 2026 on three sets of paraphrases (one written with the
-            // descriptions in view, two blind) and their off-domain texts, then tested on a
-            // fourth blind set (docs/seeding.md). With the examples the highest off-domain
-            // drive score is 0.24 (a weather forecast → warm) and the lowest right one above
-            // it 0.27 (only "Brrr", 0.16, is lower); for actions 0.217 and 0.222. Each
+            // Calibrated on 25 Dec 2026 on four sets of paraphrases (one written with the
+            // descriptions in view, three blind) and their off-domain texts, then tested on
+            // a fifth blind set (docs/seeding.md). With the examples the highest off-domain
+            // drive score is 0.244 (a weather forecast → warm) and the lowest right one above
+            // it 0.267 (only "Brrr", 0.16, is lower); for actions 0.217 and 0.222. Each
             // threshold lies between the two.
             Matcher::Embedding(_) => Self {
                 drive_threshold: 0.25,
