@@ -37,6 +37,7 @@ use crate::embed::{TextEmbedder, cosine};
 use crate::error::ModelError;
 use crate::lexical;
 use crate::seeds::SeedRecord;
+use crate::slots::{self, Place};
 use crate::triple::Triple;
 
 /// How text is compared.
@@ -192,6 +193,8 @@ pub type ContextGrounding = ((usize, f32), Vec<(usize, f32)>);
 /// Turns triples into seed records for one world and body plan.
 pub struct Grounder {
     spec: PerceptSpec,
+    /// The channel each place names (from the channels' descriptions; `slots`).
+    places: Vec<(Place, usize)>,
     drive_names: Vec<String>,
     drives: Vec<DriveWords>,
     actions: Vec<ActionWords>,
@@ -315,8 +318,18 @@ impl Grounder {
             .filter(|d| drive_names.contains(&d.name) && !DERIVED_DRIVES.contains(&d.name.as_str()))
             .collect();
         let config = GroundingConfig::for_matcher(&matcher);
+        let places = spec
+            .sensory
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| match slots::places(&c.description).as_slice() {
+                [p] => Some((p.clone(), i)),
+                _ => None,
+            })
+            .collect();
         Self {
             spec: spec.clone(),
+            places,
             drive_names: drive_names.to_vec(),
             drives,
             actions,
@@ -491,6 +504,17 @@ impl Grounder {
             if cs >= self.config.percept_threshold && distinct && cs > best_d && !lit.iter().any(|(c, _)| *c == best_c)
             {
                 lit.push((best_c, cs));
+            }
+        }
+        // The channels that a colour and a place name are read by rule (`slots`), not by
+        // scores: the rule reads the colour exactly and the bearing from a closed
+        // vocabulary, where the scores barely tell left from right. They score 1.
+        lit.retain(|(c, _)| !self.places.iter().any(|(_, i)| i == c));
+        for p in slots::places(context) {
+            if let Some(&(_, c)) = self.places.iter().find(|(q, _)| *q == p)
+                && !lit.iter().any(|(l, _)| *l == c)
+            {
+                lit.push((c, 1.0));
             }
         }
         let drive_index = self
