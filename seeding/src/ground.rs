@@ -5,9 +5,11 @@
 //!   drive also draws on the outcome scored against each drive's *relieved* words, when the
 //!   outcome singles out one drive (a lead of `outcome_margin` over the runner-up). The best
 //!   drive above `drive_threshold` becomes the prime drive, with D_PD = −`drive_level` and
-//!   every other drive 0. A clause whose best channel scores above `percept_threshold` (and
-//!   above its best drive score) lights that channel at `percept_level`; channels named in
-//!   the triple's `percepts` are lit too.
+//!   every other drive 0. Camera and floor channels — those whose description names one
+//!   colour and one place — are lit by rule: a colour the context places the same way
+//!   ([`crate::slots`]). Any other channel is lit when a clause's best channel scores above
+//!   `percept_threshold` (and above the clause's best drive score). Lit channels take
+//!   `percept_level`; channels named in the triple's `percepts` are lit too.
 //! - **Action text → motor action**: the best action description above `action_threshold`
 //!   (an exact action name scores 1).
 //! - **Outcome → emotions**: a small SE for the prime drive, `emotion_scale · confidence ·
@@ -21,9 +23,10 @@
 //! model is present ([`Matcher::Embedding`]), from the lexical matcher alone otherwise. A
 //! drive or action is scored against its words and each of its *examples* (other ways of
 //! saying it, [`DriveWords::examples`], [`ActionWords::examples`]) and keeps the best; a
-//! camera or floor channel likewise against its description and variants with the direction
-//! or the floor said in other words ("slightly left" → "just left of centre"). A triple that does not reach a
-//! threshold is rejected with the reason, never forced onto the nearest drive or action.
+//! channel scored at all likewise against its description and variants with a direction or
+//! the floor said in other words ("slightly left" → "just left of centre"). A triple that
+//! does not reach a threshold is rejected with the reason, never forced onto the nearest
+//! drive or action.
 
 use std::collections::BTreeMap;
 
