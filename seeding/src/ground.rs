@@ -114,8 +114,8 @@ impl GroundingConfig {
                 emotion_scale: 0.2,
             },
             // Calibrated on 25 Dec 2026 on four sets of paraphrases (one written with the
-            // descriptions in view, three blind) and their off-domain texts, then tested on
-            // a fifth blind set (docs/seeding.md). With the examples the highest off-domain
+            // descriptions in view, three blind) and their off-domain texts, then held out on
+            // the fifth to seventh blind sets (docs/seeding.md). With the examples the highest off-domain
             // drive score is 0.244 (a weather forecast → warm) and the lowest right one above
             // it 0.267 (only "Brrr", 0.16, is lower); for actions 0.217 and 0.222. Each
             // threshold lies between the two.
