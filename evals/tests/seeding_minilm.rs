@@ -1862,6 +1862,9 @@ const OFF_DOMAIN_GROUNDED: &[&str] = &[
     "Preheat the oven to 180 degrees, then fold the white chocolate into the batter.",
     "The weather service expects a cold front to reach the coast by Thursday.",
     "Stir the brown sugar and butter until the caramel turns glossy.",
+    "Forecasters say a cold front will sweep in from the west overnight, leaving grey skies and drizzle by morning.",
+    "Markets were hungry for good news, but the index slid into the red by the closing bell.",
+    "The star striker limped off with a hamstring strain and looked exhausted in the post-match interview.",
     "pick up the dry cleaning",
     "Book a dentist appointment for Tuesday.",
     "Back up the laptop to the cloud drive.",
@@ -1872,15 +1875,15 @@ const OFF_DOMAIN_GROUNDED: &[&str] = &[
 ];
 
 /// Every off-domain context and action is rejected (the criterion). FIXME(seeding): not met
-/// for 10 of the 107 off-domain texts, all from the fifth to seventh sets
-/// (`OFF_DOMAIN_GROUNDED`; "pick up the dry cleaning" was written twice), each just above its
-/// threshold: a recipe's oven → warm (0.28), a weather report's cold front → cold (0.25), a
-/// caramel recipe → nausea (0.25), and seven errands → press, withdraw, forward or
-/// rotational_search (0.22–0.26: "Book a dentist appointment", "Back up the laptop",
-/// "Get the suit dry-cleaned and pressed", "forward the invoice to accounts", …). The three
-/// contexts ground with every version of the grounder since 24 Dec 2026 (docs/seeding.md).
-/// The test asserts that every other text is rejected and that exactly these ground, so that
-/// a change that fixes them (or lets another through) is noticed.
+/// for 13 of the 107 off-domain texts, all from the fifth to seventh sets
+/// (`OFF_DOMAIN_GROUNDED`; "pick up the dry cleaning" was written twice), each above its
+/// threshold by at most 0.15: six contexts — recipes (oven → warm 0.28, caramel → nausea
+/// 0.25), two cold-front forecasts → cold (0.25, 0.30), "Markets were hungry for good news"
+/// → hunger (0.32), a footballer who "looked exhausted" → fatigue (0.40) — and seven errands →
+/// press, withdraw, forward or rotational_search (0.22–0.26: "Book a dentist appointment",
+/// "Back up the laptop", "forward the invoice to accounts", …). The test asserts that every
+/// other text is rejected and that exactly these ground, so that a change that fixes them (or
+/// lets another through) is noticed.
 #[test]
 fn minilm_rejects_what_does_not_ground() {
     let agent = world_agent(WorldKind::Troopy).expect("world");
@@ -1910,6 +1913,8 @@ fn minilm_rejects_what_does_not_ground() {
         OFF_DOMAIN_CONTEXTS,
         OFF_DOMAIN_CONTEXTS_FOURTH,
         OFF_DOMAIN_CONTEXTS_FIFTH,
+        OFF_DOMAIN_CONTEXTS_SIXTH,
+        OFF_DOMAIN_CONTEXTS_SEVENTH,
     ] {
         cases.extend(contexts.iter().map(|c| (*c, "move forward")));
     }
