@@ -1,8 +1,8 @@
 //! Percept slots read by rule: the colours a text names, each with where it is — on the floor
 //! or at a bearing (side and how far to that side).
 //!
-//! A sentence encoder places "a yellow banana sits on the table directly in front of her"
-//! no nearer to "yellow seen ahead" than to "yellow seen slightly left", and barely tells left
+//! MiniLM scores "a yellow banana sits on the table directly in front of her" under the
+//! percept threshold against "yellow seen ahead, stronger when closer", and barely tells left
 //! from right (docs/seeding.md), yet colour words are exact and bearings are said with a small
 //! closed vocabulary. So the grounder also reads *places* by rule from each sentence of a
 //! context and from each channel's description, with the same reader, and a context's place
