@@ -179,6 +179,11 @@ pub struct Grounding {
     pub drive: (String, f32),
     /// The lit channels and their scores.
     pub percepts: Vec<(String, f32)>,
+    /// Where each lit channel came from, in the order of `percepts`: `named` (the triple's
+    /// own `percepts`), `rule` (a colour and place the context names, [`crate::slots`]) or
+    /// `score` (a clause's score). Empty in seed files written before 25 Dec 2026.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub percept_sources: Vec<PerceptSource>,
     /// The action and its score.
     pub action: (MotorAction, f32),
     /// The valence used.
@@ -187,6 +192,18 @@ pub struct Grounding {
     pub valence_estimated: bool,
     /// The matcher (`lexical`, `minilm`).
     pub matcher: String,
+}
+
+/// Where a seed's lit channel came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PerceptSource {
+    /// Named in the triple's `percepts`.
+    Named,
+    /// A colour and place the context names ([`crate::slots`]).
+    Rule,
+    /// A clause's score against the channel's description.
+    Score,
 }
 
 /// A grounded context: the prime drive's index and score, and the lit channels' indices and
@@ -513,12 +530,8 @@ impl Grounder {
         // scores: the rule reads the colour exactly and the bearing from a closed
         // vocabulary, where the scores barely tell left from right. They score 1.
         lit.retain(|(c, _)| !self.places.iter().any(|(_, i)| i == c));
-        for p in slots::places(context) {
-            if let Some(&(_, c)) = self.places.iter().find(|(q, _)| *q == p)
-                && !lit.iter().any(|(l, _)| *l == c)
-            {
-                lit.push((c, 1.0));
-            }
+        for c in self.rule_channels(context) {
+            lit.push((c, 1.0));
         }
         let drive_index = self
             .drive_names
@@ -526,6 +539,20 @@ impl Grounder {
             .position(|n| self.drives.get(di).is_some_and(|d| &d.name == n))
             .unwrap_or(0);
         Ok(((drive_index, ds), lit))
+    }
+
+    /// The camera and floor channels a context names by colour and place (`slots`), in the
+    /// order named, each once.
+    fn rule_channels(&self, context: &str) -> Vec<usize> {
+        let mut out = Vec::new();
+        for p in slots::places(context) {
+            if let Some(&(_, c)) = self.places.iter().find(|(q, _)| *q == p)
+                && !out.contains(&c)
+            {
+                out.push(c);
+            }
+        }
+        out
     }
 
     fn valence(&mut self, t: &Triple, drive: usize) -> Result<(f32, bool), ModelError> {
@@ -559,6 +586,7 @@ impl Grounder {
                 threshold: self.config.drive_threshold,
             });
         }
+        let rule = self.rule_channels(&t.context);
         for name in &t.percepts {
             match self.spec.sensory_index(name) {
                 Some(i) => {
@@ -604,6 +632,18 @@ impl Grounder {
             percepts: lit
                 .iter()
                 .map(|&(i, s)| (self.spec.sensory[i].name.clone(), s))
+                .collect(),
+            percept_sources: lit
+                .iter()
+                .map(|&(i, _)| {
+                    if t.percepts.iter().any(|n| self.spec.sensory_index(n) == Some(i)) {
+                        PerceptSource::Named
+                    } else if rule.contains(&i) {
+                        PerceptSource::Rule
+                    } else {
+                        PerceptSource::Score
+                    }
+                })
                 .collect(),
             action: (action, a_score),
             valence,
@@ -692,6 +732,11 @@ mod tests {
         assert_eq!(r.prime_drive, "hunger");
         assert_eq!(r.action, MotorAction::Approach);
         assert_eq!(r.sensory.keys().collect::<Vec<_>>(), ["camera.1.brown"]);
+        assert_eq!(r.grounding.percept_sources, [PerceptSource::Rule]);
+        let mut named = triple("I am starving", "move toward it", "hunger relieved");
+        named.percepts = vec!["floor.black".into()];
+        let r = g.ground(&named, "test").unwrap();
+        assert_eq!(r.grounding.percept_sources, [PerceptSource::Named]);
         assert!((SEED_IMPACT_RANGE.0..=SEED_IMPACT_RANGE.1).contains(&r.impact));
         assert!(r.emotions["hunger"][1] > 0.0 && r.emotions["hunger"][1] <= 0.2);
         let r = g

@@ -34,7 +34,7 @@ pub use client::{ClientStats, Collected, FmClient, ZeroShot, collect};
 pub use curriculum::{Curriculum, Query};
 pub use embed::{MiniLm, TextEmbedder, locate_minilm};
 pub use error::{FmError, ModelError, SeedingError, TripleError};
-pub use ground::{Grounder, GroundingConfig, Matcher, Rejection};
+pub use ground::{Grounder, GroundingConfig, Matcher, PerceptSource, Rejection};
 pub use openai::{OpenAiClient, OpenAiConfig};
 pub use seeds::{SeedRecord, SeedSet, read_seed_file, write_seed_file};
 pub use triple::{Triple, read_triple_file};
