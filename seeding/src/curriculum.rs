@@ -142,8 +142,8 @@ pub fn drive_words(name: &str) -> DriveWords {
 
 /// The built-in other ways of saying a drive's deprivation, in everyday words.
 ///
-/// Written on 25 Dec 2026 after scoring four sets of paraphrases, so those sets are
-/// calibration for these; a fifth set, written blind afterwards, is the test
+/// Written on 25 Dec 2026 with four sets of paraphrases in view, so those sets are
+/// calibration for these; the fifth to seventh, written blind afterwards, are held out
 /// (docs/seeding.md).
 fn drive_examples(name: &str) -> &'static [&'static str] {
     match name {

@@ -115,10 +115,10 @@ impl GroundingConfig {
             },
             // Calibrated on 25 Dec 2026 on four sets of paraphrases (one written with the
             // descriptions in view, three blind) and their off-domain texts, then held out on
-            // the fifth to seventh blind sets (docs/seeding.md). With the examples the highest off-domain
-            // drive score is 0.244 (a weather forecast → warm) and the lowest right one above
-            // it 0.267 (only "Brrr", 0.16, is lower); for actions 0.217 and 0.222. Each
-            // threshold lies between the two.
+            // the fifth to seventh blind sets (docs/seeding.md). With the examples, the highest
+            // off-domain drive score in the calibration sets is 0.244 (a weather forecast → warm) and the lowest
+            // right one above it 0.267 (only "Brrr", 0.16, is lower); for actions 0.217 and
+            // 0.222. Each threshold lies between the two.
             Matcher::Embedding(_) => Self {
                 drive_threshold: 0.25,
                 percept_threshold: 0.5,
@@ -218,6 +218,11 @@ pub struct Grounder {
     drive_names: Vec<String>,
     drives: Vec<DriveWords>,
     actions: Vec<ActionWords>,
+    /// Per drive: its deprived words and examples; per action: its description and
+    /// examples; per channel: its description and variants (the texts each is scored on).
+    drive_texts: Vec<Vec<String>>,
+    action_texts: Vec<Vec<String>>,
+    channel_texts: Vec<Vec<String>>,
     matcher: Matcher,
     config: GroundingConfig,
     world: String,
@@ -309,6 +314,68 @@ fn channel_texts(description: &str) -> Vec<String> {
     out
 }
 
+/// Score every query text against every candidate text with `matcher`: `scores[q][c]`.
+fn score(
+    matcher: &mut Matcher,
+    lexical_weight: f32,
+    queries: &[&str],
+    candidates: &[&str],
+) -> Result<Vec<Vec<f32>>, ModelError> {
+    let lex: Vec<Vec<f32>> = queries
+        .iter()
+        .map(|q| {
+            let qw = lexical::words(q);
+            candidates
+                .iter()
+                .map(|c| lexical::set_similarity(&qw, &lexical::words(c)))
+                .collect()
+        })
+        .collect();
+    match matcher {
+        Matcher::Lexical => Ok(lex),
+        Matcher::Embedding(e) => {
+            let w = lexical_weight.clamp(0.0, 1.0);
+            let qe = e.embed(queries)?;
+            let ce = e.embed(candidates)?;
+            Ok(qe
+                .iter()
+                .zip(&lex)
+                .map(|(q, l)| {
+                    ce.iter()
+                        .zip(l)
+                        .map(|(c, &l)| (1.0 - w) * cosine(q, c) + w * l)
+                        .collect()
+                })
+                .collect())
+        }
+    }
+}
+
+/// Score every query against groups of texts, keeping each group's best: `scores[q][g]`
+/// (a drive or action against its words and its examples, a channel against its variants).
+fn score_groups(
+    matcher: &mut Matcher,
+    lexical_weight: f32,
+    queries: &[&str],
+    groups: &[Vec<String>],
+) -> Result<Vec<Vec<f32>>, ModelError> {
+    let flat: Vec<&str> = groups.iter().flatten().map(String::as_str).collect();
+    let s = score(matcher, lexical_weight, queries, &flat)?;
+    Ok(s.iter()
+        .map(|row| {
+            let mut at = 0;
+            groups
+                .iter()
+                .map(|g| {
+                    let best = row[at..at + g.len()].iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                    at += g.len();
+                    best
+                })
+                .collect()
+        })
+        .collect())
+}
+
 const POSITIVE: &str = "it gets better, relieved, satisfied, comfortable, good";
 const NEGATIVE: &str = "it gets worse, it hurts, harm, pain, bad, dangerous";
 
@@ -333,10 +400,19 @@ impl Grounder {
                 action_words(),
             ),
         };
-        let drives = drives
+        let drives: Vec<DriveWords> = drives
             .into_iter()
             .filter(|d| drive_names.contains(&d.name) && !DERIVED_DRIVES.contains(&d.name.as_str()))
             .collect();
+        let drive_texts = drives
+            .iter()
+            .map(|d| std::iter::once(&d.deprived).chain(&d.examples).cloned().collect())
+            .collect();
+        let action_texts = actions
+            .iter()
+            .map(|a| std::iter::once(&a.description).chain(&a.examples).cloned().collect())
+            .collect();
+        let channel_texts = spec.sensory.iter().map(|c| channel_texts(&c.description)).collect();
         let config = GroundingConfig::for_matcher(&matcher);
         let places = spec
             .sensory
@@ -353,6 +429,9 @@ impl Grounder {
             drive_names: drive_names.to_vec(),
             drives,
             actions,
+            drive_texts,
+            action_texts,
+            channel_texts,
             matcher,
             config,
             world: world.to_string(),
@@ -377,54 +456,7 @@ impl Grounder {
 
     /// Score every query text against every candidate text: `scores[q][c]`.
     pub fn score(&mut self, queries: &[&str], candidates: &[&str]) -> Result<Vec<Vec<f32>>, ModelError> {
-        let lex: Vec<Vec<f32>> = queries
-            .iter()
-            .map(|q| {
-                let qw = lexical::words(q);
-                candidates
-                    .iter()
-                    .map(|c| lexical::set_similarity(&qw, &lexical::words(c)))
-                    .collect()
-            })
-            .collect();
-        match &mut self.matcher {
-            Matcher::Lexical => Ok(lex),
-            Matcher::Embedding(e) => {
-                let w = self.config.lexical_weight.clamp(0.0, 1.0);
-                let qe = e.embed(queries)?;
-                let ce = e.embed(candidates)?;
-                Ok(qe
-                    .iter()
-                    .zip(&lex)
-                    .map(|(q, l)| {
-                        ce.iter()
-                            .zip(l)
-                            .map(|(c, &l)| (1.0 - w) * cosine(q, c) + w * l)
-                            .collect()
-                    })
-                    .collect())
-            }
-        }
-    }
-
-    /// Score every query against groups of texts, keeping each group's best: `scores[q][g]`
-    /// (a drive or action scored against its description and its examples).
-    fn score_groups(&mut self, queries: &[&str], groups: &[Vec<&str>]) -> Result<Vec<Vec<f32>>, ModelError> {
-        let flat: Vec<&str> = groups.iter().flatten().copied().collect();
-        let s = self.score(queries, &flat)?;
-        Ok(s.iter()
-            .map(|row| {
-                let mut at = 0;
-                groups
-                    .iter()
-                    .map(|g| {
-                        let best = row[at..at + g.len()].iter().copied().fold(f32::NEG_INFINITY, f32::max);
-                        at += g.len();
-                        best
-                    })
-                    .collect()
-            })
-            .collect())
+        score(&mut self.matcher, self.config.lexical_weight, queries, candidates)
     }
 
     fn best(scores: &[f32]) -> (usize, f32) {
@@ -453,13 +485,8 @@ impl Grounder {
         if let Some(a) = MotorAction::from_name(&t) {
             return Ok((a, 1.0));
         }
-        let texts: Vec<Vec<String>> = self
-            .actions
-            .iter()
-            .map(|a| std::iter::once(&a.description).chain(&a.examples).cloned().collect())
-            .collect();
-        let groups: Vec<Vec<&str>> = texts.iter().map(|g| g.iter().map(String::as_str).collect()).collect();
-        let s = self.score_groups(&[text], &groups)?;
+        let w = self.config.lexical_weight;
+        let s = score_groups(&mut self.matcher, w, &[text], &self.action_texts)?;
         let (i, score) = Self::best(&s[0]);
         Ok((self.actions[i].action, score))
     }
@@ -475,24 +502,12 @@ impl Grounder {
         if cl_refs.len() > 1 {
             whole.push(context.trim());
         }
-        let dep: Vec<Vec<String>> = self
-            .drives
-            .iter()
-            .map(|d| std::iter::once(&d.deprived).chain(&d.examples).cloned().collect())
-            .collect();
         let rel: Vec<String> = self.drives.iter().map(|d| d.relieved.clone()).collect();
-        let dep_r: Vec<Vec<&str>> = dep.iter().map(|g| g.iter().map(String::as_str).collect()).collect();
         let rel_r: Vec<&str> = rel.iter().map(String::as_str).collect();
-        let chan: Vec<Vec<String>> = self
-            .spec
-            .sensory
-            .iter()
-            .map(|c| channel_texts(&c.description))
-            .collect();
-        let chan_r: Vec<Vec<&str>> = chan.iter().map(|g| g.iter().map(String::as_str).collect()).collect();
-        let drive_scores = self.score_groups(&whole, &dep_r)?;
+        let w = self.config.lexical_weight;
+        let drive_scores = score_groups(&mut self.matcher, w, &whole, &self.drive_texts)?;
         let outcome_scores = self.score(&[outcome], &rel_r)?;
-        let channel_scores = self.score_groups(&cl_refs, &chan_r)?;
+        let channel_scores = score_groups(&mut self.matcher, w, &cl_refs, &self.channel_texts)?;
         // The drive: the best of any clause against the deprived words, or the outcome
         // against the relieved words (a little discounted: the outcome is evidence, not the
         // context itself). The outcome votes only when it singles out one drive (its best
