@@ -2025,16 +2025,14 @@ fn obvious(world: WorldKind) -> Vec<(Query, MotorAction)> {
 }
 
 /// The obvious contexts whose relieving action the zero-shot source does not rank first
-/// (world, drive). FIXME(seeding): the criterion is that this list is empty; see the test.
-const ZERO_SHOT_MISSES: &[(&str, &str)] = &[("Troopy", "pain_front"), ("Simmy", "pain_hand")];
+/// (world, drive). The criterion is that this list is empty. Until 25 Dec 2026, when the
+/// source ranked the descriptions alone, it held both pain contexts (docs/seeding.md).
+const ZERO_SHOT_MISSES: &[(&str, &str)] = &[];
 
 /// The zero-shot source ranks the relieving action first for every obvious drive-relief
-/// context (the criterion). FIXME(seeding): not met for the pain contexts (see
-/// `ZERO_SHOT_MISSES` and docs/seeding.md): the action descriptions of withdraw ("… move
-/// away from the thing in front") and press ("… the object in front …") are about equally
-/// near a context that says "something touching the front", and "the pain … stops" is not
-/// nearer to "withdraw, retreat". The test asserts that every other case holds and that
-/// exactly these fail, so that a change that fixes them (or breaks another) is noticed.
+/// context (the criterion). These nine are the development set of the ranking rule; the
+/// held-out set is `ZERO_SHOT_EIGHTH` (see `zero_shot_ranks_held_out_contexts`). The test
+/// asserts that exactly the pinned cases fail, so that a change that breaks one is noticed.
 #[test]
 fn zero_shot_ranks_the_relieving_action_first() {
     let mut zs = ZeroShot::new(Box::new(model()));

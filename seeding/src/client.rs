@@ -4,8 +4,9 @@
 //! supplies triples without queries.
 
 use crate::curriculum::{Curriculum, Query};
-use crate::embed::{TextEmbedder, cosine};
+use crate::embed::TextEmbedder;
 use crate::error::FmError;
+use crate::ground::{Matcher, score_groups};
 use crate::triple::Triple;
 
 /// Counters a client keeps: what was asked and what became of it.
@@ -94,10 +95,12 @@ pub fn collect(
 }
 
 /// The zero-shot source: for each query, rank the world's actions by the embedding similarity
-/// of their descriptions to the query's described outcome (its goal, read in its context)
-/// and answer with the best one. Confidence grows with the margin over the runner-up.
+/// of their words to the query's described outcome (its goal, read in its context) and
+/// answer with the best one. An action's words are its description and its examples, scored
+/// as the grounder scores them (the best of the group), with the embedding alone. Confidence
+/// grows with the margin over the runner-up.
 pub struct ZeroShot {
-    embedder: Box<dyn TextEmbedder>,
+    matcher: Matcher,
     stats: ClientStats,
 }
 
@@ -105,7 +108,7 @@ impl ZeroShot {
     /// Over an embedder (MiniLM).
     pub fn new(embedder: Box<dyn TextEmbedder>) -> Self {
         Self {
-            embedder,
+            matcher: Matcher::Embedding(embedder),
             stats: ClientStats::default(),
         }
     }
@@ -118,14 +121,17 @@ impl ZeroShot {
     ) -> Result<Vec<(xmmm_core::world::MotorAction, f32)>, FmError> {
         // "What would relieve this?" read as the goal in its context.
         let goal = format!("to get {}, when {}", query.goal, query.context);
-        let descs: Vec<&str> = curriculum.actions.iter().map(|a| a.description.as_str()).collect();
-        let g = self.embedder.embed(&[goal.as_str()])?;
-        let a = self.embedder.embed(&descs)?;
+        let words: Vec<Vec<String>> = curriculum
+            .actions
+            .iter()
+            .map(|a| std::iter::once(&a.description).chain(&a.examples).cloned().collect())
+            .collect();
+        let scores = score_groups(&mut self.matcher, 0.0, &[goal.as_str()], &words)?;
         let mut ranked: Vec<_> = curriculum
             .actions
             .iter()
-            .zip(&a)
-            .map(|(aw, e)| (aw.action, cosine(&g[0], e)))
+            .zip(&scores[0])
+            .map(|(aw, &s)| (aw.action, s))
             .collect();
         ranked.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
         Ok(ranked)
@@ -156,7 +162,7 @@ impl FmClient for ZeroShot {
     }
 
     fn source(&self) -> String {
-        format!("{}-zero-shot", self.embedder.name())
+        format!("{}-zero-shot", self.matcher.name())
     }
 
     fn stats(&self) -> ClientStats {

@@ -353,7 +353,7 @@ fn score(
 
 /// Score every query against groups of texts, keeping each group's best: `scores[q][g]`
 /// (a drive or action against its words and its examples, a channel against its variants).
-fn score_groups(
+pub(crate) fn score_groups(
     matcher: &mut Matcher,
     lexical_weight: f32,
     queries: &[&str],
