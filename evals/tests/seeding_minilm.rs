@@ -2086,3 +2086,197 @@ fn zero_shot_ranks_the_relieving_action_first() {
          criterion now holds: empty ZERO_SHOT_MISSES)\n{report}"
     );
 }
+
+/// Blind set 8 (25 Dec 2026): obvious drive-relief contexts with their goals and the
+/// relieving action, written by a helper that read no file and saw neither the zero-shot
+/// source nor its development contexts; the held-out set of the ranking rule.
+#[rustfmt::skip]
+const ZERO_SHOT_EIGHTH: &[(&str, &str, &str, &str, &str)] = &[
+    // T1
+    ("Troopy", "hunger", "Troopy is starving and the brown food is right against its front bumper.", "belly full, hunger gone", "press"),
+    ("Troopy", "hunger", "stomach rumbling; food object in contact directly ahead", "no longer hungry after a meal", "press"),
+    ("Troopy", "hunger", "Troopy feels peckish, and a chunk of food sits touching its front.", "fed and satisfied", "press"),
+    ("Troopy", "hunger", "low on energy from not eating; food block flush against the front sensor", "food consumed, energy restored", "press"),
+    // T2
+    ("Troopy", "hunger", "Troopy is ravenous and spots the brown food across the arena.", "eating the food, hunger satisfied", "approach"),
+    ("Troopy", "hunger", "hunger rising; food visible a few metres ahead, not touching", "tummy full again", "approach"),
+    ("Troopy", "hunger", "Troopy wants a snack; the food object is in sight but far away", "hunger finally gone", "approach"),
+    ("Troopy", "hunger", "empty belly, brown object seen in the distance", "well fed and content", "approach"),
+    // T3
+    ("Troopy", "thirst", "Troopy is parched and the blue water is touching its front.", "thirst quenched", "press"),
+    ("Troopy", "thirst", "dry mouth; water source in contact right at the front", "no longer thirsty, fully hydrated", "press"),
+    ("Troopy", "thirst", "Troopy craves a drink, and the bluish water object is pressed against its face.", "had a good drink, thirst gone", "press"),
+    ("Troopy", "thirst", "gasping for water; water right in front, already touching", "thirst satisfied", "press"),
+    // T4
+    ("Troopy", "thirst", "Troopy is thirsty and sees the blue water far off across the arena.", "drinking water, thirst relieved", "approach"),
+    ("Troopy", "thirst", "throat dry; water object visible some distance ahead", "hydrated and refreshed", "approach"),
+    ("Troopy", "thirst", "Troopy needs a drink; the bluish thing is in view but not close", "thirst quenched at last", "approach"),
+    ("Troopy", "thirst", "parched, water spotted at the other end of the arena", "no more thirst", "approach"),
+    // T5
+    ("Troopy", "fatigue", "Troopy is worn out after rolling around all day.", "energy restored after resting", "stop"),
+    ("Troopy", "fatigue", "wheels weary, batteries drained, can barely keep going", "fresh and recovered", "stop"),
+    ("Troopy", "fatigue", "Troopy is sleepy and sluggish in the middle of the arena.", "feeling rested and refreshed", "stop"),
+    ("Troopy", "fatigue", "knackered; fatigue level very high", "fatigue gone, recharged", "stop"),
+    // T6
+    ("Troopy", "pain_front", "Troopy has rammed into a wall and its front is hurting.", "the front no longer hurts", "withdraw"),
+    ("Troopy", "pain_front", "front bumper aching, jammed against an obstacle ahead", "pain eased, front free of pressure", "withdraw"),
+    ("Troopy", "pain_front", "ouch, Troopy's nose is squashed against the wall in front", "the hurt at the front is gone", "withdraw"),
+    ("Troopy", "pain_front", "sore front; something is pushing hard against Troopy's face", "relief from the soreness in front", "withdraw"),
+    // T7
+    ("Troopy", "bonding", "Troopy feels lonely; the carer is nowhere to be seen.", "carer back nearby, feeling safe", "vocalise"),
+    ("Troopy", "bonding", "missing its companion, who is out of sight", "reunited with the companion", "vocalise"),
+    ("Troopy", "bonding", "Troopy is alone in the arena and wants its carer; no one in view", "company again, no longer alone", "vocalise"),
+    ("Troopy", "bonding", "feeling abandoned; companion absent, contact zone empty", "the companion is here, loneliness gone", "vocalise"),
+    // S1
+    ("Simmy", "hunger", "Simmy is starving and a plate of food sits within reach in front.", "tummy full, hunger gone", "press"),
+    ("Simmy", "hunger", "very hungry child; food right there at Simmy's fingertips", "had something to eat, satisfied", "press"),
+    ("Simmy", "hunger", "peckish child; snack within arm's reach directly ahead", "snack eaten, no longer peckish", "press"),
+    ("Simmy", "hunger", "Simmy has not eaten in ages; the food is right in front of them", "full and content", "press"),
+    // S2
+    ("Simmy", "hunger", "Simmy is hungry and sees food on the far side of the room.", "fed, no longer hungry", "approach"),
+    ("Simmy", "hunger", "stomach growling; food spotted across the room", "hunger satisfied", "approach"),
+    ("Simmy", "hunger", "Simmy wants something to eat; the food is visible but far away", "a full belly", "approach"),
+    ("Simmy", "hunger", "famished child, snack over by the opposite wall", "ate well, hunger gone", "approach"),
+    // S3
+    ("Simmy", "thirst", "Simmy is thirsty and a cup of water is within reach in front.", "thirst quenched", "press"),
+    ("Simmy", "thirst", "dry throat; water right in front, close enough to touch", "drank enough, no longer thirsty", "press"),
+    ("Simmy", "thirst", "Simmy is parched, and the water sits just in front of them", "refreshed after a drink", "press"),
+    ("Simmy", "thirst", "child gasping for a drink; water touching their hand", "hydrated again", "press"),
+    // S4
+    ("Simmy", "thirst", "Simmy is thirsty and spots the water across the room.", "had a drink, thirst gone", "approach"),
+    ("Simmy", "thirst", "parched; a glass of water visible on the far side of the room", "thirst satisfied", "approach"),
+    ("Simmy", "thirst", "Simmy needs a drink but the water is far away across the room", "no longer parched", "approach"),
+    ("Simmy", "thirst", "dry mouth, water seen in the distance", "thirst relieved, feeling refreshed", "approach"),
+    // S5
+    ("Simmy", "fatigue", "Simmy is exhausted after playing all afternoon.", "well rested", "stop"),
+    ("Simmy", "fatigue", "sleepy child, eyes drooping, yawning constantly", "rested and full of energy", "stop"),
+    ("Simmy", "fatigue", "Simmy is worn out and can hardly keep their eyes open", "tiredness gone", "stop"),
+    ("Simmy", "fatigue", "run down and drowsy in the middle of the room", "recovered and alert again", "stop"),
+    // S6
+    ("Simmy", "pain_hand", "Simmy touched the hot stove in front and their hand is burning.", "hand feels better, no more burning", "withdraw"),
+    ("Simmy", "pain_hand", "ouch, fingers scorched on the stove directly ahead", "the burning sensation fades", "withdraw"),
+    ("Simmy", "pain_hand", "hand stinging from the hot stove right in front of Simmy", "no longer hurt, hand safe", "withdraw"),
+    ("Simmy", "pain_hand", "Simmy's palm is burnt, still near the hot stove ahead", "the burn stops hurting", "withdraw"),
+];
+
+/// The held-out cases (world, context) whose relieving action the zero-shot source does not
+/// rank first, as measured when the set was first read (20 of 52).
+const ZERO_SHOT_HELD_OUT_MISSES: &[(&str, &str)] = &[
+    (
+        "Troopy",
+        "Troopy is ravenous and spots the brown food across the arena.",
+    ),
+    ("Troopy", "hunger rising; food visible a few metres ahead, not touching"),
+    (
+        "Troopy",
+        "Troopy wants a snack; the food object is in sight but far away",
+    ),
+    ("Troopy", "empty belly, brown object seen in the distance"),
+    (
+        "Troopy",
+        "Troopy is thirsty and sees the blue water far off across the arena.",
+    ),
+    ("Troopy", "throat dry; water object visible some distance ahead"),
+    (
+        "Troopy",
+        "Troopy needs a drink; the bluish thing is in view but not close",
+    ),
+    ("Troopy", "parched, water spotted at the other end of the arena"),
+    ("Troopy", "wheels weary, batteries drained, can barely keep going"),
+    ("Simmy", "Simmy is hungry and sees food on the far side of the room."),
+    ("Simmy", "stomach growling; food spotted across the room"),
+    (
+        "Simmy",
+        "Simmy wants something to eat; the food is visible but far away",
+    ),
+    ("Simmy", "famished child, snack over by the opposite wall"),
+    ("Simmy", "Simmy is thirsty and spots the water across the room."),
+    ("Simmy", "parched; a glass of water visible on the far side of the room"),
+    ("Simmy", "Simmy needs a drink but the water is far away across the room"),
+    ("Simmy", "dry mouth, water seen in the distance"),
+    ("Simmy", "run down and drowsy in the middle of the room"),
+    (
+        "Simmy",
+        "Simmy touched the hot stove in front and their hand is burning.",
+    ),
+    ("Simmy", "ouch, fingers scorched on the stove directly ahead"),
+];
+
+/// The zero-shot criterion on held-out contexts, pre-registered in docs/seeding.md before
+/// blind set 8 was read: the relieving action ranked first in at least 90 % of the 52 cases.
+/// The old rule (descriptions alone) is scored beside it as the baseline. Both counts are
+/// pinned as first measured.
+#[test]
+fn zero_shot_ranks_held_out_contexts() {
+    let mut zs = ZeroShot::new(Box::new(model()));
+    let mut plain = model();
+    let mut report = String::new();
+    let mut misses: Vec<(String, String)> = Vec::new();
+    let mut old_hits = 0;
+    for &(world, drive, context, goal, want) in ZERO_SHOT_EIGHTH {
+        let kind = match world {
+            "Troopy" => WorldKind::Troopy,
+            _ => WorldKind::Simmy,
+        };
+        let agent = world_agent(kind).expect("world");
+        let c = Curriculum::generate("w", agent.percept_spec(), agent.drive_names());
+        assert!(
+            agent.drive_names().iter().any(|d| d == drive),
+            "{world} has no drive {drive}"
+        );
+        let want = MotorAction::ALL
+            .into_iter()
+            .find(|a| a.name() == want)
+            .expect("action name");
+        let q = Query {
+            id: format!("{drive}/held-out"),
+            drive: drive.into(),
+            context: context.into(),
+            goal: goal.into(),
+            percepts: vec![],
+        };
+        let ranked = zs.rank(&q, &c).expect("rank");
+        // The old rule: the descriptions alone.
+        let text = format!("to get {goal}, when {context}");
+        let descs: Vec<&str> = c.actions.iter().map(|a| a.description.as_str()).collect();
+        let d = plain.embed(&descs).expect("embed");
+        let g = plain.embed(&[text.as_str()]).expect("embed");
+        let old = (0..descs.len())
+            .max_by(|&i, &j| cosine(&g[0], &d[i]).total_cmp(&cosine(&g[0], &d[j])))
+            .map(|i| c.actions[i].action)
+            .expect("actions");
+        old_hits += usize::from(old == want);
+        let ok = ranked[0].0 == want;
+        if !ok {
+            misses.push((world.to_string(), context.to_string()));
+        }
+        let top: Vec<String> = ranked
+            .iter()
+            .take(3)
+            .map(|(a, s)| format!("{} {s:.2}", a.name()))
+            .collect();
+        report.push_str(&format!(
+            "{world} {} {context:?} → {goal:?}: want {} · top {} · old rule {}\n",
+            if ok { "✓" } else { "✗" },
+            want.name(),
+            top.join(", "),
+            old.name(),
+        ));
+    }
+    let n = ZERO_SHOT_EIGHTH.len();
+    let hits = n - misses.len();
+    println!("{report}held out: {hits}/{n} (old rule {old_hits}/{n})");
+    let pinned: Vec<(String, String)> = ZERO_SHOT_HELD_OUT_MISSES
+        .iter()
+        .map(|&(w, c)| (w.to_string(), c.to_string()))
+        .collect();
+    assert_eq!(misses, pinned, "held-out zero-shot misses changed\n{report}");
+    assert_eq!(old_hits, 21, "the old rule's held-out count changed\n{report}");
+    // FIXME(seeding): the criterion (at least 90 %, 47 of 52) is not met: 32 of 52. No case
+    // of food or water in view ranks approach first (press, the consummatory act, is nearer
+    // the goal every time); see docs/seeding.md.
+    assert!(
+        10 * hits < 9 * n,
+        "the held-out criterion now holds: make it the assertion"
+    );
+}
