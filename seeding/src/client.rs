@@ -7,7 +7,9 @@ use crate::curriculum::{Curriculum, Query};
 use crate::embed::TextEmbedder;
 use crate::error::FmError;
 use crate::ground::{Matcher, score_groups};
+use crate::slots::{Reach, reach};
 use crate::triple::Triple;
+use xmmm_core::world::MotorAction;
 
 /// Counters a client keeps: what was asked and what became of it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -98,7 +100,14 @@ pub fn collect(
 /// of their words to the query's described outcome (its goal, read in its context) and
 /// answer with the best one. An action's words are its description and its examples, scored
 /// as the grounder scores them (the best of the group), with the embedding alone. Confidence
-/// grows with the margin over the runner-up.
+/// grows with the margin over the runner-up (the least, 0.3, for a means step below).
+///
+/// One step of means-ends reasoning follows the scores: when the best action needs contact
+/// ([`needs`]: pressing eats or drinks only what touches the front) and the context puts the
+/// thing at a distance ([`reach`]), the best action that brings contact ([`brings`]:
+/// approach) is answered instead, as the step towards the goal. A goal is nearest the act
+/// that consumes, so without this step "hungry, food spotted across the room" is answered
+/// with press (docs/seeding.md, round 7).
 pub struct ZeroShot {
     matcher: Matcher,
     stats: ClientStats,
@@ -134,7 +143,30 @@ impl ZeroShot {
             .map(|(aw, &s)| (aw.action, s))
             .collect();
         ranked.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+        if let Some(need) = needs(ranked[0].0)
+            && reach(&query.context).is_some_and(|r| r != need)
+            && let Some(step) = ranked.iter().position(|&(a, _)| brings(a) == Some(need))
+        {
+            let s = ranked.remove(step);
+            ranked.insert(0, s);
+        }
         Ok(ranked)
+    }
+}
+
+/// What an action needs of the thing it acts on (the zero-shot source's knowledge).
+pub fn needs(action: MotorAction) -> Option<Reach> {
+    match action {
+        MotorAction::Press => Some(Reach::Contact),
+        _ => None,
+    }
+}
+
+/// What an action brings about with the thing in view (the zero-shot source's knowledge).
+pub fn brings(action: MotorAction) -> Option<Reach> {
+    match action {
+        MotorAction::Approach => Some(Reach::Contact),
+        _ => None,
     }
 }
 

@@ -8,6 +8,11 @@
 //! context and from each channel's description, with the same reader, and a context's place
 //! lights the channel whose description has that place. A description that names no colour,
 //! or more than one place (the bumps, the body channels), is left to the scores.
+//!
+//! The same reasoning gives [`reach`]: whether a text says the thing is in contact or at a
+//! distance, which MiniLM hardly tells apart ("food visible a few metres ahead, not
+//! touching" is as near "touching" as "in contact"); the zero-shot source reads it to answer
+//! the step before an act that needs contact ([`crate::client::ZeroShot`]).
 
 /// Which side of the heading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -221,6 +226,70 @@ pub fn places(text: &str) -> Vec<Place> {
     out
 }
 
+/// How near a thing a text says the agent is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reach {
+    /// In contact, within reach ("touching its front", "at her fingertips").
+    Contact,
+    /// Seen, or said to be away ("spotted across the room", "a few metres ahead").
+    Distance,
+}
+
+/// Words that put the thing in contact.
+const CONTACT: &[&str] = &[
+    "touching",
+    "touches",
+    "touch",
+    "touched",
+    "against",
+    "contact",
+    "flush",
+    "pressed",
+    "pressing",
+    "reach",
+    "reachable",
+    "reached",
+    "fingertips",
+    "bump",
+    "bumped",
+    "bumping",
+    "bumps",
+    "grasp",
+];
+
+/// Words that put the thing away from the agent.
+const DISTANCE: &[&str] = &[
+    "far", "across", "distance", "distant", "away", "seen", "sees", "see", "spots", "spotted", "spot", "visible",
+    "view", "sight", "glimpse", "glimpsed", "opposite", "yonder", "metres", "meters", "metre", "meter", "yards",
+    "feet",
+];
+
+/// Words that turn a contact word round ("not touching", "out of reach", "isn't reached").
+const NEGATION: &[&str] = &["not", "no", "never", "without", "out", "isn", "aren", "t", "yet"];
+
+/// Whether `text` says the thing is in contact or at a distance: in contact when it has a
+/// contact word not turned round by a negation among the three words before it; else at a
+/// distance when it has a distance word, a negated contact word or "over there"; else `None`
+/// (it does not say).
+pub fn reach(text: &str) -> Option<Reach> {
+    let words = tokens(text);
+    let mut distance = false;
+    for (i, w) in words.iter().enumerate() {
+        if CONTACT.contains(&w.as_str()) {
+            let negated = words[i.saturating_sub(3)..i]
+                .iter()
+                .any(|b| NEGATION.contains(&b.as_str()));
+            if !negated {
+                return Some(Reach::Contact);
+            }
+            distance = true;
+        }
+        distance |= DISTANCE.contains(&w.as_str())
+            || (w == "over" && words.get(i + 1).is_some_and(|n| n == "there" || n == "by"));
+    }
+    distance.then_some(Reach::Distance)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -317,5 +386,19 @@ mod tests {
                 }
             ]
         );
+    }
+
+    #[test]
+    fn reach_reads_contact_and_distance() {
+        assert_eq!(reach("hungry; food touching the front"), Some(Reach::Contact));
+        assert_eq!(reach("a plate within arm's reach"), Some(Reach::Contact));
+        assert_eq!(
+            reach("brown seen straight ahead, stronger when closer"),
+            Some(Reach::Distance)
+        );
+        assert_eq!(reach("food a few metres ahead, not touching"), Some(Reach::Distance));
+        assert_eq!(reach("the cup is out of reach"), Some(Reach::Distance));
+        assert_eq!(reach("water over there by the wall"), Some(Reach::Distance));
+        assert_eq!(reach("tired, exhausted, needs rest"), None);
     }
 }
