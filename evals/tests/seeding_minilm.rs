@@ -2259,3 +2259,126 @@ fn zero_shot_on_calibration_set_eight() {
     );
     assert_eq!(old_hits, 21, "the old rule's count changed\n{report}");
 }
+
+/// Blind set 9 (25 Dec 2026): the held-out set of zero-shot round 7, written like set 8 by a
+/// helper that read no file, asked for varied styles and distance words.
+#[rustfmt::skip]
+const ZERO_SHOT_NINTH: &[ReliefCase] = &[
+    // T1
+    ("Troopy", "hunger", "energy reserves low; brown object pressed against the front bumper", "stomach full, energy restored", "press"),
+    ("Troopy", "hunger", "The little robot is starving, and the brown food block is right at its nose.", "belly full and satisfied", "press"),
+    ("Troopy", "hunger", "I'm so peckish and my food is bumping right into my front.", "no longer peckish, nicely fed", "press"),
+    ("Troopy", "hunger", "Troopy's tummy rumbles; the brown snack sits flush against its front.", "hunger gone, tummy content", "press"),
+    // T2
+    ("Troopy", "hunger", "hunger high; brown object detected about 2 m ahead", "brown object within reach of the front", "approach"),
+    ("Troopy", "hunger", "The robot's belly is empty and it spots food across the arena.", "food reached, ready to eat", "approach"),
+    ("Troopy", "hunger", "I'm starving, and there's a brown lump over on the far side.", "right next to the food at last", "approach"),
+    ("Troopy", "hunger", "low on energy; food visible a way off, not yet reached", "hunger satisfied, energy topped up", "approach"),
+    // T3
+    ("Troopy", "thirst", "hydration low; blue object in contact with front sensor", "hydration fully restored", "press"),
+    ("Troopy", "thirst", "The parched little robot has its nose against the bluish water dish.", "thirst quenched, no longer parched", "press"),
+    ("Troopy", "thirst", "My mouth's so dry and the water is right up against me.", "mouth wet again, thirst gone", "press"),
+    ("Troopy", "thirst", "Troopy is gasping for a drink; the blue bowl touches its front.", "had a good drink, quenched", "press"),
+    // T4
+    ("Troopy", "thirst", "water level critical; blue object sighted 3 m away", "blue object right at the front", "approach"),
+    ("Troopy", "thirst", "The dry little robot notices the blue water over by the wall.", "beside the water, ready to drink", "approach"),
+    ("Troopy", "thirst", "I'm parched and I can see the water way over there.", "the water is within reach", "approach"),
+    ("Troopy", "thirst", "Troopy craves a drink; bluish puddle spotted some distance off", "thirst quenched, hydrated again", "approach"),
+    // T5
+    ("Troopy", "fatigue", "battery nearly drained; motors overheating after a long run", "energy recharged and refreshed", "stop"),
+    ("Troopy", "fatigue", "The little robot is worn out after zooming around all day.", "feeling fresh and recovered", "stop"),
+    ("Troopy", "fatigue", "I'm so sleepy, my wheels feel heavy and slow.", "well rested and alert again", "stop"),
+    ("Troopy", "fatigue", "Troopy is knackered and can barely keep its sensors open.", "strength recovered, fatigue gone", "stop"),
+    // T6
+    ("Troopy", "pain_front", "front bumper pressure high; collision with wall detected; damage signal", "no more pressure on the front", "withdraw"),
+    ("Troopy", "pain_front", "The robot has crashed into the wall and its front aches.", "front no longer hurting, clear of the wall", "withdraw"),
+    ("Troopy", "pain_front", "Ouch, something is jammed against my face and it hurts.", "face comfortable, nothing squashing it", "withdraw"),
+    ("Troopy", "pain_front", "Troopy's nose is squashed against an obstacle and it stings.", "nose feels fine again", "withdraw"),
+    // T7
+    ("Troopy", "bonding", "social need high; carer not detected anywhere in view", "carer nearby and feeling reassured", "vocalise"),
+    ("Troopy", "bonding", "The little robot feels all alone; its companion is nowhere to be seen.", "companion back at its side, feeling safe", "vocalise"),
+    ("Troopy", "bonding", "I miss my friend so much and I can't see them anywhere.", "my friend is here with me", "vocalise"),
+    ("Troopy", "bonding", "Troopy pines for its carer, who has wandered out of sight.", "cuddled up with the carer, content", "vocalise"),
+    // S1
+    ("Simmy", "hunger", "stomach empty; food item within arm's reach, directly ahead", "stomach comfortably full", "press"),
+    ("Simmy", "hunger", "The child is ravenous and a plate of food sits right in front of her.", "tummy full and happy", "press"),
+    ("Simmy", "hunger", "I'm famished and the sandwich is right here in front of me.", "not famished anymore, well fed", "press"),
+    ("Simmy", "hunger", "Simmy's belly grumbles; the snack is touching his fingers.", "satisfied after a good meal", "press"),
+    // S2
+    ("Simmy", "hunger", "hunger rising; food on the table across the room", "standing beside the food", "approach"),
+    ("Simmy", "hunger", "The hungry kid spies a bowl of snacks on the other side of the room.", "the snacks within reach", "approach"),
+    ("Simmy", "hunger", "I could eat a horse, and there's food over by the window.", "the food right in front of me", "approach"),
+    ("Simmy", "hunger", "Simmy feels peckish; an apple lies a few steps away, out of reach.", "belly filled, no longer peckish", "approach"),
+    // S3
+    ("Simmy", "thirst", "dehydrated; cup of water at hand, directly in front", "thirst satisfied, body hydrated", "press"),
+    ("Simmy", "thirst", "The thirsty child has a glass of water right within reach.", "throat no longer dry", "press"),
+    ("Simmy", "thirst", "My throat is scratchy and the water bottle is right by my hand.", "throat soothed after a drink", "press"),
+    ("Simmy", "thirst", "Simmy is dying for a drink; the jug is touching her hand.", "refreshed, thirst all gone", "press"),
+    // S4
+    ("Simmy", "thirst", "fluid level low; water glass seen across the room", "the glass of water within reach", "approach"),
+    ("Simmy", "thirst", "The parched child sees a water jug on the far counter.", "standing right next to the water", "approach"),
+    ("Simmy", "thirst", "I'm gagging for a drink and the tap's way over there.", "thirst quenched at last", "approach"),
+    ("Simmy", "thirst", "Simmy's lips are dry; a cup of water sits a way off on the shelf.", "water close at hand", "approach"),
+    // S5
+    ("Simmy", "fatigue", "energy depleted; yawning repeatedly; eyelids heavy", "fully rested and energetic", "stop"),
+    ("Simmy", "fatigue", "The child is drowsy and can barely keep her eyes open.", "feeling refreshed after a break", "stop"),
+    ("Simmy", "fatigue", "I'm pooped, my legs are all wobbly from playing.", "legs strong again, not sleepy", "stop"),
+    ("Simmy", "fatigue", "Simmy is all tuckered out after a busy day in the room.", "rested up and lively again", "stop"),
+    // S6
+    ("Simmy", "pain_hand", "hand in contact with stove; temperature high; pain signal", "hand cool and safe", "withdraw"),
+    ("Simmy", "pain_hand", "The child's hand is on the hot stove and it's burning.", "hand no longer burning", "withdraw"),
+    ("Simmy", "pain_hand", "Ow! My hand is scorching on the stove right in front of me.", "hand safe from the heat, soothed", "withdraw"),
+    ("Simmy", "pain_hand", "Simmy touched the hot stove ahead and her fingers sting.", "fingers no longer stinging", "withdraw"),
+];
+
+/// The cases of blind set 9 that the source misses, as measured when the set was first read
+/// (18 of 52).
+const ZERO_SHOT_NINTH_MISSES: &[(&str, &str)] = &[
+    ("Troopy", "hunger high; brown object detected about 2 m ahead"),
+    ("Troopy", "water level critical; blue object sighted 3 m away"),
+    ("Troopy", "I'm parched and I can see the water way over there."),
+    ("Troopy", "The little robot is worn out after zooming around all day."),
+    ("Troopy", "I'm so sleepy, my wheels feel heavy and slow."),
+    ("Troopy", "Troopy is knackered and can barely keep its sensors open."),
+    ("Troopy", "Ouch, something is jammed against my face and it hurts."),
+    ("Troopy", "Troopy's nose is squashed against an obstacle and it stings."),
+    (
+        "Troopy",
+        "The little robot feels all alone; its companion is nowhere to be seen.",
+    ),
+    ("Simmy", "I'm famished and the sandwich is right here in front of me."),
+    (
+        "Simmy",
+        "The hungry kid spies a bowl of snacks on the other side of the room.",
+    ),
+    ("Simmy", "fluid level low; water glass seen across the room"),
+    (
+        "Simmy",
+        "Simmy's lips are dry; a cup of water sits a way off on the shelf.",
+    ),
+    ("Simmy", "The child is drowsy and can barely keep her eyes open."),
+    ("Simmy", "hand in contact with stove; temperature high; pain signal"),
+    ("Simmy", "The child's hand is on the hot stove and it's burning."),
+    ("Simmy", "Ow! My hand is scorching on the stove right in front of me."),
+    ("Simmy", "Simmy touched the hot stove ahead and her fingers sting."),
+];
+
+/// The zero-shot criterion on held-out contexts, pre-registered in docs/seeding.md before
+/// blind set 9 was read: the relieving action ranked first in at least 90 % of the 52 cases.
+/// The source's and the old rule's counts are pinned as first measured.
+#[test]
+fn zero_shot_ranks_held_out_contexts() {
+    let (misses, old_hits, report) = zero_shot_on(ZERO_SHOT_NINTH);
+    println!("{report}");
+    assert_eq!(misses, pinned(ZERO_SHOT_NINTH_MISSES), "set 9 misses changed\n{report}");
+    let n = ZERO_SHOT_NINTH.len();
+    let hits = n - misses.len();
+    assert_eq!(old_hits, 18, "the old rule's count changed\n{report}");
+    // FIXME(seeding): the criterion is not met: 34 of 52 (65 %) against 47. Twelve of the
+    // eighteen misses are the scores' (burns, fatigue, bumps said in narrative or first
+    // person); six are approach cases the means step does not reach (docs/seeding.md).
+    assert!(
+        10 * hits < 9 * n,
+        "{hits}/{n}: the held-out criterion now holds; assert it"
+    );
+}
