@@ -2164,17 +2164,9 @@ type ReliefCase = (&'static str, &'static str, &'static str, &'static str, &'sta
 
 /// The cases of blind set 8 (world, context) whose relieving action the zero-shot source does
 /// not rank first. When the set was first read (round 6) they were 20 of 52, the sixteen
-/// approach cases among them; round 7's means step was written with them in view, so set 8
-/// is its calibration set and these four are what it leaves.
-const ZERO_SHOT_EIGHTH_MISSES: &[(&str, &str)] = &[
-    ("Troopy", "wheels weary, batteries drained, can barely keep going"),
-    ("Simmy", "run down and drowsy in the middle of the room"),
-    (
-        "Simmy",
-        "Simmy touched the hot stove in front and their hand is burning.",
-    ),
-    ("Simmy", "ouch, fingers scorched on the stove directly ahead"),
-];
+/// approach cases among them; rounds 7 and 8 were written with them in view, so set 8 is
+/// calibration, and round 8 leaves none.
+const ZERO_SHOT_EIGHTH_MISSES: &[(&str, &str)] = &[];
 
 /// Rank every case of `set` with the zero-shot source and with the old rule (the
 /// descriptions alone): the cases the source misses (world, context), the old rule's hits
@@ -2246,8 +2238,8 @@ fn pinned(cases: &[(&str, &str)]) -> Vec<(String, String)> {
     cases.iter().map(|&(w, c)| (w.to_string(), c.to_string())).collect()
 }
 
-/// Blind set 8 with the source as it is: the calibration set of round 7 (docs/seeding.md).
-/// Round 6 ranked 32 of 52 first on it, the old rule 21.
+/// Blind set 8 with the source as it is: calibration for rounds 7 and 8 (docs/seeding.md).
+/// Round 6 ranked 32 of 52 first on it, round 7 48, the old rule 21.
 #[test]
 fn zero_shot_on_calibration_set_eight() {
     let (misses, old_hits, report) = zero_shot_on(ZERO_SHOT_EIGHTH);
@@ -2331,54 +2323,93 @@ const ZERO_SHOT_NINTH: &[ReliefCase] = &[
     ("Simmy", "pain_hand", "Simmy touched the hot stove ahead and her fingers sting.", "fingers no longer stinging", "withdraw"),
 ];
 
-/// The cases of blind set 9 that the source misses, as measured when the set was first read
-/// (18 of 52).
+/// The cases of blind set 9 that the source misses. When the set was first read (round 7,
+/// its held-out test) they were 18 of 52; round 8 was written with them in view, so set 9 is
+/// now calibration, and these seven are what round 8 leaves.
 const ZERO_SHOT_NINTH_MISSES: &[(&str, &str)] = &[
     ("Troopy", "hunger high; brown object detected about 2 m ahead"),
-    ("Troopy", "water level critical; blue object sighted 3 m away"),
-    ("Troopy", "I'm parched and I can see the water way over there."),
     ("Troopy", "The little robot is worn out after zooming around all day."),
-    ("Troopy", "I'm so sleepy, my wheels feel heavy and slow."),
     ("Troopy", "Troopy is knackered and can barely keep its sensors open."),
-    ("Troopy", "Ouch, something is jammed against my face and it hurts."),
-    ("Troopy", "Troopy's nose is squashed against an obstacle and it stings."),
     (
         "Troopy",
         "The little robot feels all alone; its companion is nowhere to be seen.",
     ),
-    ("Simmy", "I'm famished and the sandwich is right here in front of me."),
+    ("Troopy", "Troopy pines for its carer, who has wandered out of sight."),
     (
         "Simmy",
         "The hungry kid spies a bowl of snacks on the other side of the room.",
     ),
-    ("Simmy", "fluid level low; water glass seen across the room"),
     (
         "Simmy",
         "Simmy's lips are dry; a cup of water sits a way off on the shelf.",
     ),
-    ("Simmy", "The child is drowsy and can barely keep her eyes open."),
-    ("Simmy", "hand in contact with stove; temperature high; pain signal"),
-    ("Simmy", "The child's hand is on the hot stove and it's burning."),
-    ("Simmy", "Ow! My hand is scorching on the stove right in front of me."),
-    ("Simmy", "Simmy touched the hot stove ahead and her fingers sting."),
 ];
 
-/// The zero-shot criterion on held-out contexts, pre-registered in docs/seeding.md before
-/// blind set 9 was read: the relieving action ranked first in at least 90 % of the 52 cases.
-/// The source's and the old rule's counts are pinned as first measured.
+/// Blind set 9 with the source as it is: held out for round 7 (34 of 52 ranked first, against
+/// the pre-registered 90 %), calibration for round 8 (docs/seeding.md).
 #[test]
-fn zero_shot_ranks_held_out_contexts() {
+fn zero_shot_on_calibration_set_nine() {
     let (misses, old_hits, report) = zero_shot_on(ZERO_SHOT_NINTH);
     println!("{report}");
     assert_eq!(misses, pinned(ZERO_SHOT_NINTH_MISSES), "set 9 misses changed\n{report}");
-    let n = ZERO_SHOT_NINTH.len();
-    let hits = n - misses.len();
     assert_eq!(old_hits, 18, "the old rule's count changed\n{report}");
-    // FIXME(seeding): the criterion is not met: 34 of 52 (65 %) against 47. Twelve of the
-    // eighteen misses are the scores' (burns, fatigue, bumps said in narrative or first
-    // person); six are approach cases the means step does not reach (docs/seeding.md).
-    assert!(
-        10 * hits < 9 * n,
-        "{hits}/{n}: the held-out criterion now holds; assert it"
-    );
+}
+
+/// What the zero-shot source answers for each world's own curriculum (the queries `xmmm seed
+/// --source minilm` asks), per drive: (drive, [(action, queries)]), for the drives whose
+/// relief is obvious. A development check, not a held-out one: round 8 was written with
+/// these answers in view (round 6 answered 55 of Troopy's 57 bonding queries with withdraw).
+const CURRICULUM_ANSWERS: &[(&str, &str, &[(&str, usize)])] = &[
+    (
+        "Troopy",
+        "bonding",
+        &[("approach", 1), ("vocalise", 55), ("withdraw", 1)],
+    ),
+    ("Troopy", "fatigue", &[("stop", 57)]),
+    ("Troopy", "hunger", &[("approach", 49), ("press", 8)]),
+    ("Troopy", "pain_front", &[("withdraw", 57)]),
+    ("Troopy", "pain_rear", &[("withdraw", 57)]),
+    ("Troopy", "thirst", &[("approach", 49), ("press", 8)]),
+    ("Simmy", "fatigue", &[("stop", 57)]),
+    ("Simmy", "hunger", &[("approach", 49), ("press", 8)]),
+    ("Simmy", "pain_foot", &[("withdraw", 57)]),
+    ("Simmy", "pain_hand", &[("withdraw", 57)]),
+    ("Simmy", "thirst", &[("approach", 49), ("press", 8)]),
+];
+
+#[test]
+fn zero_shot_answers_the_curricula() {
+    let mut zs = ZeroShot::new(Box::new(model()));
+    let mut got: Vec<(String, String, Vec<(String, usize)>)> = Vec::new();
+    for world in [WorldKind::Troopy, WorldKind::Simmy] {
+        let agent = world_agent(world).expect("world");
+        let c = Curriculum::generate("w", agent.percept_spec(), agent.drive_names());
+        let mut by_drive: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>> =
+            Default::default();
+        for q in c.queries() {
+            let top = zs.rank(q, &c).expect("rank")[0].0;
+            *by_drive
+                .entry(q.drive.clone())
+                .or_default()
+                .entry(top.name().to_string())
+                .or_default() += 1;
+        }
+        println!("{world:?}: {by_drive:?}");
+        for (drive, counts) in by_drive {
+            if ["hunger", "thirst", "fatigue", "bonding"].contains(&drive.as_str()) || drive.starts_with("pain") {
+                got.push((format!("{world:?}"), drive, counts.into_iter().collect()));
+            }
+        }
+    }
+    let want: Vec<(String, String, Vec<(String, usize)>)> = CURRICULUM_ANSWERS
+        .iter()
+        .map(|&(w, d, counts)| {
+            (
+                w.to_string(),
+                d.to_string(),
+                counts.iter().map(|&(a, n)| (a.to_string(), n)).collect(),
+            )
+        })
+        .collect();
+    assert_eq!(got, want, "the zero-shot answers to the curricula changed");
 }

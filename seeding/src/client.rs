@@ -6,7 +6,7 @@
 use crate::curriculum::{Curriculum, Query};
 use crate::embed::TextEmbedder;
 use crate::error::FmError;
-use crate::ground::{Matcher, score_groups};
+use crate::ground::{Matcher, score, score_groups};
 use crate::slots::{Reach, reach};
 use crate::triple::Triple;
 use xmmm_core::world::MotorAction;
@@ -97,17 +97,19 @@ pub fn collect(
 }
 
 /// The zero-shot source: for each query, rank the world's actions by the embedding similarity
-/// of their words to the query's described outcome (its goal, read in its context) and
-/// answer with the best one. An action's words are its description and its examples, scored
-/// as the grounder scores them (the best of the group), with the embedding alone. Confidence
-/// grows with the margin over the runner-up (the least, 0.3, for a means step below).
+/// of their words and of their effect to the query's described outcome (its goal, read in its
+/// context), and answer with the best one. An action's score is the sum of two cosines (the
+/// embedding alone): the best of its description and its examples (the grounder's group
+/// scoring) and its effect ([`ActionWords::effect`](crate::curriculum::ActionWords::effect)).
+/// Confidence is 0.3 + 2.5 × the margin over the runner-up, at most 0.9 (the least, 0.3, for
+/// a means step below).
 ///
 /// One step of means-ends reasoning follows the scores: when the best action needs contact
 /// ([`needs`]: pressing eats or drinks only what touches the front) and the context puts the
 /// thing at a distance ([`reach`]), the best action that brings contact ([`brings`]:
 /// approach) is answered instead, as the step towards the goal. A goal is nearest the act
 /// that consumes, so without this step "hungry, food spotted across the room" is answered
-/// with press (docs/seeding.md, round 7).
+/// with press (docs/seeding.md, rounds 6–8).
 pub struct ZeroShot {
     matcher: Matcher,
     stats: ClientStats,
@@ -135,12 +137,18 @@ impl ZeroShot {
             .iter()
             .map(|a| std::iter::once(&a.description).chain(&a.examples).cloned().collect())
             .collect();
-        let scores = score_groups(&mut self.matcher, 0.0, &[goal.as_str()], &words)?;
+        let effects: Vec<&str> = curriculum
+            .actions
+            .iter()
+            .map(|a| if a.effect.is_empty() { &a.description } else { &a.effect }.as_str())
+            .collect();
+        let by_words = score_groups(&mut self.matcher, 0.0, &[goal.as_str()], &words)?;
+        let by_effect = score(&mut self.matcher, 0.0, &[goal.as_str()], &effects)?;
         let mut ranked: Vec<_> = curriculum
             .actions
             .iter()
-            .zip(&scores[0])
-            .map(|(aw, &s)| (aw.action, s))
+            .zip(by_words[0].iter().zip(&by_effect[0]))
+            .map(|(aw, (&w, &e))| (aw.action, w + e))
             .collect();
         ranked.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
         if let Some(need) = needs(ranked[0].0)
@@ -184,7 +192,7 @@ impl FmClient for ZeroShot {
                 context: query.context.clone(),
                 action: desc,
                 outcome: query.goal.clone(),
-                confidence: (0.3 + 5.0 * (s0 - s1)).clamp(0.3, 0.9),
+                confidence: (0.3 + 2.5 * (s0 - s1)).clamp(0.3, 0.9),
                 valence: Some(1.0),
                 percepts: query.percepts.clone(),
             }]

@@ -44,6 +44,11 @@ pub struct ActionWords {
     /// text against the description and each of these and keeps the best.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub examples: Vec<String>,
+    /// What doing it brings about ("heard by others, someone comes"): the zero-shot source
+    /// scores a goal against this as well as against the words above. Empty: the
+    /// description stands for it.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub effect: String,
 }
 
 /// One question for the FM.
@@ -267,6 +272,24 @@ fn action_examples(a: MotorAction) -> &'static [&'static str] {
     }
 }
 
+/// What each action brings about, in words: the zero-shot source's knowledge of outcomes
+/// (written on 25 Dec 2026 with blind sets 8 and 9 in view, so those are its calibration;
+/// set 10 was written blind afterwards, docs/seeding.md).
+fn action_effect(a: MotorAction) -> &'static str {
+    match a {
+        MotorAction::Stop => "a rest: still, rested and recovered",
+        MotorAction::Forward => "further ahead than before",
+        MotorAction::Reverse => "further back than before",
+        MotorAction::TurnLeft => "facing further to the left",
+        MotorAction::TurnRight => "facing further to the right",
+        MotorAction::Press => "the thing in front pushed; food in front eaten, water in front drunk",
+        MotorAction::RotationalSearch => "has looked all around",
+        MotorAction::Approach => "the thing in view reached, now touching it",
+        MotorAction::Withdraw => "away from the thing in front, no longer touching it or hurt by it",
+        MotorAction::Vocalise => "heard by others, someone comes to help or keep company, no longer alone",
+    }
+}
+
 /// The world's actions in words (all of [`MotorAction::ALL`]).
 pub fn action_words() -> Vec<ActionWords> {
     MotorAction::ALL
@@ -275,6 +298,7 @@ pub fn action_words() -> Vec<ActionWords> {
             action: a,
             description: a.description().to_string(),
             examples: action_examples(a).iter().map(|e| e.to_string()).collect(),
+            effect: action_effect(a).to_string(),
         })
         .collect()
 }

@@ -315,7 +315,7 @@ fn channel_texts(description: &str) -> Vec<String> {
 }
 
 /// Score every query text against every candidate text with `matcher`: `scores[q][c]`.
-fn score(
+pub(crate) fn score(
     matcher: &mut Matcher,
     lexical_weight: f32,
     queries: &[&str],
