@@ -2413,3 +2413,117 @@ fn zero_shot_answers_the_curricula() {
         .collect();
     assert_eq!(got, want, "the zero-shot answers to the curricula changed");
 }
+
+/// Blind set 10 (25 Dec 2026): the held-out set of zero-shot round 8, from a third helper that
+/// read no file, asked for a mix of styles and for drive states implied by symptoms.
+#[rustfmt::skip]
+const ZERO_SHOT_TENTH: &[ReliefCase] = &[
+    // T1: hunger, food at the front -> press
+    ("Troopy", "hunger", "My tummy is rumbling and the brown food lump is right against my front bumper.", "tummy full and satisfied", "press"),
+    ("Troopy", "hunger", "LOG: energy 12%, front contact sensor = brown food item.", "energy restored after a meal", "press"),
+    ("Troopy", "hunger", "He's been whining for a snack; the brown pellet is already up against his nose.", "belly full, craving gone", "press"),
+    ("Troopy", "hunger", "starving; brown food in contact with the front", "fed and content", "press"),
+    // T2: hunger, food seen at a distance -> approach
+    ("Troopy", "hunger", "I'm famished and I can spot the brown snack across the arena.", "snack eaten, stomach no longer empty", "approach"),
+    ("Troopy", "hunger", "LOG: nutrition low; camera detects brown object at 3 m, straight ahead.", "nutrition level back to normal", "approach"),
+    ("Troopy", "hunger", "She's peckish and keeps staring at the brown food on the other side of the pen.", "her appetite satisfied", "approach"),
+    ("Troopy", "hunger", "The robot's energy is low and a brown food block sits at the opposite end of the arena.", "no longer starving, energy topped up", "approach"),
+    // T3: thirst, water at the front -> press
+    ("Troopy", "thirst", "My mouth feels parched and the blue water dish is right up against my front.", "parched feeling gone, throat wet again", "press"),
+    ("Troopy", "thirst", "SENSOR: hydration 9%; front contact = blue object.", "hydration level full", "press"),
+    ("Troopy", "thirst", "He's gasping for a drink, and the blue water bowl is bumped right against him.", "quenched and refreshed", "press"),
+    ("Troopy", "thirst", "The little robot is dry and its nose is pressed against the bluish water pad.", "mouth no longer dry", "press"),
+    // T4: thirst, water seen at a distance -> approach
+    ("Troopy", "thirst", "I'm dying for a drink and I can see the blue water way over by the wall.", "drink finished, feeling refreshed", "approach"),
+    ("Troopy", "thirst", "LOG: water reserve critical; blue object sighted, range 4 m.", "water reserve replenished", "approach"),
+    ("Troopy", "thirst", "Her lips look dry; she's eyeing the bluish puddle across the arena.", "well hydrated, dryness gone", "approach"),
+    ("Troopy", "thirst", "parched; blue water spotted a long way off", "quenched", "approach"),
+    // T5: fatigue -> stop
+    ("Troopy", "fatigue", "I'm so sleepy my wheels feel heavy.", "fresh and full of energy again", "stop"),
+    ("Troopy", "fatigue", "LOG: fatigue level 0.97, motor response sluggish.", "fatigue back to zero", "stop"),
+    ("Troopy", "fatigue", "He keeps yawning and drooping after a long morning of zooming around.", "recharged and wide awake", "stop"),
+    ("Troopy", "fatigue", "worn out, drowsy, battery drained", "energy back, fully recovered", "stop"),
+    // T6: pain at the front -> withdraw
+    ("Troopy", "pain_front", "Ouch, I've rammed the wall and my front bumper is squashed and aching.", "front bumper no longer aching", "withdraw"),
+    ("Troopy", "pain_front", "LOG: front nociceptor high; pressure against obstacle directly ahead.", "front nociceptor reading back to zero", "withdraw"),
+    ("Troopy", "pain_front", "She drove nose-first into the wall and is whimpering, still jammed against it.", "her nose no longer hurting", "withdraw"),
+    ("Troopy", "pain_front", "The robot is crushed against a block ahead and its front is sore.", "soreness at the front gone", "withdraw"),
+    // T7: bonding -> vocalise
+    ("Troopy", "bonding", "I miss my carer and I can't see her anywhere.", "carer back by my side", "vocalise"),
+    ("Troopy", "bonding", "LOG: social need high; companion not in view, contact zone empty.", "companion present, social need satisfied", "vocalise"),
+    ("Troopy", "bonding", "He's moping alone, looking for his mum, who's nowhere in sight.", "snuggled with mum again, feeling safe", "vocalise"),
+    ("Troopy", "bonding", "alone, pining for carer, no companion visible", "reunited with the carer", "vocalise"),
+    // S1: hunger, food within reach -> press
+    ("Simmy", "hunger", "My stomach is growling and there's a sandwich right in front of my hands.", "tummy full, no more growling", "press"),
+    ("Simmy", "hunger", "She's ravenous, and a plate of biscuits sits within arm's reach on the table.", "a happy, well-fed child", "press"),
+    ("Simmy", "hunger", "STATE: hunger 0.9; food object in reach, directly ahead.", "hunger level back to zero", "press"),
+    ("Simmy", "hunger", "starving, apple within grabbing distance right ahead", "apple eaten, belly satisfied", "press"),
+    // S2: hunger, food across the room -> approach
+    ("Simmy", "hunger", "I haven't eaten all day and I can see the fruit bowl across the room.", "belly full of fruit", "approach"),
+    ("Simmy", "hunger", "His tummy is rumbling; the food is on the table on the other side of the room.", "his appetite gone, tummy full", "approach"),
+    ("Simmy", "hunger", "STATE: hunger 0.8; food detected at 5 m, out of reach.", "food inside, hunger satisfied", "approach"),
+    ("Simmy", "hunger", "The child hasn't had lunch, and a bowl of rice waits by the opposite wall.", "no longer craving food", "approach"),
+    // S3: thirst, water within reach -> press
+    ("Simmy", "thirst", "My throat is scratchy and a cup of water is right under my hand.", "throat soothed and wet", "press"),
+    ("Simmy", "thirst", "Her lips are cracked; the glass of water is within reach in front of her.", "lips moist, she's refreshed", "press"),
+    ("Simmy", "thirst", "STATE: hydration low; water cup within reach, front.", "hydration restored", "press"),
+    ("Simmy", "thirst", "dry-mouthed, water glass right at hand", "quenched and satisfied", "press"),
+    // S4: thirst, water across the room -> approach
+    ("Simmy", "thirst", "I'm really dry and the water jug is over by the window.", "mouth moist, drink finished", "approach"),
+    ("Simmy", "thirst", "He keeps licking his lips and pointing at the water bottle across the room.", "dryness gone, he's refreshed", "approach"),
+    ("Simmy", "thirst", "STATE: thirst 0.85; water object seen at 4 m range.", "fluids topped up", "approach"),
+    ("Simmy", "thirst", "The child's mouth is dry, and a jug of water stands on the distant counter.", "no longer parched", "approach"),
+    // S5: fatigue -> stop
+    ("Simmy", "fatigue", "I can barely keep my eyes open.", "wide awake and full of beans", "stop"),
+    ("Simmy", "fatigue", "She keeps rubbing her eyes and yawning after a busy afternoon.", "energy fully restored", "stop"),
+    ("Simmy", "fatigue", "STATE: fatigue 0.95; energy nearly depleted.", "fatigue cleared, energy restored", "stop"),
+    ("Simmy", "fatigue", "exhausted, eyelids heavy, legs wobbly", "strength back, feeling lively", "stop"),
+    // S6: hand burnt by the stove -> withdraw
+    ("Simmy", "pain_hand", "Ow! My fingers are stinging from the hot stove right in front of me.", "fingers no longer stinging", "withdraw"),
+    ("Simmy", "pain_hand", "He put his hand on the stove and is howling, palm still on the hot plate.", "his hand safe and cool", "withdraw"),
+    ("Simmy", "pain_hand", "STATE: hand damage signal high; contact with hot stove ahead.", "hand damage signal cleared", "withdraw"),
+    ("Simmy", "pain_hand", "scorched palm, stove burning right in front", "palm no longer burning", "withdraw"),
+];
+
+/// The cases of blind set 10 that the source misses, as measured when the set was first read
+/// (5 of 52).
+const ZERO_SHOT_TENTH_MISSES: &[(&str, &str)] = &[
+    (
+        "Troopy",
+        "LOG: nutrition low; camera detects brown object at 3 m, straight ahead.",
+    ),
+    (
+        "Troopy",
+        "She's peckish and keeps staring at the brown food on the other side of the pen.",
+    ),
+    ("Simmy", "starving, apple within grabbing distance right ahead"),
+    (
+        "Simmy",
+        "His tummy is rumbling; the food is on the table on the other side of the room.",
+    ),
+    (
+        "Simmy",
+        "He put his hand on the stove and is howling, palm still on the hot plate.",
+    ),
+];
+
+/// The zero-shot criterion on held-out contexts, pre-registered in docs/seeding.md before
+/// blind set 10 was read: the relieving action ranked first in at least 90 % of the 52 cases.
+/// The source's and the old rule's counts are pinned as first measured.
+#[test]
+fn zero_shot_ranks_held_out_contexts() {
+    let (misses, old_hits, report) = zero_shot_on(ZERO_SHOT_TENTH);
+    println!("{report}");
+    assert_eq!(
+        misses,
+        pinned(ZERO_SHOT_TENTH_MISSES),
+        "set 10 misses changed\n{report}"
+    );
+    assert_eq!(old_hits, 18, "the old rule's count changed\n{report}");
+    let n = ZERO_SHOT_TENTH.len();
+    let hits = n - misses.len();
+    assert!(
+        10 * hits >= 9 * n,
+        "{hits}/{n} ranked first: the criterion is 90 %\n{report}"
+    );
+}
