@@ -209,3 +209,80 @@ impl FmClient for ZeroShot {
         self.stats
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curriculum::action_words;
+    use crate::error::ModelError;
+
+    /// Texts as unit vectors over three features: says eating, says resting, and a small
+    /// constant so that no vector is zero.
+    struct Features;
+
+    impl TextEmbedder for Features {
+        fn embed(&mut self, texts: &[&str]) -> Result<Vec<Vec<f32>>, ModelError> {
+            Ok(texts
+                .iter()
+                .map(|t| {
+                    let has = |w: &str| if t.contains(w) { 1.0 } else { 0.0 };
+                    let v = [has("eat"), has("rest"), 0.01];
+                    let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
+                    v.iter().map(|x| x / n).collect()
+                })
+                .collect())
+        }
+    }
+
+    fn query(context: &str, goal: &str) -> Query {
+        Query {
+            id: "hunger/test".into(),
+            drive: "hunger".into(),
+            context: context.into(),
+            goal: goal.into(),
+            percepts: vec![],
+        }
+    }
+
+    fn curriculum() -> Curriculum {
+        Curriculum {
+            world: "test".into(),
+            drives: vec![],
+            actions: action_words(),
+            domains: vec![],
+        }
+    }
+
+    #[test]
+    fn the_act_that_needs_contact_gives_way_to_the_step_that_brings_it() {
+        let mut zs = ZeroShot::new(Box::new(Features));
+        let c = curriculum();
+        let top = |zs: &mut ZeroShot, context: &str| zs.rank(&query(context, "food eaten"), &c).expect("rank")[0].0;
+        assert_eq!(top(&mut zs, "hungry; food touching the front"), MotorAction::Press);
+        assert_eq!(top(&mut zs, "hungry"), MotorAction::Press, "no reach said: no step");
+        assert_eq!(
+            top(&mut zs, "hungry; food spotted across the room"),
+            MotorAction::Approach
+        );
+        assert_eq!(top(&mut zs, "hungry; food ahead, not touching"), MotorAction::Approach);
+        // An act that needs nothing is answered as scored, wherever the thing is.
+        let rest = zs
+            .rank(&query("tired; a bed seen far away", "rested"), &c)
+            .expect("rank");
+        assert_eq!(rest[0].0, MotorAction::Stop);
+        // A means step is answered with the least confidence.
+        let t = zs
+            .ask(&query("hungry; food spotted across the room", "food eaten"), &c)
+            .expect("ask");
+        assert_eq!(t[0].action, MotorAction::Approach.description());
+        assert_eq!(t[0].confidence, 0.3);
+        let t = zs
+            .ask(&query("hungry; food touching the front", "food eaten"), &c)
+            .expect("ask");
+        assert!(
+            t[0].confidence > 0.3,
+            "a scored answer's confidence grows with its margin"
+        );
+        assert_eq!(zs.stats().answered, 2);
+    }
+}
