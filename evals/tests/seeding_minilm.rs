@@ -11,6 +11,8 @@
 //! 2. The zero-shot source ranks the correct action first for the obvious drive-relief
 //!    contexts of each world.
 
+use std::collections::BTreeMap;
+
 use xmmm_core::world::MotorAction;
 use xmmm_evals::seed::world_agent;
 use xmmm_seeding::client::ZeroShot;
@@ -2356,62 +2358,51 @@ fn zero_shot_on_calibration_set_nine() {
 }
 
 /// What the zero-shot source answers for each world's own curriculum (the queries `xmmm seed
-/// --source minilm` asks), per drive: (drive, [(action, queries)]), for the drives whose
-/// relief is obvious. A development check, not a held-out one: round 8 was written with
+/// --source minilm` asks), per drive, for the drives whose relief is obvious: "world drive:
+/// action queries, …". A development check, not a held-out one: round 8 was written with
 /// these answers in view (round 6 answered 55 of Troopy's 57 bonding queries with withdraw).
-const CURRICULUM_ANSWERS: &[(&str, &str, &[(&str, usize)])] = &[
-    (
-        "Troopy",
-        "bonding",
-        &[("approach", 1), ("vocalise", 55), ("withdraw", 1)],
-    ),
-    ("Troopy", "fatigue", &[("stop", 57)]),
-    ("Troopy", "hunger", &[("approach", 49), ("press", 8)]),
-    ("Troopy", "pain_front", &[("withdraw", 57)]),
-    ("Troopy", "pain_rear", &[("withdraw", 57)]),
-    ("Troopy", "thirst", &[("approach", 49), ("press", 8)]),
-    ("Simmy", "fatigue", &[("stop", 57)]),
-    ("Simmy", "hunger", &[("approach", 49), ("press", 8)]),
-    ("Simmy", "pain_foot", &[("withdraw", 57)]),
-    ("Simmy", "pain_hand", &[("withdraw", 57)]),
-    ("Simmy", "thirst", &[("approach", 49), ("press", 8)]),
+const CURRICULUM_ANSWERS: &[&str] = &[
+    "Troopy bonding: approach 1, vocalise 55, withdraw 1",
+    "Troopy fatigue: stop 57",
+    "Troopy hunger: approach 49, press 8",
+    "Troopy pain_front: withdraw 57",
+    "Troopy pain_rear: withdraw 57",
+    "Troopy thirst: approach 49, press 8",
+    "Simmy fatigue: stop 57",
+    "Simmy hunger: approach 49, press 8",
+    "Simmy pain_foot: withdraw 57",
+    "Simmy pain_hand: withdraw 57",
+    "Simmy thirst: approach 49, press 8",
 ];
 
 #[test]
 fn zero_shot_answers_the_curricula() {
     let mut zs = ZeroShot::new(Box::new(model()));
-    let mut got: Vec<(String, String, Vec<(String, usize)>)> = Vec::new();
+    let mut got = Vec::new();
     for world in [WorldKind::Troopy, WorldKind::Simmy] {
         let agent = world_agent(world).expect("world");
         let c = Curriculum::generate("w", agent.percept_spec(), agent.drive_names());
-        let mut by_drive: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>> =
-            Default::default();
+        let mut by_drive: BTreeMap<String, BTreeMap<&str, usize>> = BTreeMap::new();
         for q in c.queries() {
             let top = zs.rank(q, &c).expect("rank")[0].0;
             *by_drive
                 .entry(q.drive.clone())
                 .or_default()
-                .entry(top.name().to_string())
+                .entry(top.name())
                 .or_default() += 1;
         }
         println!("{world:?}: {by_drive:?}");
         for (drive, counts) in by_drive {
             if ["hunger", "thirst", "fatigue", "bonding"].contains(&drive.as_str()) || drive.starts_with("pain") {
-                got.push((format!("{world:?}"), drive, counts.into_iter().collect()));
+                let counts: Vec<String> = counts.iter().map(|(a, n)| format!("{a} {n}")).collect();
+                got.push(format!("{world:?} {drive}: {}", counts.join(", ")));
             }
         }
     }
-    let want: Vec<(String, String, Vec<(String, usize)>)> = CURRICULUM_ANSWERS
-        .iter()
-        .map(|&(w, d, counts)| {
-            (
-                w.to_string(),
-                d.to_string(),
-                counts.iter().map(|&(a, n)| (a.to_string(), n)).collect(),
-            )
-        })
-        .collect();
-    assert_eq!(got, want, "the zero-shot answers to the curricula changed");
+    assert_eq!(
+        got, CURRICULUM_ANSWERS,
+        "the zero-shot answers to the curricula changed"
+    );
 }
 
 /// Blind set 10 (25 Dec 2026): the held-out set of zero-shot round 8, from a third helper that

@@ -3,10 +3,10 @@
 //! zero-shot source ([`ZeroShot`]); the file source ([`crate::triple::read_triple_file`])
 //! supplies triples without queries.
 
+use crate::curriculum::ActionWords;
 use crate::curriculum::{Curriculum, Query};
-use crate::embed::TextEmbedder;
+use crate::embed::{TextEmbedder, cosine};
 use crate::error::FmError;
-use crate::ground::{Matcher, score, score_groups};
 use crate::slots::{Reach, reach};
 use crate::triple::Triple;
 use xmmm_core::world::MotorAction;
@@ -99,8 +99,8 @@ pub fn collect(
 /// The zero-shot source: for each query, rank the world's actions by the embedding similarity
 /// of their words and of their effect to the query's described outcome (its goal, read in its
 /// context), and answer with the best one. An action's score is the sum of two cosines (the
-/// embedding alone): the best of its description and its examples (the grounder's group
-/// scoring) and its effect ([`ActionWords::effect`](crate::curriculum::ActionWords::effect)).
+/// embedding alone): the best of its description and its examples (as the grounder scores
+/// an action's words) and its effect ([`ActionWords::effect`](crate::curriculum::ActionWords::effect)).
 /// Confidence is 0.3 + 2.5 × the margin over the runner-up, at most 0.9 (the least, 0.3, for
 /// a means step below).
 ///
@@ -111,17 +111,54 @@ pub fn collect(
 /// that consumes, so without this step "hungry, food spotted across the room" is answered
 /// with press (docs/seeding.md, rounds 6–8).
 pub struct ZeroShot {
-    matcher: Matcher,
+    embedder: Box<dyn TextEmbedder>,
+    /// The action words last ranked, with the embeddings of each action's words and effect.
+    cache: Option<(Vec<ActionWords>, Vec<ActionVectors>)>,
     stats: ClientStats,
+}
+
+/// One action's embedded words (description, then examples) and effect.
+struct ActionVectors {
+    words: Vec<Vec<f32>>,
+    effect: Vec<f32>,
 }
 
 impl ZeroShot {
     /// Over an embedder (MiniLM).
     pub fn new(embedder: Box<dyn TextEmbedder>) -> Self {
         Self {
-            matcher: Matcher::Embedding(embedder),
+            embedder,
+            cache: None,
             stats: ClientStats::default(),
         }
+    }
+
+    /// The embeddings of `actions`, computed once for a set of action words.
+    fn vectors(&mut self, actions: &[ActionWords]) -> Result<&[ActionVectors], FmError> {
+        if self.cache.as_ref().is_none_or(|(a, _)| a.as_slice() != actions) {
+            // One batch of every action's words and one of the effects.
+            let words: Vec<&str> = actions
+                .iter()
+                .flat_map(|a| std::iter::once(&a.description).chain(&a.examples))
+                .map(String::as_str)
+                .collect();
+            let effects: Vec<&str> = actions
+                .iter()
+                .map(|a| if a.effect.is_empty() { &a.description } else { &a.effect }.as_str())
+                .collect();
+            let mut words = self.embedder.embed(&words)?.into_iter();
+            let effects = self.embedder.embed(&effects)?;
+            let vectors = actions
+                .iter()
+                .zip(effects)
+                .map(|(a, effect)| ActionVectors {
+                    words: words.by_ref().take(1 + a.examples.len()).collect(),
+                    effect,
+                })
+                .collect();
+            self.cache = Some((actions.to_vec(), vectors));
+        }
+        Ok(self.cache.as_ref().map(|(_, v)| v.as_slice()).unwrap_or_default())
     }
 
     /// Every action with its score for a query, best first.
@@ -132,23 +169,16 @@ impl ZeroShot {
     ) -> Result<Vec<(xmmm_core::world::MotorAction, f32)>, FmError> {
         // "What would relieve this?" read as the goal in its context.
         let goal = format!("to get {}, when {}", query.goal, query.context);
-        let words: Vec<Vec<String>> = curriculum
-            .actions
-            .iter()
-            .map(|a| std::iter::once(&a.description).chain(&a.examples).cloned().collect())
-            .collect();
-        let effects: Vec<&str> = curriculum
-            .actions
-            .iter()
-            .map(|a| if a.effect.is_empty() { &a.description } else { &a.effect }.as_str())
-            .collect();
-        let by_words = score_groups(&mut self.matcher, 0.0, &[goal.as_str()], &words)?;
-        let by_effect = score(&mut self.matcher, 0.0, &[goal.as_str()], &effects)?;
+        let g = self.embedder.embed(&[goal.as_str()])?.remove(0);
+        let vectors = self.vectors(&curriculum.actions)?;
         let mut ranked: Vec<_> = curriculum
             .actions
             .iter()
-            .zip(by_words[0].iter().zip(&by_effect[0]))
-            .map(|(aw, (&w, &e))| (aw.action, w + e))
+            .zip(vectors)
+            .map(|(aw, v)| {
+                let words = v.words.iter().map(|w| cosine(&g, w)).fold(f32::NEG_INFINITY, f32::max);
+                (aw.action, words + cosine(&g, &v.effect))
+            })
             .collect();
         ranked.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
         if let Some(need) = needs(ranked[0].0)
@@ -202,7 +232,7 @@ impl FmClient for ZeroShot {
     }
 
     fn source(&self) -> String {
-        format!("{}-zero-shot", self.matcher.name())
+        format!("{}-zero-shot", self.embedder.name())
     }
 
     fn stats(&self) -> ClientStats {

@@ -315,7 +315,7 @@ fn channel_texts(description: &str) -> Vec<String> {
 }
 
 /// Score every query text against every candidate text with `matcher`: `scores[q][c]`.
-pub(crate) fn score(
+fn score(
     matcher: &mut Matcher,
     lexical_weight: f32,
     queries: &[&str],
@@ -353,7 +353,7 @@ pub(crate) fn score(
 
 /// Score every query against groups of texts, keeping each group's best: `scores[q][g]`
 /// (a drive or action against its words and its examples, a channel against its variants).
-pub(crate) fn score_groups(
+fn score_groups(
     matcher: &mut Matcher,
     lexical_weight: f32,
     queries: &[&str],
