@@ -2032,9 +2032,9 @@ fn obvious(world: WorldKind) -> Vec<(Query, MotorAction)> {
 const ZERO_SHOT_MISSES: &[(&str, &str)] = &[];
 
 /// The zero-shot source ranks the relieving action first for every obvious drive-relief
-/// context (the criterion). These nine are the development set of the ranking rule; the
-/// held-out set is `ZERO_SHOT_EIGHTH` (see `zero_shot_ranks_held_out_contexts`). The test
-/// asserts that exactly the pinned cases fail, so that a change that breaks one is noticed.
+/// context (the criterion). These nine are the development set of the ranking rule; its
+/// held-out set is `ZERO_SHOT_TENTH` (`zero_shot_ranks_held_out_contexts`). The test asserts
+/// that exactly the pinned cases fail, so that a change that breaks one is noticed.
 #[test]
 fn zero_shot_ranks_the_relieving_action_first() {
     let mut zs = ZeroShot::new(Box::new(model()));
