@@ -2078,12 +2078,9 @@ fn zero_shot_ranks_the_relieving_action_first() {
         }
     }
     println!("{report}");
-    let pinned: Vec<(String, String)> = ZERO_SHOT_MISSES
-        .iter()
-        .map(|&(w, d)| (w.to_string(), d.to_string()))
-        .collect();
     assert_eq!(
-        misses, pinned,
+        misses,
+        pinned(ZERO_SHOT_MISSES),
         "zero-shot ranking: the cases that fail are not exactly the pinned ones (if none fail, the \
          criterion now holds: empty ZERO_SHOT_MISSES)\n{report}"
     );
@@ -2179,17 +2176,20 @@ fn zero_shot_on(set: &[ReliefCase]) -> (Vec<(String, String)>, usize, String) {
     let mut report = String::new();
     let mut misses = Vec::new();
     let mut old_hits = 0;
+    // Each world's drive names, curriculum and embedded action descriptions, built once.
+    let worlds: Vec<(Vec<String>, Curriculum, Vec<Vec<f32>>)> = [WorldKind::Troopy, WorldKind::Simmy]
+        .into_iter()
+        .map(|kind| {
+            let agent = world_agent(kind).expect("world");
+            let c = Curriculum::generate("w", agent.percept_spec(), agent.drive_names());
+            let descs: Vec<&str> = c.actions.iter().map(|a| a.description.as_str()).collect();
+            let d = plain.embed(&descs).expect("embed");
+            (agent.drive_names().to_vec(), c, d)
+        })
+        .collect();
     for &(world, drive, context, goal, want) in set {
-        let kind = match world {
-            "Troopy" => WorldKind::Troopy,
-            _ => WorldKind::Simmy,
-        };
-        let agent = world_agent(kind).expect("world");
-        let c = Curriculum::generate("w", agent.percept_spec(), agent.drive_names());
-        assert!(
-            agent.drive_names().iter().any(|d| d == drive),
-            "{world} has no drive {drive}"
-        );
+        let (drive_names, c, d) = &worlds[usize::from(world != "Troopy")];
+        assert!(drive_names.iter().any(|n| n == drive), "{world} has no drive {drive}");
         let want = MotorAction::ALL
             .into_iter()
             .find(|a| a.name() == want)
@@ -2201,12 +2201,10 @@ fn zero_shot_on(set: &[ReliefCase]) -> (Vec<(String, String)>, usize, String) {
             goal: goal.into(),
             percepts: vec![],
         };
-        let ranked = zs.rank(&q, &c).expect("rank");
+        let ranked = zs.rank(&q, c).expect("rank");
         let text = format!("to get {goal}, when {context}");
-        let descs: Vec<&str> = c.actions.iter().map(|a| a.description.as_str()).collect();
-        let d = plain.embed(&descs).expect("embed");
         let g = plain.embed(&[text.as_str()]).expect("embed");
-        let old = (0..descs.len())
+        let old = (0..d.len())
             .max_by(|&i, &j| cosine(&g[0], &d[i]).total_cmp(&cosine(&g[0], &d[j])))
             .map(|i| c.actions[i].action)
             .expect("actions");

@@ -162,11 +162,7 @@ impl ZeroShot {
     }
 
     /// Every action with its score for a query, best first.
-    pub fn rank(
-        &mut self,
-        query: &Query,
-        curriculum: &Curriculum,
-    ) -> Result<Vec<(xmmm_core::world::MotorAction, f32)>, FmError> {
+    pub fn rank(&mut self, query: &Query, curriculum: &Curriculum) -> Result<Vec<(MotorAction, f32)>, FmError> {
         // "What would relieve this?" read as the goal in its context.
         let goal = format!("to get {}, when {}", query.goal, query.context);
         let g = self.embedder.embed(&[goal.as_str()])?.remove(0);
